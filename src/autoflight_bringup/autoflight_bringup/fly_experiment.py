@@ -13,11 +13,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
 
-from autoflight_common import frames
+from autoflight_common import faults as faultmod, frames
 from autoflight_common.ros.msgs import (msg_wind_ned, msg_to_actuators, msg_to_air_data,
-                                        msg_to_inner_loop_cmd, msg_to_trajectory, msgs_to_state,
-                                        vector3_values)
+                                        msg_to_inner_loop_cmd, msg_to_mode_cmd, msg_to_trajectory,
+                                        msgs_to_state, vector3_values)
 from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -30,10 +31,11 @@ FLY_COLUMNS = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m',
                'segment_kind', 'dev_lat_dot_mps', 'dev_vert_dot_mps', 'chi_ref_dot_dps',
                'gamma_ref_dot_dps', 'f_y_cmd_g', 'df_z_cmd_g', 'theta_deg', 'psi_deg', 'beta_deg',
                'alpha_deg', 'p_dps', 'q_dps', 'r_dps', 'tas_kt', 'elevator_deg', 'aileron_deg',
-               'rudder_deg', 'wind_n_mps', 'wind_e_mps']
+               'rudder_deg', 'wind_n_mps', 'wind_e_mps', 'traj_active', 'cmd_source',
+               'throttle_cmd']
 
 NODES = ['plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
-         'cmd_transform_node', 'inner_loop_node']
+         'cmd_transform_node', 'inner_loop_node', 'system_automation_node']
 LOG_TOPICS = {
     'odom': (Odometry, '/plant/odom'),
     'imu': (Imu, '/plant/imu'),
@@ -43,7 +45,13 @@ LOG_TOPICS = {
     'u': (Vector3Stamped, '/traj_ctrl/u_ol_nrm_K'),
     'il': (JointState, '/inner_loop/cmd'),
     'cmd': (JointState, '/actuator_cmd'),
+    'mode': (JointState, '/autoflight/mode_cmd'),
+    'u_ap': (Vector3Stamped, '/autopilot/u_ol_nrm_K'),
+    'thr': (JointState, '/autothrust/cmd'),
 }
+#: the plant's topics are required for a sample; the others may stay away (a dead node)
+OPTIONAL_TOPICS = ('traj', 'u', 'il', 'cmd', 'mode', 'u_ap', 'thr')
+MODE_TOPIC = '/autoflight/mode'
 LATCHED = {'path': (Path, '/traj_gen/path'), 'status': (DiagnosticArray, '/traj_gen/status'),
            'timing': (DiagnosticArray, '/plant/timing')}
 CLOCKS = ('lockstep', 'realtime')
@@ -51,23 +59,57 @@ CONTROLLERS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
 TURBULENCE = ('none', 'light', 'moderate', 'severe')
 
 
-def fly_sample(m):
-    """The data-model sample of one stamp from the supervisor's messages (LOG_TOPICS)."""
-    return {
-        'state': msgs_to_state(m['odom'], m['imu']),
-        'air': msg_to_air_data(m['air']),
-        'wind_ned': msg_wind_ned(m['air']),
-        'traj': msg_to_trajectory(m['traj'])[0],
-        'act': msg_to_actuators(m['act']),
-        'il': msg_to_inner_loop_cmd(m['il']),
-        'u': vector3_values(m['u']),
-    }
+def fly_sample(m, last=None):
+    """The data-model sample of one stamp from the supervisor's messages (LOG_TOPICS); an
+    optional topic missing from ``m`` (a dead node) takes its value from ``last`` (the
+    previous sample), or NaN."""
+    last = last or {}
+    d = {'state': msgs_to_state(m['odom'], m['imu']), 'air': msg_to_air_data(m['air']),
+         'wind_ned': msg_wind_ned(m['air']), 'act': msg_to_actuators(m['act'])}
+    conv = {'traj': lambda x: msg_to_trajectory(x)[0], 'il': msg_to_inner_loop_cmd,
+            'u': vector3_values, 'cmd': msg_to_actuators, 'mode': msg_to_mode_cmd,
+            'u_ap': vector3_values, 'thr': lambda x: x.position[0] if len(x.position) else math.nan}
+    for k, f in conv.items():
+        if k in m:
+            try:
+                d[k] = f(m[k])
+            except ValueError:
+                d[k] = last.get(k)
+        else:
+            d[k] = last.get(k)
+    if 'traj' in m:
+        try:
+            d['traj_active'] = msg_to_trajectory(m['traj'])[1]['active']
+        except ValueError:
+            d['traj_active'] = False
+    else:
+        d['traj_active'] = False
+    d['missing'] = [k for k in conv if k not in m]
+    return d
+
+
+_NAN3 = (math.nan, math.nan, math.nan)
 
 
 def fly_row(stamp_ns, d, mode='waypoint_nav'):
     """One timeseries row from a data-model sample (:func:`fly_sample`, or the headless loop)."""
-    s, air, td, act, w, u = d['state'], d['air'], d['traj'], d['act'], d['wind_ned'], d['u']
-    phi_cmd, nz_cmd = d['il']
+    s, air, td, act, w = d['state'], d['air'], d['traj'], d['act'], d['wind_ned']
+    u = d.get('u')
+    mc = d.get('mode')
+    if mc is not None:
+        mode = mc.mode
+    active = d.get('traj_active')
+    if active is None:
+        ex = d.get('traj_extra')
+        active = True if ex is None else bool(ex.get('active', True))
+    lat = mc.laws[0] if mc is not None else 'trajectory'
+    u_sel = u if (lat == 'trajectory' and u is not None and math.isfinite(u[1])) else d.get('u_ap')
+    if u_sel is None:
+        u_sel = u if u is not None else _NAN3
+    phi_cmd, nz_cmd = d['il'] if d.get('il') is not None else (math.nan, math.nan)
+    if td is None:
+        from autoflight_common.state import TrajectoryData
+        td = TrajectoryData.nan(stamp_ns * 1e-9)
     V, chi, gamma = frames.kinematic_angles(s.vel_ned)
     return {
         't_s': stamp_ns * 1e-9, 'north_m': s.pos_ned[0], 'east_m': s.pos_ned[1], 'alt_m': s.alt_m,
@@ -82,14 +124,23 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         'segment_kind': td.segment_kind, 'complete': td.complete,
         'dev_lat_dot_mps': td.dy_dot, 'dev_vert_dot_mps': td.dz_dot,
         'chi_ref_dot_dps': td.chi_T_dot * RAD_TO_DEG, 'gamma_ref_dot_dps': td.gamma_T_dot * RAD_TO_DEG,
-        'f_y_cmd_g': u[1], 'df_z_cmd_g': u[2], 'theta_deg': s.theta * RAD_TO_DEG,
+        'f_y_cmd_g': u_sel[1], 'df_z_cmd_g': u_sel[2], 'theta_deg': s.theta * RAD_TO_DEG,
         'psi_deg': s.psi * RAD_TO_DEG, 'beta_deg': air.beta_rad * RAD_TO_DEG,
         'alpha_deg': air.alpha_rad * RAD_TO_DEG, 'p_dps': s.omega_b[0] * RAD_TO_DEG,
         'q_dps': s.omega_b[1] * RAD_TO_DEG, 'r_dps': s.omega_b[2] * RAD_TO_DEG,
         'tas_kt': air.tas_mps * MPS_TO_KT, 'elevator_deg': act.elevator * RAD_TO_DEG,
         'aileron_deg': act.aileron * RAD_TO_DEG, 'rudder_deg': act.rudder * RAD_TO_DEG,
-        'wind_n_mps': w[0], 'wind_e_mps': w[1],
+        'wind_n_mps': w[0], 'wind_e_mps': w[1], 'traj_active': int(bool(active)),
+        'cmd_source': ('trajectory' if u_sel is u else 'autopilot'),
+        'throttle_cmd': _throttle_cmd(d),
     }
+
+
+def _throttle_cmd(d):
+    thr = d.get('thr')
+    if thr is None:
+        return math.nan
+    return float(thr[0]) if isinstance(thr, (tuple, list)) else float(thr)
 
 
 def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
@@ -142,17 +193,44 @@ def estimate_duration_s(plan):
         if w.type == 'loiter':
             R = w.radius_m or 1500.0
             loiter += w.duration_s if w.duration_s else 2 * math.pi * R * (w.turns or 2.0) / V
-    return 120.0 + 2.0 * dist / V + 1.5 * loiter
+    t_events = max([float(e.t_s) for e in getattr(plan, 'events', [])] or [0.0])
+    return 120.0 + 2.0 * dist / V + 1.5 * loiter + 1.5 * t_events
+
+
+def event_params(plan):
+    """The plan's ``events:`` as system_automation_node's ``events`` parameter (JSON)."""
+    out = []
+    for e in plan.events:
+        d = {'t_s': float(e.t_s), 'mode': e.mode}
+        for k in ('heading_rad', 'alt_m', 'airspeed_kt'):
+            v = getattr(e, k, None)
+            if v is not None:
+                d[k] = float(v)
+        out.append(d)
+    return json.dumps(out)
+
+
+def parse_injections(specs, nodes):
+    """[Fault] from the repeatable ``--inject`` option (ValueError naming the problem)."""
+    known_topics = {t for _, t in LOG_TOPICS.values()} | {
+        '/plant/fix', '/plant/wind', '/autopilot/gamma_limits', '/traj_gen/path',
+        '/traj_gen/status', '/diagnostics'}
+    return [faultmod.parse_fault(sp, nodes=nodes, topics=known_topics) for sp in specs or []]
 
 
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
-            log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep'):
+            log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
+            inject=()):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
-    ``on_row`` is called with every full-rate row."""
+    ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz)
+    faults = parse_injections(inject, NODES)
+    if faults and nodes == 'none':
+        raise ValueError('--inject needs a node graph (--nodes processes or single): '
+                         '--nodes none runs no nodes to fail')
     if clock not in CLOCKS:
         raise ValueError(f'--clock must be one of {", ".join(CLOCKS)}, got {clock!r}')
     if clock == 'realtime' and nodes == 'none':
@@ -179,7 +257,13 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'autopilot_node': {'cas_cmd_kt': float(plan.airspeed_kt)},
         'traj_gen_node': {'plan_file': os.path.abspath(plan_path)},
         'traj_ctrl_node': {'variant': controller},
+        'system_automation_node': {'events': event_params(plan),
+                                   'modes': {'airspeed_kt': float(plan.airspeed_kt)}},
     }
+    if faults:
+        fp = faultmod.to_param([f for f in faults if f.kind != 'kill'])
+        for n in NODES:
+            overrides.setdefault(n, {})['faults'] = fp
     if plan.origin is not None:
         overrides['plant_sim_node']['origin'] = {'lat_deg': plan.origin.lat_deg,
                                                  'lon_deg': plan.origin.lon_deg}
@@ -201,7 +285,12 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'aircraft': aircraft, 'nodes': nodes,
         'wind': {'speed_kt': wind_kt, 'from_deg': wind_from_deg, 'turbulence': turbulence, 'seed': seed},
         'airspeed_cmd_kt': float(plan.airspeed_kt), 'log_rate_hz': log_rate_hz, 'clock': clock,
+        'faults': [f.as_dict() for f in faults],
+        'events': json.loads(event_params(plan)),
     }
+    kills = [(f.target, f.t_s, None if math.isinf(f.duration_s) else f.t_end_s)
+             for f in faults if f.kind == 'kill']
+    fault_events = []
     extra_nodes = []
     if record:
         extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context))
@@ -213,11 +302,18 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             hl = run_headless(NODES, [str(f) for f in files] + [params], log.on_data, done=done)
             samples = hl.samples
             latest = dict(hl.latest)
+            latest['mode_history'] = hl.sysauto.history()
+            latest['replans'] = list(hl.traj_gen.replans)
         else:
+            def on_finish(sup):
+                latest.update(sup.latest)
+                latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
             samples, _ = graph.run_graph(
                 NODES, [str(f) for f in files] + [params], LOG_TOPICS, log.on_sample,
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
-                on_finish=lambda sup: latest.update(sup.latest), extra_nodes=extra_nodes)
+                on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
+                collect={'mode': (String, MODE_TOPIC, _mode_qos())}, kills=kills,
+                on_event=fault_events.append)
     except graph.GraphError as e:
         error = str(e)
         samples = len(log.full['t_s'])
@@ -226,6 +322,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                realtime_factor=log.t / wall if wall > 0 else math.nan, samples=samples)
     if record:
         res['bag'] = os.path.join(out_dir, 'bag')
+    if fault_events:
+        res['fault_events'] = fault_events
     if headless:
         res['record'] = 'not recorded: --nodes none runs no ROS graph (no topics to record)'
         if hl is not None:
@@ -238,7 +336,7 @@ class FlightLog:
     """Collects the samples of a flight: full-rate columns for the metrics, rows at the log rate."""
 
     FULL = ('t_s', 'dev_lat_m', 'dev_vert_m', 'segment', 'segment_kind', 'phi_deg', 'nz',
-            'airspeed_kt', 'chi_ref_deg')
+            'airspeed_kt', 'chi_ref_deg', 'traj_active', 'mode')
 
     def __init__(self, log_rate_hz=20.0, on_row=None):
         self.on_row = on_row                   # called with every full-rate row (e.g. Monte Carlo)
@@ -248,10 +346,18 @@ class FlightLog:
         self.complete = False
         self.failure = None
         self.every = max(1, int(round(100.0 / log_rate_hz)))
+        self._last = None
+        self.missing = {}                      # optional topic -> samples it was missing from
+        self._mode = None
 
     def on_sample(self, stamp_ns, m):
         """A complete sample of the supervisor's messages (graph, bag)."""
-        self.on_data(stamp_ns, fly_sample(m))
+        d = fly_sample(m, self._last)
+        self._last = d
+        if d['missing']:
+            for k in d['missing']:
+                self.missing[k] = self.missing.get(k, 0) + 1
+        self.on_data(stamp_ns, d)
 
     def on_data(self, stamp_ns, d):
         """A data-model sample (:func:`fly_sample`; the headless loop calls this directly)."""
@@ -264,8 +370,9 @@ class FlightLog:
         self.t = r['t_s']
         if r['complete']:
             self.complete = True
-        if k % self.every == 0 or self.complete:
-            self.rows.append(r)
+        if k % self.every == 0 or self.complete or r['mode'] != self._mode:
+            self.rows.append(r)                # (every mode change is in the timeseries)
+        self._mode = r['mode']
         if self.failure is None:
             if not all(math.isfinite(r[c]) for c in ('north_m', 'east_m', 'alt_m', 'airspeed_kt')):
                 self.failure = f't={r["t_s"]:.2f} s: the flown state is not finite'
@@ -273,7 +380,7 @@ class FlightLog:
                 self.failure = f't={r["t_s"]:.2f} s: airspeed {r["airspeed_kt"]:.1f} kt below 45 kt (stall)'
             elif r['alt_m'] < 30.0:
                 self.failure = f't={r["t_s"]:.2f} s: altitude {r["alt_m"]:.0f} m (ground)'
-            elif abs(r['dev_lat_m']) > 2000.0:
+            elif r['traj_active'] and abs(r['dev_lat_m']) > 2000.0:
                 self.failure = f't={r["t_s"]:.2f} s: lateral deviation {r["dev_lat_m"]:.0f} m'
 
 
@@ -295,7 +402,12 @@ def finalize(out_dir, log, res, latest, error=None):
                       'loiter_radii_m': planned.get('loiter_radii_m', [])}
     res['loiter_last_circle_mean_abs_dev_lat_m'] = metrics.last_circle_mean_abs(
         full['t_s'], full['dev_lat_m'], full['chi_ref_deg'], full['segment_kind'])
-    res['mode_history'] = [{'t_s': 0.0, 'mode': 'waypoint_nav', 'reason': 'flight plan engaged'}]
+    res['mode_history'] = latest.get('mode_history') or []
+    if latest.get('replans'):
+        res['replans'] = latest['replans']
+    if getattr(log, 'missing', None):
+        res['samples_missing_topics'] = dict(log.missing)
+    res['mode_time_s'] = _mode_times(full)
     outputs.write_csv(os.path.join(out_dir, 'timeseries.csv'), log.rows, FLY_COLUMNS)
     outputs.write_json(os.path.join(out_dir, 'metrics.json'), res)
     try:
@@ -307,6 +419,37 @@ def finalize(out_dir, log, res, latest, error=None):
 
 
 RUN_INFO_TOPIC = '/autoflight/run_info'
+
+
+def _mode_qos():
+    from system_automation_node.node import MODE_QOS
+    return MODE_QOS
+
+
+def mode_history_from_msgs(msgs):
+    """mode_history [{t_s, mode, reason}] from the /autoflight/mode messages (transitions;
+    rejected requests are listed with ``rejected``)."""
+    out = []
+    for m in msgs:
+        try:
+            d = json.loads(m.data)
+        except (ValueError, AttributeError):
+            continue
+        if 'mode' in d:
+            out.append({'t_s': d.get('t_s'), 'mode': d['mode'], 'reason': d.get('reason', '')})
+        elif 'rejected' in d or 'request' in d:
+            out.append({'t_s': d.get('t_s'), 'rejected': d.get('request', d.get('rejected')),
+                        'reason': d.get('reason', '')})
+    return out
+
+
+def _mode_times(full):
+    """Sim time spent in each mode [s]."""
+    t, modes = full.get('t_s', []), full.get('mode', [])
+    out = {}
+    for i in range(1, len(t)):
+        out[modes[i - 1]] = out.get(modes[i - 1], 0.0) + (t[i] - t[i - 1])
+    return {k: round(v, 3) for k, v in out.items()}
 
 
 def _recorder(bag_dir, info, context):
@@ -339,11 +482,14 @@ def report(bag_dir, out_dir):
     topic_keys = {topic: key for key, (_, topic) in LOG_TOPICS.items()}
     latched_keys = {topic: key for key, (_, topic) in LATCHED.items()}
     per_stamp = {}
+    mode_msgs = []
     for f in files:
         for m in read_ros2_messages(str(f)):
             topic = m.channel.topic
             if topic == RUN_INFO_TOPIC:
                 info = json.loads(m.ros_msg.data)
+            elif topic == MODE_TOPIC:
+                mode_msgs.append(m.ros_msg)
             elif topic in latched_keys:
                 latest[latched_keys[topic]] = m.ros_msg
             elif topic in topic_keys:
@@ -352,7 +498,8 @@ def report(bag_dir, out_dir):
     if info is None:
         raise ValueError(f'{bag_dir}: not a bag of `autoflight fly` (no {RUN_INFO_TOPIC})')
     log = FlightLog(info.get('log_rate_hz', 20.0))
-    need = set(LOG_TOPICS)
+    need = set(LOG_TOPICS) - set(OPTIONAL_TOPICS)
+    latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     for st in sorted(per_stamp):
         if set(per_stamp[st]) >= need:
             log.on_sample(st, per_stamp[st])

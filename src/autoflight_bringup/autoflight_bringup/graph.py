@@ -32,6 +32,7 @@ NODES = {
     'traj_gen_node': ('traj_gen_node.node', 'TrajGenNode'),
     'traj_ctrl_node': ('traj_ctrl_node.node', 'TrajCtrlNode'),
     'step_command_node': ('autoflight_bringup.step_command_node', 'StepCommandNode'),
+    'system_automation_node': ('system_automation_node.node', 'SystemAutomationNode'),
 }
 
 #: ``none``: no graph at all, the nodes' step logic chained in one loop (headless.py)
@@ -58,9 +59,12 @@ from .errors import GraphError  # noqa: E402,F401 - re-exported (ROS-free, for h
 class Supervisor(Node):
     """Joins the logged topics by stamp and hands each complete sample to ``on_sample``."""
 
-    def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None, **kwargs):
+    def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
+                 optional=(), collect=None, input_timeout_s=1.0, **kwargs):
         super().__init__(name, **kwargs)
-        self.sync = StampSync(list(topics), max_pending=4000)
+        self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
+        self.input_timeout_s = input_timeout_s
+        self._wait_since = None
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
         self.samples = 0
@@ -72,19 +76,43 @@ class Supervisor(Node):
         self.latest = {}
         for key, (t, topic) in (latched or {}).items():
             self.create_subscription(t, topic, partial(self.latest.__setitem__, key), LATCHED_QOS)
+        #: every message of these topics, in order (e.g. the mode transitions)
+        self.collected = {}
+        for key, (t, topic, qos_) in (collect or {}).items():
+            self.collected[key] = []
+            self.create_subscription(t, topic, self.collected[key].append, qos_)
 
     def _on_msg(self, key, msg):
         done = self.sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
+            if self.sync.optional and self._wait_since is None and self.sync.waiting_on():
+                self._wait_since = time.monotonic()
             return
+        self._done(done, msg.header.stamp)
+
+    def _done(self, done, stamp):
         if isinstance(done, dict):
+            self._wait_since = None
             self.samples += 1
             self.last_sample_wall = time.monotonic()
             self.on_sample(self.sync.last_done_ns, done)
+            if self.sync.optional and self.sync.waiting_on():
+                self._wait_since = time.monotonic()
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # Until every extra node (the recorder) is ready, no ack: the plant re-sends the stamp.
         if self.ack_gate is None or self.ack_gate():
-            self.pub_ack.publish(Header(stamp=msg.header.stamp, frame_id='supervisor'))
+            self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
+
+    def check_timeouts(self):
+        """Complete a sample without the optional topics that stayed away (a dead node)."""
+        if self._wait_since is None or time.monotonic() - self._wait_since < self.input_timeout_s:
+            return
+        done = self.sync.expire()
+        if done is None:
+            self._wait_since = None if not self.sync.waiting_on() else time.monotonic()
+            return
+        from rclpy.time import Time
+        self._done(done, Time(nanoseconds=self.sync.last_done_ns).to_msg())
 
     def matched(self):
         return all(s.get_publisher_count() > 0 for s in self._subs)
@@ -121,25 +149,51 @@ class Graph:
         return args
 
     def start(self, executor=None, context=None):
+        self._executor, self._context = executor, context
+        for name in self.node_names:
+            self.start_node(name)
+
+    def start_node(self, name):
+        """Start one node (again, after a kill)."""
         if self.mode == 'processes':
-            for name in self.node_names:
-                module = NODES[name][0]
-                out = subprocess.DEVNULL
-                if self.log_dir is not None:
-                    os.makedirs(self.log_dir, exist_ok=True)
-                    out = open(os.path.join(self.log_dir, f'{name}.log'), 'w')
-                    self._logs.append(out)
-                self.procs[name] = subprocess.Popen(
-                    [sys.executable, '-m', module] + self.ros_args(name),
-                    stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    env=child_env(), start_new_session=True)
+            module = NODES[name][0]
+            out = subprocess.DEVNULL
+            if self.log_dir is not None:
+                os.makedirs(self.log_dir, exist_ok=True)
+                out = open(os.path.join(self.log_dir, f'{name}.log'), 'a')
+                self._logs.append(out)
+            self.procs[name] = subprocess.Popen(
+                [sys.executable, '-m', module] + self.ros_args(name),
+                stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                env=child_env(), start_new_session=True)
         else:
-            for name in self.node_names:
-                module, cls = NODES[name]
-                node_cls = getattr(importlib.import_module(module), cls)
-                node = node_cls(cli_args=self.ros_args(name), context=context)
-                self.nodes[name] = node
-                executor.add_node(node)
+            module, cls = NODES[name]
+            node_cls = getattr(importlib.import_module(module), cls)
+            node = node_cls(cli_args=self.ros_args(name), context=self._context)
+            self.nodes[name] = node
+            self._executor.add_node(node)
+
+    def kill_node(self, name):
+        """Stop one node now (fault injection): SIGTERM to its process, or destroy it in this
+        process; a clean stop, so nothing is left in /dev/shm."""
+        if self.mode == 'processes':
+            p = self.procs.pop(name, None)
+            if p is None:
+                return
+            try:
+                os.killpg(p.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            try:
+                p.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(timeout=3.0)
+        else:
+            node = self.nodes.pop(name, None)
+            if node is not None:
+                self._executor.remove_node(node)
+                node.destroy_node()
 
     def dead(self):
         """Names of child processes that have exited (processes mode)."""
@@ -189,11 +243,16 @@ class Graph:
 
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
-              latched=None, on_finish=None, extra_nodes=()):
+              latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
+              kills=(), on_event=None):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
-    ``topics``/``on_sample`` feed the supervisor; raises GraphError when a node dies or the
-    lockstep stalls, KeyboardInterrupt propagates after everything is stopped.
+    ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
+    is completed without them after a wall-clock time-out); ``collect`` topics are kept in
+    full (``sup.collected``).  ``kills``: [(node, t_s, t_restart_s or None)] stop a node at
+    sim time t_s and start it again at t_restart_s (fault injection); ``on_event(dict)`` is
+    told of each.  Raises GraphError when a node dies unexpectedly or the lockstep stalls,
+    KeyboardInterrupt propagates after everything is stopped.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # as for the children
     context = rclpy.Context()
@@ -204,7 +263,8 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
     extras = []
     t0 = time.monotonic()
     try:
-        sup = Supervisor(topics, on_sample, latched=latched, context=context)
+        sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
+                         context=context)
         executor.add_node(sup)
         for factory in extra_nodes or ():          # e.g. the recorder, in this process
             node = factory(context)
@@ -215,9 +275,26 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
         graph.start(executor=executor, context=context)
         started = False
         next_check = 0.0
+        pending_kills = sorted(kills, key=lambda k: k[1])
+        restarts = []
         while True:
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.02)
             now = time.monotonic()
+            sup.check_timeouts()
+            t_sim = (sup.sync.last_done_ns or 0) * 1e-9
+            while pending_kills and t_sim >= pending_kills[0][1] - 1e-9:
+                name, t_k, t_r = pending_kills.pop(0)
+                graph.kill_node(name)
+                if on_event:
+                    on_event({'t_s': t_sim, 'event': 'killed', 'node': name})
+                if t_r is not None:
+                    restarts.append((t_r, name))
+                    restarts.sort()
+            while restarts and t_sim >= restarts[0][0] - 1e-9:
+                _, name = restarts.pop(0)
+                graph.start_node(name)
+                if on_event:
+                    on_event({'t_s': t_sim, 'event': 'restarted', 'node': name})
             if now < next_check:
                 continue
             next_check = now + 0.05

@@ -7,6 +7,8 @@ chained in the lockstep order of one stamp:
 
     plant state k -> autopilot, traj_gen -> traj_ctrl -> cmd_transform (or step_command)
                   -> inner loop -> plant step k -> k+1
+                     (system automation after traj_ctrl: its mode command, and the
+                      autopilot's gamma limits, apply at k+1, as in the graph)
 
 Every value passed between two steps makes the round trip the topic would give it
 (``autoflight_common.wire``: e.g. the velocity goes to body axes and back), so the results are
@@ -21,13 +23,14 @@ import time
 import numpy as np
 
 from autoflight_common import wire
+from autoflight_common.modes import MODE_CMD_NAMES, mode_cmd_from_dict, mode_cmd_values
 from autoflight_common.params import load_params_files
 
 from .errors import GraphError
 
 #: the node sets the headless loop can chain
 FLY_NODES = ('plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
-             'cmd_transform_node', 'inner_loop_node')
+             'cmd_transform_node', 'inner_loop_node', 'system_automation_node')
 STEP_NODES = ('plant_sim_node', 'autopilot_node', 'inner_loop_node', 'step_command_node')
 
 
@@ -66,6 +69,12 @@ class HeadlessGraph:
             self.traj_ctrl = TrajCtrlStep(P['traj_ctrl_node'], log_error=log['traj_ctrl_node'])
             self.cmd_transform = CmdTransformStep(P['cmd_transform_node'],
                                                   log_error=log['cmd_transform_node'])
+            from system_automation_node.step import SystemAutomationStep
+            self.sysauto = SystemAutomationStep(P['system_automation_node'],
+                                                log_error=log['system_automation_node'])
+            self.modes = self.autopilot.modes
+            self.mode_cmd = self.sysauto.initial_command()
+            self.gamma_limits = self.autopilot.gamma_limits
         else:
             from .step_command import StepCommandStep
             self.step_command = StepCommandStep(P['step_command_node'])
@@ -95,22 +104,43 @@ class HeadlessGraph:
         ap_act = None
         if ap.needs_reset and self._ap_act:
             ap_act, self._ap_act = act_r, False
-        thr = wire.wire_to_autothrust_cmd(wire.named_dict(*wire.autothrust_cmd_to_wire(
-            *ap.step(s, a, ap_act))))
+        modes = self.kind == 'fly' and self.modes
+        mc = None
+        u_ap = None
+        if modes:
+            mc = self.mode_cmd
+            th, cas, u_ap, gl_next = ap.step_modes(s, a, ap_act, mc)
+            thr = wire.wire_to_autothrust_cmd(wire.named_dict(*wire.autothrust_cmd_to_wire(th, cas)))
+            u_ap = wire.wire_to_vector3(wire.vector3_to_wire(u_ap))
+        else:
+            thr = wire.wire_to_autothrust_cmd(wire.named_dict(*wire.autothrust_cmd_to_wire(
+                *ap.step(s, a, ap_act))))
 
         td_r = extra = u_r = None
         if self.kind == 'fly':
             tg = self.traj_gen
-            td, fs = tg.step(ns, s, a, w)
+            td, fs = tg.step(ns, s, a, w, mc)
             if tg.path_changed:
                 self.latest['path_pts'] = np.array(
                     [[float(c) for c in p] for p in tg.path_points(ds_m=25.0)]).reshape(-1, 3)
             if tg.status_changed:
                 self.latest['planned'] = json.loads(tg.planned_json())
-            td_r, extra = wire.wire_to_trajectory(t, wire.named_dict(*wire.trajectory_to_wire(td, fs)))
-            u = self.traj_ctrl.step(ns, s, a, w, td_r, extra)
+            td_r, extra = wire.wire_to_trajectory(t, wire.named_dict(
+                *wire.trajectory_to_wire(td, fs, tg.active)))
+            gl = None
+            if modes:
+                gl = tuple(wire.wire_to_vector3(wire.vector3_to_wire(
+                    (*self.gamma_limits, float('nan'))))[:2])
+            u = self.traj_ctrl.step(ns, s, a, w, td_r, extra, gl)
             u_r = wire.wire_to_vector3(wire.vector3_to_wire(u))
-            il_cmd = self.cmd_transform.step(s, u_r)
+            u_sel = self.cmd_transform.select(mc, u_r, u_ap) if modes else u_r
+            il_cmd = self.cmd_transform.step(s, u_sel)
+            if modes:
+                # system automation on this stamp's data: the mode command of the next stamp
+                nxt = self.sysauto.step(t, s, a, td_r, u_r, extra['active'])
+                self.mode_cmd = mode_cmd_from_dict(wire.named_dict(
+                    *wire.named_vector(MODE_CMD_NAMES, mode_cmd_values(nxt))))
+                self.gamma_limits = gl_next
         else:
             il_cmd = self.step_command.step(ns, s)
         il_r = wire.wire_to_inner_loop_cmd(wire.named_dict(*wire.inner_loop_cmd_to_wire(*il_cmd)))
@@ -121,7 +151,8 @@ class HeadlessGraph:
             self._il_act = False
         cmd_r = wire.wire_to_actuators(wire.named_dict(*wire.actuators_to_wire(out)))
         return ns, {'state': s, 'air': a, 'wind_ned': w, 'act': act_r, 'thr': thr, 'traj': td_r,
-                    'traj_extra': extra, 'u': u_r, 'il': il_r, 'cmd': cmd_r}
+                    'traj_extra': extra, 'u': u_r, 'il': il_r, 'cmd': cmd_r, 'mode': mc,
+                    'u_ap': u_ap}
 
     def run(self, on_data, done=None):
         """Step in lockstep until the plant's max_sim_s is reached or ``done()`` (checked after

@@ -36,13 +36,18 @@ def step_metrics(t, y, t_step, y0, y1, settle_band=0.05):
     }
 
 
-def _rms(x):
+def _fin(x):
     x = np.asarray(x, float)
+    return x[np.isfinite(x)]
+
+
+def _rms(x):
+    x = _fin(x)
     return float(np.sqrt(np.mean(x * x))) if len(x) else math.nan
 
 
 def _maxabs(x):
-    x = np.asarray(x, float)
+    x = _fin(x)
     return float(np.max(np.abs(x))) if len(x) else math.nan
 
 
@@ -55,8 +60,15 @@ def flight_metrics(cols):
     t = np.asarray(cols['t_s'], float)
     dy = np.asarray(cols['dev_lat_m'], float)
     dz = np.asarray(cols['dev_vert_m'], float)
-    seg = np.asarray(cols['segment'], float).astype(int)
+    seg = np.asarray(cols['segment'], float)
     kinds = list(cols['segment_kind'])
+    # deviations count where the trajectory is flown (an auto-flight mode may suspend it) and
+    # known (an injected NaN fault)
+    m = np.isfinite(dy) & np.isfinite(dz) & np.isfinite(seg)
+    if 'traj_active' in cols:
+        m &= np.asarray(cols['traj_active'], bool)
+    t, dy, dz, seg = t[m], dy[m], dz[m], seg[m].astype(int)
+    kinds = [k for k, keep in zip(kinds, m) if keep]
     segments = []
     if len(t):
         start = 0
@@ -70,9 +82,10 @@ def flight_metrics(cols):
                     'vertical_max_abs_m': _maxabs(dz[sl]), 'vertical_rms_m': _rms(dz[sl]),
                 })
                 start = i
-    phi = np.asarray(cols['phi_deg'], float)
-    nz = np.asarray(cols['nz'], float)
-    cas = np.asarray(cols['airspeed_kt'], float)
+    # the envelope counts everywhere
+    phi = _fin(cols['phi_deg'])
+    nz = _fin(cols['nz'])
+    cas = _fin(cols['airspeed_kt'])
     return {
         'lateral_deviation_m': {'max_abs': _maxabs(dy), 'rms': _rms(dy), 'mean_abs': float(np.mean(np.abs(dy))) if len(dy) else math.nan},
         'vertical_deviation_m': {'max_abs': _maxabs(dz), 'rms': _rms(dz), 'mean_abs': float(np.mean(np.abs(dz))) if len(dz) else math.nan},

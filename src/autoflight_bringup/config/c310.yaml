@@ -47,6 +47,7 @@ inner_loop_node:
 
 autopilot_node:
   ros__parameters:
+    energy_protection: {v_s_kt: 78.0, v_no_kt: 180.0}   # C310 (approx., KCAS): V_S clean, V_NO
     rate_hz: 100.0
     cas_cmd_kt: 140.0
     autothrust:                   # NOTE: DA42 values, to be re-derived from linearize_jsbsim. PI on CAS [throttle per m/s], from the linear speed dynamics at 90 kt
@@ -95,3 +96,13 @@ traj_ctrl_node:
     l1: {bank_max_deg: 35.0}      # ArduPilot defaults otherwise: period 17 s, damping 0.75 (docs/baselines.md)
     npfg: {bank_max_deg: 35.0}    # PX4 defaults otherwise: period 10 s, damping 0.7
     ndi_i: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 35.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0}
+
+system_automation_node:
+  ros__parameters:
+    rate_hz: 100.0
+    engage: waypoint_nav          # the mode engaged at the first stamp (autoflight fly: the plan)
+    modes:                        # docs/modes.md
+      recover_after_s: 2.0        # validity must last this long before a failsafe is left
+      alt_limits_m: [100.0, 6000.0]
+      airspeed_limits_kt: [70.0, 170.0]
+    # signals: per-signal overrides of the input monitor (system_automation_node/step.py SIGNALS)

@@ -18,38 +18,90 @@ class StampSync:
     ``put(name, stamp_ns, value)`` returns ``None`` while the stamp is incomplete,
     ``'repeat'`` for a stamp at or before the last completed one, or the dict
     ``{name: value}`` of the newly completed stamp.
+
+    Optional inputs (``optional``) are waited for like the others, until one of them is
+    declared *absent* by :meth:`expire` (the node's wall-clock time-out: its publisher died or
+    went silent).  An absent input is not waited for, and its key is missing from the
+    completed dicts, until a message of it arrives again.  An optional input that has never
+    arrived is not expired (start-up is not a fault), so in a healthy graph the joins, and so
+    the results, never depend on wall time.
     """
 
-    def __init__(self, names, max_pending=64):
+    def __init__(self, names, max_pending=64, optional=()):
         self.names = tuple(names)
         if not self.names:
             raise ValueError('StampSync needs at least one input name')
+        self.optional = frozenset(optional)
+        unknown = self.optional - set(self.names)
+        if unknown:
+            raise KeyError(f'optional input(s) {sorted(unknown)} are not inputs')
+        self.absent = set()
+        self.seen = set()
         self._pending = {}
         self.last_done_ns = None
         self.max_pending = int(max_pending)
+
+    def _needed(self):
+        return len(self.names) - len(self.absent)
+
+    def _complete(self, slot):
+        return all(n in slot for n in self.names if n not in self.absent)
 
     def put(self, name, stamp_ns, value):
         if name not in self.names:
             raise KeyError(f'unknown lockstep input {name!r}')
         stamp_ns = int(stamp_ns)
+        self.seen.add(name)
+        if name in self.absent:
+            self.absent.discard(name)            # it is back: wait for it from the next stamp
+            back = True
+        else:
+            back = False
         if self.last_done_ns is not None and stamp_ns <= self.last_done_ns:
-            return 'repeat' if stamp_ns == self.last_done_ns else None
+            return 'repeat' if stamp_ns == self.last_done_ns and not back else None
         slot = self._pending.setdefault(stamp_ns, {})
         slot[name] = value
-        if len(slot) < len(self.names):
+        if not self._complete(slot):
             if len(self._pending) > self.max_pending:
                 # a stamp that never completes must not grow memory without bound
                 del self._pending[min(self._pending)]
             return None
-        del self._pending[stamp_ns]
+        return self._finish(stamp_ns)
+
+    def _finish(self, stamp_ns):
+        slot = self._pending.pop(stamp_ns)
         for old in [s for s in self._pending if s < stamp_ns]:
             del self._pending[old]
         self.last_done_ns = stamp_ns
         return slot
 
+    def waiting_on(self):
+        """(stamp, names missing) of the oldest pending stamp whose required inputs are all
+        there but an optional one is not, or None."""
+        for st in sorted(self._pending):
+            slot = self._pending[st]
+            if all(n in slot for n in self.names if n not in self.optional):
+                missing = [n for n in self.names if n not in slot and n not in self.absent]
+                return st, missing
+        return None
+
+    def expire(self):
+        """Declare the optional inputs the oldest waiting stamp lacks absent (those that have
+        arrived before) and complete it; returns the completed dict or None."""
+        w = self.waiting_on()
+        if w is None:
+            return None
+        st, missing = w
+        expirable = [n for n in missing if n in self.optional and n in self.seen]
+        if not expirable or len(expirable) < len(missing):
+            return None
+        self.absent.update(expirable)
+        return self._finish(st)
+
     def reset(self):
         self._pending.clear()
         self.last_done_ns = None
+        self.absent.clear()
 
 
 class Decimator:

@@ -142,6 +142,13 @@ class TrajectoryData:
     FIELDS = ('dx', 'dy', 'dz', 'dx_dot', 'dy_dot', 'dz_dot', 'chi_T', 'gamma_T',
               'chi_T_dot', 'gamma_T_dot', 'chi_T_ddot', 'gamma_T_ddot', 'V_K_F_dot')
 
+    @classmethod
+    def nan(cls, t_s, segment=-1):
+        """Unknown trajectory data (nothing received): every value NaN."""
+        n = float('nan')
+        return cls(t_s, *([n] * len(cls.FIELDS)), ref_pos_ned=np.array([n, n, n]),
+                   segment=segment, segment_kind='other', complete=False)
+
 
 #: segment kinds of the trajectory generator, encoded by index on the trajectory topic
 SEGMENT_KINDS = ('other', 'leg', 'climb', 'descent', 'clothoid_in', 'arc', 'clothoid_out',

@@ -147,17 +147,19 @@ def wire_to_vector3(t):
 # --------------------------------------------------------------------------- trajectory data
 
 TRAJ_EXTRA = ('ref_north_m', 'ref_east_m', 'ref_down_m', 'segment', 'segment_kind',
-              'complete', 'footpoint_speed_mps', 'kappa_h')
+              'complete', 'footpoint_speed_mps', 'kappa_h', 'active')
 TRAJ_NAMES = TrajectoryData.FIELDS + TRAJ_EXTRA
 
 
-def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN):
-    """TrajectoryData as the named vector of /traj_gen/trajectory."""
+def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True):
+    """TrajectoryData as the named vector of /traj_gen/trajectory (``active`` 0: the
+    trajectory is suspended by the auto-flight mode, the values are the last ones flown)."""
     kappa = td.chi_T_dot / footpoint_speed if footpoint_speed and math.isfinite(footpoint_speed) \
         and abs(footpoint_speed) > 1e-3 else NAN
     vals = [getattr(td, f) for f in TrajectoryData.FIELDS] + [
         td.ref_pos_ned[0], td.ref_pos_ned[1], td.ref_pos_ned[2], td.segment,
-        segment_kind_code(td.segment_kind), 1.0 if td.complete else 0.0, footpoint_speed, kappa]
+        segment_kind_code(td.segment_kind), 1.0 if td.complete else 0.0, footpoint_speed, kappa,
+        1.0 if active else 0.0]
     return named_vector(TRAJ_NAMES, vals)
 
 
@@ -172,4 +174,5 @@ def wire_to_trajectory(t_s, d):
         ref_pos_ned=np.array([d['ref_north_m'], d['ref_east_m'], d['ref_down_m']]),
         segment=int(d['segment']), segment_kind=segment_kind_name(d['segment_kind']),
         complete=d['complete'] > 0.5)
-    return td, {'footpoint_speed_mps': d['footpoint_speed_mps'], 'kappa_h': d['kappa_h']}
+    return td, {'footpoint_speed_mps': d['footpoint_speed_mps'], 'kappa_h': d['kappa_h'],
+                'active': d['active'] > 0.5 if math.isfinite(d['active']) else True}

@@ -1,28 +1,52 @@
-"""autopilot_node: the auto-flight system (autothrust now) as a thin ROS 2 wrapper
-(per-step logic in step.py, shared with the headless loop).
+"""autopilot_node: the auto-flight system (autothrust and the auto-flight modes' laws) as a thin
+ROS 2 wrapper (per-step logic in step.py, shared with the headless loop).
 
-Lockstep trigger: /plant/odom (flight-path feedforward), /plant/air_data and /plant/actuators (for a bumpless start of the autothrust
-from the current lever position) -> /autothrust/cmd (throttle, cas_cmd_mps).
+Lockstep trigger: /plant/odom, /plant/imu (flight-path feedforward, measured specific force),
+/plant/air_data, /plant/actuators (for a bumpless start of the autothrust from the current lever
+position) and, with ``modes: true`` (default), the mode command /autoflight/mode_cmd (optional:
+the last one is kept when system automation is silent)
+-> /autothrust/cmd (throttle, cas_cmd_mps), and with modes also /autopilot/u_ol_nrm_K (the
+autopilot's outer-loop command, eq. 3) and /autopilot/gamma_limits (x = gamma_min, y =
+gamma_max [rad], the energy protection's permissible flight-path angles) stamped for the
+*next* stamp, so the trajectory controller applies them without waiting a hop.
 """
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
+from autoflight_common.modes import ModeCommand
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (autothrust_cmd_to_msg, msg_to_actuators, msg_to_air_data,
-                                        msg_to_odom_state)
-from autoflight_common.ros.node_base import LockstepNode, run_node
+from autoflight_common.ros.msgs import (KINEMATIC_FRAME, autothrust_cmd_to_msg, msg_to_actuators,
+                                        msg_to_air_data, msg_to_mode_cmd, msgs_to_state, vector3)
+from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 
 from .step import AutopilotStep
+
+TRIGGERS = {
+    'odom': (Odometry, '/plant/odom'),
+    'imu': (Imu, '/plant/imu'),
+    'air': (JointState, '/plant/air_data'),
+    'act': (JointState, '/plant/actuators'),
+}
+AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
+GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
+
+
+def _triggers(params):
+    if uses_modes(params):
+        return dict(TRIGGERS, mode=(JointState, MODE_CMD_TOPIC)), ('mode',)
+    return TRIGGERS, ()
 
 
 class AutopilotNode(LockstepNode):
     def __init__(self, **kwargs):
-        super().__init__('autopilot_node', {
-            'odom': (Odometry, '/plant/odom'),
-            'air': (JointState, '/plant/air_data'),
-            'act': (JointState, '/plant/actuators'),
-        }, **kwargs)
+        self._mode_cmd = ModeCommand()
+        self._first = True
+        super().__init__('autopilot_node', _triggers, **kwargs)
         self.pub = self.create_publisher(JointState, '/autothrust/cmd', qos.STREAM)
+        if self.core.modes:
+            self.pub_u = self.create_publisher(Vector3Stamped, AUTOPILOT_U_TOPIC, qos.STREAM)
+            self.pub_gl = self.create_publisher(Vector3Stamped, GAMMA_LIMITS_TOPIC, qos.STREAM)
 
     def configure(self, params):
         if getattr(self, 'core', None) is None:
@@ -36,8 +60,25 @@ class AutopilotNode(LockstepNode):
         if self.core.needs_reset and 'act' in m:
             act = msg_to_actuators(m['act'])
             self.drop_trigger('act')        # only needed for the bumpless start
-        th, cas_cmd = self.core.step(msg_to_odom_state(m['odom']), air, act)
+        state = msgs_to_state(m['odom'], m['imu'])
+        if not self.core.modes:
+            th, cas_cmd = self.core.step(state, air, act)
+            self.emit(self.pub, autothrust_cmd_to_msg(th, cas_cmd, stamp_ns))
+            return
+        if 'mode' in m:
+            try:
+                self._mode_cmd = msg_to_mode_cmd(m['mode'])
+            except ValueError as e:
+                self.get_logger().error(f'{e}; keeping the last mode command')
+        if self._first:                     # the trajectory controller's limits for this stamp
+            self.emit(self.pub_gl, vector3(stamp_ns, KINEMATIC_FRAME,
+                                           (*self.core.gamma_limits, float('nan'))))
+            self._first = False
+        th, cas_cmd, u, gl = self.core.step_modes(state, air, act, self._mode_cmd)
         self.emit(self.pub, autothrust_cmd_to_msg(th, cas_cmd, stamp_ns))
+        self.emit(self.pub_u, vector3(stamp_ns, KINEMATIC_FRAME, u))
+        self.emit(self.pub_gl, vector3(stamp_ns + self.core.dt_ns, KINEMATIC_FRAME,
+                                       (gl[0], gl[1], float('nan'))))
 
 
 def main(args=None):

@@ -4,7 +4,16 @@
 returns ``(throttle, cas_cmd_mps)`` for one lockstep stamp: a bumpless start of the autothrust
 from the measured lever position at the first step (``act`` is needed then only), the
 flight-path feedforward from gamma_K, and the last throttle held on invalid input.
+
+With the auto-flight modes (``modes: true``), ``step_modes(state, air, act, mode_cmd)`` flies
+the laws of the active mode (``autoflight_common.modes.LAWS``; the laws are in modes.py):
+it returns ``(throttle, cas_cmd_mps, u_ap, gamma_limits)`` where ``u_ap`` is the autopilot's
+outer-loop command u_ol_nrm_K (eq. 3) for the command transformation (heading hold, altitude
+hold through the trajectory controller's NDI, flight level change; in the trajectory modes
+a wings-level, level-flight backup) and ``gamma_limits`` the energy protection's permissible
+flight-path angles (gamma_min, gamma_max) for the trajectory controller at the next stamp.
 """
+import dataclasses
 import math
 
 from autoflight_common import frames
@@ -12,6 +21,26 @@ from autoflight_common.params import ConfigError
 from autoflight_common.units import KT_TO_MPS
 
 from .autothrust import Autothrust
+from .modes import (EnergyProtection, EnergyProtectionConfig, FlightLevelChange,
+                    FlightLevelChangeConfig, HeadingHold, HeadingHoldConfig,
+                    altitude_hold_command, specific_force_K)
+
+NAN = float('nan')
+
+
+def _dc(cls, d, name):
+    d = dict(d or {})
+    known = {f.name for f in dataclasses.fields(cls)}
+    bad = sorted(set(d) - known)
+    if bad:
+        raise ValueError(f'unknown parameter {name}.{bad[0]} (known: {", ".join(sorted(known))})')
+    conv = {}
+    for k, v in d.items():
+        conv[k] = v if isinstance(v, (str, bool)) else float(v)
+    try:
+        return cls(**conv)
+    except TypeError as e:
+        raise ValueError(f'{name}: {e}') from None
 
 
 def _ignore(msg):
@@ -38,11 +67,31 @@ class AutopilotStep:
             if not (math.isfinite(k_gamma_ff) and k_gamma_ff >= 0.0 and v_ref_mps > 0.0):
                 raise ValueError('autothrust.k_gamma_ff must be >= 0 and v_ref_mps > 0')
             core = Autothrust(**{k: float(v) for k, v in at.items()})
+            modes_on = params.get('modes', True)
+            if not isinstance(modes_on, bool):
+                raise ValueError(f'parameter modes must be true or false, got {modes_on!r}')
+            hh = HeadingHold(_dc(HeadingHoldConfig, params.get('heading_hold'), 'heading_hold'))
+            flc = FlightLevelChange(_dc(FlightLevelChangeConfig, params.get('flight_level_change'),
+                                        'flight_level_change'))
+            ep = EnergyProtection(_dc(EnergyProtectionConfig, params.get('energy_protection'),
+                                      'energy_protection'))
+            from traj_ctrl_node.ndi import ControllerConfig, TrajectoryController
+            ah = dict(params.get('altitude_hold') or {'omega_y': 0.23, 'omega_z': 0.45})
+            ah.setdefault('variant', 'ndi')
+            alt_ctrl = TrajectoryController(_dc(ControllerConfig, ah, 'altitude_hold'))
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.cas_cmd_mps = cas_kt * KT_TO_MPS
         self.dt, self.k_gamma_ff, self.v_ref_mps, self.core = dt, k_gamma_ff, v_ref_mps, core
+        self.modes = modes_on
+        self.dt_ns = int(round(dt * 1e9))
+        self.heading_hold, self.flc, self.energy, self.alt_ctrl = hh, flc, ep, alt_ctrl
         self.needs_reset = True
+        self._mode_key = None
+        self._thrust_law = 'autothrust'
+        self.gamma_limits = (-math.radians(ep.cfg.gamma_abs_max_deg),
+                             math.radians(ep.cfg.gamma_abs_max_deg))
+        self.last_u = (NAN, 0.0, 0.0)
 
     def step(self, state, air, act=None):
         """(throttle, cas_cmd_mps); ``act`` (measured actuator positions) while ``needs_reset``."""
@@ -61,3 +110,67 @@ class AutopilotStep:
             th = self.last_throttle if self.last_throttle is not None else self._throttle0
         self.last_throttle = th
         return th, self.cas_cmd_mps
+
+    # ------------------------------------------------------------------ auto-flight modes
+    def _engage(self, mc, throttle_now):
+        """Mode entry: bumpless restarts of the laws the new mode uses."""
+        lat, vert, thr = mc.laws
+        if vert == 'flight_level_change':
+            self.flc.reset(throttle_now)
+        if vert == 'altitude_hold':
+            self.alt_ctrl.reset()
+        if thr == 'autothrust' and self._thrust_law != 'autothrust' and throttle_now is not None:
+            self.core.reset(throttle_now)           # from the lever the last law left
+        self._thrust_law = thr
+
+    def step_modes(self, state, air, act, mc):
+        """(throttle, cas_cmd_mps, u_ap, gamma_limits_next) for the ModeCommand ``mc``."""
+        key = (mc.mode, mc.epoch)
+        th_now = self.last_throttle if self.last_throttle is not None else (
+            act.throttle_left if act is not None else None)
+        if key != self._mode_key:
+            self._engage(mc, th_now)
+            self._mode_key = key
+        lat, vert, thr = mc.laws
+        cas_cmd = mc.airspeed_mps if mc.airspeed_mps is not None else self.cas_cmd_mps
+        gl = self.gamma_limits
+        u = (NAN, 0.0, 0.0)
+        try:
+            if thr == 'autothrust':
+                saved, self.cas_cmd_mps = self.cas_cmd_mps, cas_cmd
+                try:
+                    th, _ = self.step(state, air, act)
+                finally:
+                    self.cas_cmd_mps = saved
+            else:
+                th = self.last_throttle if self.last_throttle is not None else th_now
+            V, chi, gam = frames.kinematic_angles(state.vel_ned)
+            f_x = float(specific_force_K(state)[0])
+            gl = self.energy.limits(air.cas_mps, air.tas_mps, th if th is not None else 0.5,
+                                    f_x_K=f_x, dt=self.dt, gamma_K=gam, rho=air.density_kgpm3)
+            fy = 0.0
+            if lat == 'heading_hold' and mc.heading_rad is not None:
+                fy = self.heading_hold.fy_g(mc.heading_rad, chi, gam, V, psi=state.psi)
+            dfz = 0.0
+            if vert == 'altitude_hold' and mc.alt_m is not None:
+                dfz = float(altitude_hold_command(self.alt_ctrl, state, mc.alt_m, self.dt, fy,
+                                                  gl[0], gl[1])[2])
+            elif vert == 'flight_level_change' and mc.alt_m is not None:
+                uf, th_f = self.flc.step(mc.alt_m, -float(state.pos_ned[2]), air.tas_mps,
+                                         air.cas_mps, cas_cmd, gam, f_x, self.dt, gl[0], gl[1])
+                dfz = float(uf[2])
+                if thr == 'fixed':
+                    th = th_f
+            u = (NAN, float(fy), float(dfz))
+            if not all(math.isfinite(x) for x in u[1:]) or th is None or not math.isfinite(th):
+                raise ValueError(f'non-finite autopilot output u={u}, throttle={th}')
+        except ValueError as e:
+            self.log_error(f'{e}; holding the last autopilot command')
+            u, th = self.last_u, (self.last_throttle if self.last_throttle is not None else th_now)
+            if th is None:
+                th = 0.5
+        self.last_throttle = th
+        self.last_u = u
+        if all(math.isfinite(g) for g in gl):
+            self.gamma_limits = (float(gl[0]), float(gl[1]))
+        return th, cas_cmd, u, self.gamma_limits

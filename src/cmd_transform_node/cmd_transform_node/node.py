@@ -2,26 +2,43 @@
 transform.py, per-step logic in step.py, shared with the headless loop).
 
 Lockstep trigger: /plant/odom and the outer loop's /traj_ctrl/u_ol_nrm_K of the same stamp
--> /inner_loop/cmd (phi_cmd_rad, nz_cmd).
+-> /inner_loop/cmd (phi_cmd_rad, nz_cmd).  With ``modes: true`` (default) also the mode command
+/autoflight/mode_cmd and the autopilot's /autopilot/u_ol_nrm_K, and the command is selected per
+the mode's laws (step.py); the trajectory controller's and the mode command are optional then
+(a dead node: the autopilot's backup, the last mode).
 """
 from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import inner_loop_cmd_to_msg, msg_to_odom_state, vector3_values
-from autoflight_common.ros.node_base import LockstepNode, run_node
+from autoflight_common.modes import ModeCommand
+from autoflight_common.ros.msgs import (inner_loop_cmd_to_msg, msg_to_mode_cmd, msg_to_odom_state,
+                                        vector3_values)
+from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 from autoflight_common.wire import INNER_LOOP_CMD_NAMES  # noqa: F401 - re-exported
 
 from .step import CmdTransformStep
 
 
+TRIGGERS = {
+    'odom': (Odometry, '/plant/odom'),
+    'u': (Vector3Stamped, '/traj_ctrl/u_ol_nrm_K'),
+}
+AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
+
+
+def _triggers(params):
+    if uses_modes(params):
+        return (dict(TRIGGERS, mode=(JointState, MODE_CMD_TOPIC),
+                     u_ap=(Vector3Stamped, AUTOPILOT_U_TOPIC)), ('u', 'mode'))
+    return TRIGGERS, ()
+
+
 class CmdTransformNode(LockstepNode):
     def __init__(self, **kwargs):
-        super().__init__('cmd_transform_node', {
-            'odom': (Odometry, '/plant/odom'),
-            'u': (Vector3Stamped, '/traj_ctrl/u_ol_nrm_K'),
-        }, **kwargs)
+        self._mode_cmd = ModeCommand()
+        super().__init__('cmd_transform_node', _triggers, **kwargs)
         self.pub = self.create_publisher(JointState, '/inner_loop/cmd', qos.STREAM)
 
     def configure(self, params):
@@ -31,7 +48,15 @@ class CmdTransformNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, m):
-        phi_cmd, nz_cmd = self.core.step(msg_to_odom_state(m['odom']), vector3_values(m['u']))
+        u = vector3_values(m['u']) if 'u' in m else None
+        if 'u_ap' in m:
+            if 'mode' in m:
+                try:
+                    self._mode_cmd = msg_to_mode_cmd(m['mode'])
+                except ValueError as e:
+                    self.get_logger().error(f'{e}; keeping the last mode command')
+            u = self.core.select(self._mode_cmd, u, vector3_values(m['u_ap']))
+        phi_cmd, nz_cmd = self.core.step(msg_to_odom_state(m['odom']), u)
         self.emit(self.pub, inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns))
 
 

@@ -2,7 +2,17 @@
 headless loop.  ``step(state, u_ol_nrm_K) -> (phi_cmd_rad, nz_cmd)``: chi_K, gamma_K from the
 kinematic velocity, Euler angles from the attitude, eqs. (4)-(10); wings level at 1 g when the
 input is rejected.
+
+With the auto-flight modes, ``select(mode_cmd, u_traj, u_ap)`` first picks the outer-loop
+command per axis from the active mode's laws (``autoflight_common.modes.LAWS``): the
+trajectory controller's ``u_traj`` where the mode flies the trajectory, the autopilot's
+``u_ap`` elsewhere, and the autopilot's when the trajectory controller's is missing or not
+finite (a dead or failed node: the autopilot's backup is wings level, level flight).  In
+``failsafe_plant`` the last valid command is held with wings-level limits
+(``system automation``'s ``hold_command``: |bank| limited to 0, |df_z/g| <= 0.05).
 """
+import math
+
 from autoflight_common import frames
 from autoflight_common.params import ConfigError
 
@@ -18,7 +28,30 @@ class CmdTransformStep:
         self.log_error = log_error or _ignore
         self.last = None
         self.rejected = 0
+        self.last_valid_u = None
+        self.source = None
         self.configure(params)
+
+    def select(self, mc, u_traj, u_ap):
+        """u_ol_nrm_K to transform, per the laws of the ModeCommand ``mc``."""
+        lat, vert, _ = mc.laws
+
+        def ok(u, i):
+            return u is not None and math.isfinite(u[i])
+        if lat == 'hold_wings_level':
+            from autoflight_common.modes import hold_command
+            self.source = 'hold'
+            return hold_command(self.last_valid_u)
+        use_t_lat = lat == 'trajectory' and ok(u_traj, 1)
+        use_t_vert = vert == 'trajectory' and ok(u_traj, 2)
+        fy = u_traj[1] if use_t_lat else (u_ap[1] if ok(u_ap, 1) else 0.0)
+        dfz = u_traj[2] if use_t_vert else (u_ap[2] if ok(u_ap, 2) else 0.0)
+        fx = u_traj[0] if (use_t_lat and use_t_vert) else (u_ap[0] if u_ap is not None else math.nan)
+        self.source = 'traj_ctrl' if use_t_lat and use_t_vert else (
+            'autopilot' if not (use_t_lat or use_t_vert) else 'mixed')
+        u = (fx, fy, dfz)
+        self.last_valid_u = u
+        return u
 
     def configure(self, params):
         try:

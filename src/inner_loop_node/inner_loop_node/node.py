@@ -25,8 +25,13 @@ TRIGGERS = {
 
 
 class InnerLoopNode(LockstepNode):
+    """The inner-loop and autothrust commands are optional inputs: when their publisher dies
+    the last ones are held (the aircraft stays stabilised on them)."""
+
     def __init__(self, **kwargs):
-        super().__init__('inner_loop_node', TRIGGERS, **kwargs)
+        self._last_cmd = (0.0, 1.0)
+        self._last_thr = float('nan')
+        super().__init__('inner_loop_node', TRIGGERS, optional=('cmd', 'thr'), **kwargs)
         self.pub = self.create_publisher(JointState, '/actuator_cmd', qos.STREAM)
 
     def configure(self, params):
@@ -38,8 +43,12 @@ class InnerLoopNode(LockstepNode):
     def on_step(self, stamp_ns, m):
         state = msgs_to_state(m['odom'], m['imu'])
         air = msg_to_air_data(m['air'])
-        phi_cmd, nz_cmd = msg_to_inner_loop_cmd(m['cmd'])
-        throttle, _ = msg_to_autothrust_cmd(m['thr'])
+        if 'cmd' in m:
+            self._last_cmd = msg_to_inner_loop_cmd(m['cmd'])
+        if 'thr' in m:
+            self._last_thr = msg_to_autothrust_cmd(m['thr'])[0]
+        phi_cmd, nz_cmd = self._last_cmd
+        throttle = self._last_thr
         act = msg_to_actuators(m['act']) if 'act' in m else None
         out = self.core.step(state, air, act, phi_cmd, nz_cmd, throttle)
         if 'act' in m and not self.core.needs_reset:

@@ -27,6 +27,9 @@ from autoflight_common.ros.msgs import (NED_FRAME, actuators_to_msg, air_data_to
 from autoflight_common.ros.node_base import nested_params, run_node
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
+from autoflight_common.faults import FaultSchedule
+from autoflight_common.ros.faults import FaultFilter
+
 from .step import PlantSimStep
 
 
@@ -38,6 +41,13 @@ class PlantSimNode(Node):
         self.plant = self.core.plant
         self.trim = self.core.trim
         self.resend_timeout_s = num(p, 'resend_timeout_s', 0.5)
+        # lockstep: once commands have come, a command missing this long (wall time: the
+        # inner loop died) is a fault: the actuators hold the last command and the plant steps on
+        self.command_timeout_s = num(p, 'command_timeout_s', 2.0)
+        self.faults = FaultFilter(FaultSchedule.from_param(get(p, 'faults', '') or '', 'plant_sim_node'))
+        self._got_cmd = False
+        self._dropped = False
+        self.command_timeouts = 0
         self.min_state_subscribers = int(num(p, 'min_state_subscribers', 1))
         self.origin = LocalFrame(*self.core.origin_deg, 0.0)
         self.started = False
@@ -87,21 +97,37 @@ class PlantSimNode(Node):
     def stamp_ns(self):
         return self.core.stamp_ns
 
+    def _pub(self, pub, msg, t_s):
+        """Publish through the injected faults; False when the message was dropped."""
+        if self.faults.schedule:
+            msg = self.faults.filter(pub.topic_name, msg, t_s)
+            if msg is None:
+                return False
+        pub.publish(msg)
+        return True
+
     def _publish_state(self):
-        t_pub = time.monotonic()
-        ns = self.stamp_ns
-        st = ns_to_stamp(ns)
-        self.pub_clock.publish(Clock(clock=st))
-        state, air, wind_ned, act = self.core.outputs()
-        od, imu = state_to_msgs(state, ns)
-        self.pub_odom.publish(od)
-        self.pub_imu.publish(imu)
-        self.pub_air.publish(air_data_to_msg(air, ns, wind_ned))
-        self.pub_act.publish(actuators_to_msg(act, ns))
-        if self.core.slow_due():                   # viewers' topics at 10 Hz
-            self.pub_wind.publish(vector3(ns, NED_FRAME, wind_ned))
-            self._publish_fix(st, state)
-        self.last_pub_wall = t_pub
+        """Publish the state of the current stamp; while injected faults drop every state
+        output nothing can answer it, so the plant steps on (holding the last command)."""
+        while True:
+            t_pub = time.monotonic()
+            ns = self.stamp_ns
+            st = ns_to_stamp(ns)
+            t = ns * 1e-9
+            self.pub_clock.publish(Clock(clock=st))      # the simulation's clock never stops
+            state, air, wind_ned, act = self.core.outputs()
+            od, imu = state_to_msgs(state, ns)
+            sent = [self._pub(self.pub_odom, od, t), self._pub(self.pub_imu, imu, t),
+                    self._pub(self.pub_air, air_data_to_msg(air, ns, wind_ned), t),
+                    self._pub(self.pub_act, actuators_to_msg(act, ns), t)]
+            if self.core.slow_due():                   # viewers' topics at 10 Hz
+                self._pub(self.pub_wind, vector3(ns, NED_FRAME, wind_ned), t)
+                self._publish_fix(st, state)
+            self.last_pub_wall = t_pub
+            self._dropped = not any(sent)
+            if not self._dropped or self.finished or self.clock_mode == 'realtime':
+                return
+            self.core.step(None)
 
     def _publish_fix(self, st, state):
         fix = NavSatFix()
@@ -110,7 +136,7 @@ class PlantSimNode(Node):
         lat, lon, _ = self.origin.to_geodetic(float(state.pos_ned[0]), float(state.pos_ned[1]), 0.0)
         fix.latitude, fix.longitude, fix.altitude = float(lat), float(lon), state.alt_m
         fix.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
-        self.pub_fix.publish(fix)
+        self._pub(self.pub_fix, fix, stamp_to_ns(st) * 1e-9)
 
     def _on_timer(self):
         if self.finished:
@@ -126,7 +152,16 @@ class PlantSimNode(Node):
             return
         if self.clock_mode == 'realtime':
             return
-        if time.monotonic() - self.last_pub_wall > self.resend_timeout_s:
+        waited = time.monotonic() - self.last_pub_wall
+        if self._got_cmd and self.command_timeout_s > 0 and waited > self.command_timeout_s \
+                and self.pending_cmd is None:
+            self.command_timeouts += 1
+            self.get_logger().warning(f'no /actuator_cmd for {waited:.1f} s at t={self.stamp_ns * 1e-9:.2f} s: '
+                                      'holding the last command and stepping on')
+            self.pending_cmd, self.acks = None, {}
+            self.core.step(None)
+            self._publish_state()
+        elif waited > self.resend_timeout_s:
             self._publish_state()          # the command for this stamp did not come: re-send
 
     def _on_cmd(self, msg):
@@ -138,6 +173,7 @@ class PlantSimNode(Node):
         if not self.started or self.finished or stamp_to_ns(msg.header.stamp) != self.stamp_ns:
             return                           # stale or duplicate command
         self.pending_cmd = msg
+        self._got_cmd = True
         self._try_step()
 
     def _on_ack(self, topic, msg):

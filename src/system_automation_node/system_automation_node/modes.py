@@ -32,22 +32,10 @@ import math
 
 from autoflight_common.frames import wrap_pi
 
-STANDBY = 'standby'
-WAYPOINT_NAV = 'waypoint_nav'
-ALTITUDE_HOLD = 'altitude_hold'
-HEADING_HOLD = 'heading_hold'
-FLIGHT_LEVEL_CHANGE = 'flight_level_change'
-LOITER_HOLD = 'loiter_hold'
-FAILSAFE_TRAJECTORY = 'failsafe_trajectory'
-FAILSAFE_PLANT = 'failsafe_plant'
-
-OPERATOR_MODES = (STANDBY, WAYPOINT_NAV, ALTITUDE_HOLD, HEADING_HOLD, FLIGHT_LEVEL_CHANGE,
-                  LOITER_HOLD)
-FAILSAFE_MODES = (FAILSAFE_TRAJECTORY, FAILSAFE_PLANT)
-MODES = OPERATOR_MODES + FAILSAFE_MODES
-
-#: modes that fly traj_gen's trajectory (and so need valid trajectory data)
-NEEDS_TRAJECTORY = (WAYPOINT_NAV, LOITER_HOLD)
+from autoflight_common.modes import (  # noqa: F401 - the shared vocabulary, re-exported
+    ALTITUDE_HOLD, FAILSAFE_MODES, FAILSAFE_PLANT, FAILSAFE_TRAJECTORY, FLIGHT_LEVEL_CHANGE,
+    HEADING_HOLD, LAWS, LOITER_HOLD, MODES, NEEDS_TRAJECTORY, OPERATOR_MODES, STANDBY,
+    WAYPOINT_NAV, hold_command)
 
 #: the operator transitions allowed from each operator mode (a mode to itself: new targets).
 #: The failsafe modes accept no operator request except those listed here.
@@ -66,18 +54,6 @@ ALLOWED = {
     # the trajectory (or disengage); waypoint_nav / loiter_hold wait for the recovery
     FAILSAFE_TRAJECTORY: (STANDBY, HEADING_HOLD, ALTITUDE_HOLD, FLIGHT_LEVEL_CHANGE),
     FAILSAFE_PLANT: (),
-}
-
-#: what each mode flies: (lateral law, vertical law, thrust)
-LAWS = {
-    STANDBY: ('wings_level', 'one_g', 'autothrust'),
-    WAYPOINT_NAV: ('trajectory', 'trajectory', 'autothrust'),
-    LOITER_HOLD: ('trajectory', 'trajectory', 'autothrust'),
-    HEADING_HOLD: ('heading_hold', 'altitude_hold', 'autothrust'),
-    ALTITUDE_HOLD: ('heading_hold', 'altitude_hold', 'autothrust'),
-    FLIGHT_LEVEL_CHANGE: ('heading_hold', 'flight_level_change', 'fixed'),
-    FAILSAFE_TRAJECTORY: ('heading_hold', 'altitude_hold', 'autothrust'),
-    FAILSAFE_PLANT: ('hold_wings_level', 'hold', 'hold'),
 }
 
 REQUEST_KEYS = ('mode', 'heading_rad', 'alt_m', 'airspeed_kt', 't_s')
@@ -103,23 +79,6 @@ def _num(v, name):
     if not math.isfinite(x):
         raise RequestRejected(f'{name} must be finite, got {v!r}')
     return x
-
-
-def hold_command(u_last, bank_limit_rad=0.0, dfz_limit_g=0.05, gamma_K=0.0):
-    """The plant failsafe's outer-loop command: the last valid ``u_ol_nrm_K`` held with
-    wings-level limits (|bank| <= ``bank_limit_rad``, 0 = wings level; |df_z/g| <=
-    ``dfz_limit_g``).  A missing or non-finite last command gives wings level, 1 g."""
-    try:
-        fy = float(u_last[1])
-        dfz = float(u_last[2])
-    except (TypeError, ValueError, IndexError):
-        fy, dfz = 0.0, 0.0
-    fy = fy if math.isfinite(fy) else 0.0
-    dfz = dfz if math.isfinite(dfz) else 0.0
-    fy_max = math.tan(max(0.0, min(float(bank_limit_rad), 1.4))) * math.cos(gamma_K)
-    fy = min(max(fy, -fy_max), fy_max)
-    dfz = min(max(dfz, -dfz_limit_g), dfz_limit_g)
-    return (math.nan, fy, dfz)
 
 
 class ModeMachine:

@@ -2,7 +2,9 @@
 baselines.py; per-step logic in step.py, shared with the headless loop).
 
 Lockstep trigger: /plant/odom, /plant/imu (measured Delta f_x,K), /plant/air_data (airspeed and
-wind estimate, used by the baseline laws) and /traj_gen/trajectory of the same stamp
+wind estimate, used by the baseline laws) and /traj_gen/trajectory of the same stamp, and with
+``modes: true`` (default) the energy protection's /autopilot/gamma_limits (optional: the
+configured limits alone when the autopilot is silent)
 -> /traj_ctrl/u_ol_nrm_K (eq. 3, kinematic frame; x = NaN: not controlled here).
 """
 from geometry_msgs.msg import Vector3Stamped
@@ -11,8 +13,8 @@ from sensor_msgs.msg import Imu, JointState
 
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (msg_wind_ned, KINEMATIC_FRAME, msg_to_air_data, msg_to_trajectory,
-                                        msgs_to_state, vector3)
-from autoflight_common.ros.node_base import LockstepNode, run_node
+                                        msgs_to_state, vector3, vector3_values)
+from autoflight_common.ros.node_base import LockstepNode, run_node, uses_modes
 
 from .step import VARIANTS, TrajCtrlStep, make_controller  # noqa: F401 - re-exported
 
@@ -24,9 +26,18 @@ TRIGGERS = {
 }
 
 
+GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
+
+
+def _triggers(params):
+    if uses_modes(params):
+        return dict(TRIGGERS, gl=(Vector3Stamped, GAMMA_LIMITS_TOPIC)), ('gl',)
+    return TRIGGERS, ()
+
+
 class TrajCtrlNode(LockstepNode):
     def __init__(self, **kwargs):
-        super().__init__('traj_ctrl_node', TRIGGERS, **kwargs)
+        super().__init__('traj_ctrl_node', _triggers, **kwargs)
         self.pub = self.create_publisher(Vector3Stamped, '/traj_ctrl/u_ol_nrm_K', qos.STREAM)
 
     def configure(self, params):
@@ -44,7 +55,8 @@ class TrajCtrlNode(LockstepNode):
                 air, wind = msg_to_air_data(m['air']), msg_wind_ned(m['air'])
         except ValueError as e:
             traj, extra = e, None           # rejected by the step like an invalid input
-        u = self.core.step(stamp_ns, s, air, wind, traj, extra)
+        gl = vector3_values(m['gl'])[:2] if 'gl' in m else None
+        u = self.core.step(stamp_ns, s, air, wind, traj, extra, gl)
         self.emit(self.pub, vector3(stamp_ns, KINEMATIC_FRAME, u))
 
 

@@ -41,6 +41,7 @@ class TrajCtrlStep:
     def __init__(self, params, log_error=None):
         self.log_error = log_error or _ignore
         self._t_prev = None
+        self._suspended = False
         self.rejected = 0
         self.configure(params)
 
@@ -62,9 +63,24 @@ class TrajCtrlStep:
         """The variant uses air data and the footpoint speed (the baselines)."""
         return self.variant in ('l1', 'npfg')
 
-    def step(self, stamp_ns, s, air, wind_ned, traj, traj_extra):
+    def step(self, stamp_ns, s, air, wind_ned, traj, traj_extra, gamma_limits=None):
         """u_ol,nrm,K as a 3-tuple. ``traj`` may be an exception (an unreadable trajectory
-        message): the step is then rejected like an invalid input."""
+        message): the step is then rejected like an invalid input.  ``gamma_limits`` (the
+        auto-flight node's energy protection, (gamma_min, gamma_max) [rad]) narrow the
+        configured permissible flight-path angles.  A trajectory the mode suspends
+        (``traj_extra['active']`` false) is not flown: NaN (not controlled), state reset."""
+        if traj_extra is not None and not traj_extra.get('active', True):
+            if not self._suspended:
+                self.core.reset()
+                self._suspended = True
+            self._t_prev = None
+            return (NAN, NAN, NAN)
+        self._suspended = False
+        g_lo, g_hi = self.gamma_min, self.gamma_max
+        if gamma_limits is not None and all(math.isfinite(g) for g in gamma_limits) \
+                and gamma_limits[0] <= gamma_limits[1]:
+            g_lo = min(max(g_lo, gamma_limits[0]), g_hi)
+            g_hi = max(min(g_hi, gamma_limits[1]), g_lo)
         V_K, chi_K, gamma_K = frames.kinematic_angles(s.vel_ned)
         f_K = frames.T_KO(chi_K, gamma_K) @ (frames.T_BO_from_quat(s.quat).T @ s.f_b)
         df_x_K = float(f_K[0]) - G0 * math.sin(gamma_K)          # eq. (26)
@@ -80,7 +96,7 @@ class TrajCtrlStep:
                 kw = dict(wind_ned=wind_ned, tas_mps=air.tas_mps,
                           footpoint_speed=fs if math.isfinite(fs) else None)
             u = self.core.step(traj, V_K, chi_K, gamma_K, df_x_K, dt,
-                               gamma_min=self.gamma_min, gamma_max=self.gamma_max, **kw)
+                               gamma_min=g_lo, gamma_max=g_hi, **kw)
         except ValueError as e:
             self.rejected += 1
             if self.rejected == 1 or self.rejected % 100 == 0:

@@ -2,7 +2,9 @@
 generator.py, per-step logic in step.py, shared with the headless loop).
 
 Lockstep trigger: /plant/odom and /plant/air_data (TAS and the wind estimate for planning)
-of the same stamp -> /traj_gen/trajectory (the controller interface of Sect. 2.1).
+and, with ``modes: true`` (default), the mode command /autoflight/mode_cmd (optional: the last
+one is kept when system automation is silent) of the same stamp -> /traj_gen/trajectory (the
+controller interface of Sect. 2.1; ``active`` 0 while the mode suspends it).
 The planned path is published latched on /traj_gen/path whenever planning adds to it, and the
 planned radii, segment and warnings on /traj_gen/status (diagnostic_msgs).
 """
@@ -12,9 +14,9 @@ from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (msg_wind_ned, NED_FRAME, msg_to_air_data, msg_to_odom_state,
-                                        trajectory_to_msg)
-from autoflight_common.ros.node_base import LockstepNode, run_node
+from autoflight_common.ros.msgs import (msg_wind_ned, NED_FRAME, msg_to_air_data, msg_to_mode_cmd,
+                                        msg_to_odom_state, trajectory_to_msg)
+from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 from autoflight_common.ros.time import ns_to_stamp
 
 from .step import TrajGenStep, generator_config  # noqa: F401 - generator_config re-exported
@@ -25,9 +27,16 @@ TRIGGERS = {
 }
 
 
+def _triggers(params):
+    if uses_modes(params):
+        return dict(TRIGGERS, mode=(JointState, MODE_CMD_TOPIC)), ('mode',)
+    return TRIGGERS, ()
+
+
 class TrajGenNode(LockstepNode):
     def __init__(self, **kwargs):
-        super().__init__('traj_gen_node', TRIGGERS, **kwargs)
+        self._mode_cmd = None
+        super().__init__('traj_gen_node', _triggers, **kwargs)
         self.pub_traj = self.create_publisher(JointState, '/traj_gen/trajectory', qos.STREAM)
         self.pub_path = self.create_publisher(Path, '/traj_gen/path', qos.LATCHED)
         self.pub_status = self.create_publisher(DiagnosticArray, '/traj_gen/status', qos.LATCHED)
@@ -48,8 +57,14 @@ class TrajGenNode(LockstepNode):
 
     def on_step(self, stamp_ns, m):
         air = msg_to_air_data(m['air'])
-        td, fs = self.gen_step.step(stamp_ns, msg_to_odom_state(m['odom']), air, msg_wind_ned(m['air']))
-        self.emit(self.pub_traj, trajectory_to_msg(td, stamp_ns, fs))
+        if 'mode' in m:
+            try:
+                self._mode_cmd = msg_to_mode_cmd(m['mode'])
+            except ValueError as e:
+                self.get_logger().error(f'{e}; keeping the last mode command')
+        td, fs = self.gen_step.step(stamp_ns, msg_to_odom_state(m['odom']), air,
+                                    msg_wind_ned(m['air']), self._mode_cmd)
+        self.emit(self.pub_traj, trajectory_to_msg(td, stamp_ns, fs, self.gen_step.active))
         if self.gen_step.path_changed:
             self._publish_path(stamp_ns)
         if self.gen_step.status_changed:

@@ -9,6 +9,7 @@ footpoint_speed)`` and sets ``path_changed`` (planning added to the path: publis
 import dataclasses
 import json
 
+from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
 from autoflight_common.params import ConfigError
 
 from .generator import GeneratorConfig, TrajectoryGenerator
@@ -35,6 +36,11 @@ class TrajGenStep:
         self._status_key = None
         self.path_changed = False
         self.status_changed = False
+        self.active = True
+        self._op_mode = None
+        self._op_epoch = None
+        self._last = None
+        self.replans = []
         self.configure(params)
 
     def configure(self, params):
@@ -53,7 +59,37 @@ class TrajGenStep:
         self.plan = plan
         self.core = core
 
-    def step(self, stamp_ns, state, air, wind_ned):
+    def _follow_mode(self, t, state, mc):
+        """Re-plan on the operator's mode changes (failsafes keep what is flown)."""
+        op = self._op_mode if mc.mode in FAILSAFE_MODES else mc.mode
+        if self._op_mode is None or op is None:
+            self._op_mode, self._op_epoch = op, mc.epoch
+            return
+        new_loiter = op == LOITER_HOLD and mc.mode == LOITER_HOLD and mc.epoch != self._op_epoch
+        if op != self._op_mode or new_loiter:
+            if op == WAYPOINT_NAV:
+                self.core = self.core.rejoin(t, state.pos_ned, state.vel_ned)
+                self.replans.append({'t_s': t, 'kind': 'rejoin'})
+            elif op == LOITER_HOLD:
+                self.core = self.core.loiter_here(t, state.pos_ned, state.vel_ned)
+                self.replans.append({'t_s': t, 'kind': 'loiter_here'})
+            self._n_segments = -1                    # a new path: publish it
+        self._op_mode = op
+        if mc.mode not in FAILSAFE_MODES:
+            self._op_epoch = mc.epoch
+
+    def step(self, stamp_ns, state, air, wind_ned, mode_cmd=None):
+        """(TrajectoryData, footpoint speed); ``mode_cmd`` (autoflight_common.modes.ModeCommand,
+        None: no mode logic) suspends the trajectory in the operator modes that do not fly
+        it (``active`` False: the last values are repeated) and re-plans when waypoint_nav
+        (rejoin from where the aircraft is) or loiter_hold (loiter here) is engaged."""
+        if mode_cmd is not None:
+            self._follow_mode(stamp_ns * 1e-9, state, mode_cmd)
+            self.active = self._op_mode in NEEDS_TRAJECTORY or self._op_mode is None
+            if not self.active and self._last is not None:
+                self.path_changed = False
+                self.status_changed = False
+                return dataclasses.replace(self._last[0], t_s=stamp_ns * 1e-9), self._last[1]
         core = self.core
         td = core.update(stamp_ns * 1e-9, state.pos_ned, state.vel_ned,
                          wind_ned_est=wind_ned, tas_mps=air.tas_mps)
@@ -63,6 +99,7 @@ class TrajGenStep:
         key = (td.segment, len(core.warnings), td.complete)
         self.status_changed = key != self._status_key
         self._status_key = key
+        self._last = (td, core.footpoint_speed)
         return td, core.footpoint_speed
 
     def path_points(self, ds_m=25.0):

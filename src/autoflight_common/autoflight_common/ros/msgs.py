@@ -150,9 +150,20 @@ def all_finite(values):
     return all(math.isfinite(v) for v in values)
 
 
-def trajectory_to_msg(td: TrajectoryData, stamp_ns, footpoint_speed=float('nan')):
+def trajectory_to_msg(td: TrajectoryData, stamp_ns, footpoint_speed=float('nan'), active=True):
     """TrajectoryData as a named vector on /traj_gen/trajectory (frame 'trajectory')."""
-    return named(stamp_ns, TRAJECTORY_FRAME, *wire.trajectory_to_wire(td, footpoint_speed))
+    return named(stamp_ns, TRAJECTORY_FRAME, *wire.trajectory_to_wire(td, footpoint_speed, active))
+
+
+def mode_cmd_to_msg(mc, stamp_ns):
+    """The per-step /autoflight/mode_cmd named vector (autoflight_common.modes)."""
+    from ..modes import MODE_CMD_NAMES, mode_cmd_values
+    return named(stamp_ns, '', MODE_CMD_NAMES, mode_cmd_values(mc))
+
+
+def msg_to_mode_cmd(msg):
+    from ..modes import mode_cmd_from_dict
+    return mode_cmd_from_dict(named_values(msg))
 
 
 def msg_to_trajectory(msg):

@@ -5,15 +5,19 @@ implements ``configure(params)`` (validate a nested parameter dict through its
 ROS-free core) and ``on_step(stamp_ns, msgs)`` (convert, call the core, emit).
 """
 import sys
+import time
 import traceback
 from functools import partial
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 
+from ..faults import FaultSchedule
 from ..lockstep import StampSync
+from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
 from . import qos
 from .time import stamp_to_ns
@@ -26,14 +30,36 @@ def nested_params(node, skip=('use_sim_time',)):
                  if name not in skip and not name.startswith('qos_overrides.')}, skip)
 
 
-class LockstepNode(Node):
-    """A node that computes one step whenever all trigger inputs of one stamp have arrived."""
+#: an optional trigger input that has not arrived this long (wall time) after the others of
+#: its stamp is declared absent (its publisher died or went silent); docs/modes.md#faults
+INPUT_TIMEOUT_S = 0.5
 
-    def __init__(self, name, triggers, **kwargs):
+
+class LockstepNode(Node):
+    """A node that computes one step whenever all trigger inputs of one stamp have arrived.
+
+    ``optional`` names trigger inputs the node can do without (it holds or falls back): when
+    one has not arrived ``input_timeout_s`` of wall time after the required ones, the step is
+    computed without it (its key is missing from ``msgs``) and it is not waited for until it
+    arrives again.  ``faults`` (a JSON list of ``KIND:TARGET@T[+DUR]``, see
+    ``autoflight_common.faults``) injects nan/freeze/drop faults into what :meth:`emit`
+    publishes."""
+
+    def __init__(self, name, triggers, optional=(), **kwargs):
         super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
         self.params = nested_params(self)
+        self.input_timeout_s = float(self.params.pop('input_timeout_s', INPUT_TIMEOUT_S))
+        self.faults = FaultFilter(FaultSchedule.from_param(self.params.pop('faults', ''),
+                                                           self.get_name()))
         self.configure(self.params)          # raises ConfigError/ValueError on bad parameters
-        self._sync = StampSync(list(triggers))
+        if callable(triggers):               # inputs that depend on the parameters
+            triggers, optional = triggers(self.params)
+        self._sync = StampSync(list(triggers), optional=optional)
+        self._wait_since = None
+        if optional:
+            self._timeout_timer = self.create_timer(
+                min(0.1, self.input_timeout_s / 2), self._on_timeout_check,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cache = []
         self._subs = []
         self._trigger_keys = []
@@ -57,7 +83,7 @@ class LockstepNode(Node):
         if len(names) == len(self._sync.names) or not names:
             return
         last = self._sync.last_done_ns
-        self._sync = StampSync(names)
+        self._sync = StampSync(names, optional=self._sync.optional & set(names))
         self._sync.last_done_ns = last
         for i, k in enumerate(self._trigger_keys):
             if k == key:
@@ -67,19 +93,44 @@ class LockstepNode(Node):
                 break
 
     def emit(self, publisher, msg):
+        """Publish a lockstep output (through the injected faults) and cache it for repeats."""
+        if self.faults.schedule:
+            msg = self.faults.filter(publisher.topic_name, msg, stamp_to_ns(msg.header.stamp) * 1e-9)
+            if msg is None:
+                return
         publisher.publish(msg)
         self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
         done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
+            if self._sync.optional and self._wait_since is None and self._sync.waiting_on():
+                self._wait_since = time.monotonic()
             return
         if done == 'repeat':                 # a re-sent input: answer with the same outputs
             for pub, m in self._cache:
                 pub.publish(m)
             return
+        self._run_step(done)
+
+    def _run_step(self, done):
+        self._wait_since = None
         self._cache = []
         self.on_step(self._sync.last_done_ns, done)
+        if self._sync.optional and self._sync.waiting_on():
+            self._wait_since = time.monotonic()
+
+    def _on_timeout_check(self):
+        if self._wait_since is None or time.monotonic() - self._wait_since < self.input_timeout_s:
+            return
+        missing = (self._sync.waiting_on() or (None, []))[1]
+        done = self._sync.expire()
+        if done is None:
+            self._wait_since = None if not self._sync.waiting_on() else time.monotonic()
+            return
+        self.get_logger().warning(f'input(s) {missing} absent for {self.input_timeout_s:g} s: '
+                                  'going on without them until they return')
+        self._run_step(done)
 
     def _on_set_parameters(self, params):
         updates = {p.name: p.value for p in params if p.name != 'use_sim_time'}
@@ -92,6 +143,18 @@ class LockstepNode(Node):
             return SetParametersResult(successful=False, reason=str(e))
         self.params = candidate
         return SetParametersResult(successful=True)
+
+
+#: the per-step mode command of system_automation_node (stamped with the stamp it applies to)
+MODE_CMD_TOPIC = '/autoflight/mode_cmd'
+
+
+def uses_modes(params):
+    """The node parameter ``modes`` (default true): follow /autoflight/mode_cmd."""
+    v = params.get('modes', True)
+    if not isinstance(v, bool):
+        raise ConfigError(f'parameter modes must be true or false, got {v!r}')
+    return v
 
 
 def make_executor():

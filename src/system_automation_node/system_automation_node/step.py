@@ -1,0 +1,281 @@
+"""System automation's per-step logic, ROS-free: shared by system_automation_node and the
+headless loop (paper Fig. 1, "input monitoring and system automation").
+
+``SystemAutomationStep(params)``; every lockstep stamp k: ``step(t_s, state, air, traj, u)``
+monitors the signals the controllers use (``state``/``air`` the plant's, ``traj`` the
+trajectory data and ``u`` the trajectory controller's output; None = not received for this
+stamp, an Exception = unreadable), applies the plan's scheduled events and the operator
+requests (:meth:`request`), runs the mode machine, and returns the :class:`ModeCommand` the
+consumers apply at the *next* stamp k+1 (so the mode never adds a hop to the lockstep chain).
+
+Staleness is judged twice per stamp: before the new samples are taken (a gap in the stamps,
+e.g. the plant's outputs were not delivered, shows as a stale signal at the first stamp after
+it) and after (NaN, range, frozen, a signal that did not come).
+"""
+import copy
+import json
+import math
+
+from autoflight_common import frames
+from autoflight_common.modes import (FAILSAFE_MODES, NEEDS_TRAJECTORY, STANDBY, WAYPOINT_NAV,
+                                     ModeCommand)
+from autoflight_common.params import ConfigError
+from autoflight_common.units import KT_TO_MPS
+
+from .modes import ModeMachine, RequestRejected
+from .monitor import ERROR, Monitor
+
+#: the monitored signals and their vectors (docs/modes.md#input-monitoring):
+#: odom = [north, east, down, vn, ve, vd, p, q, r], imu = specific force f_B,
+#: air_data = [tas, cas, alpha, beta], trajectory = [dy, dz, dy_dot, dz_dot, chi_T, gamma_T,
+#: chi_T_dot, gamma_T_dot, ref_north, ref_east] (the footpoint moves while the aircraft flies:
+#: a frozen trajectory is caught), traj_ctrl = [f_y/g, df_z/g] of u_ol_nrm_K.
+SIGNALS = {
+    'odom': {'group': 'plant', 'period_s': 0.01, 'stale_after_s': 0.1, 'frozen_after_s': 0.5,
+             'lo': [-1e6, -1e6, -1.5e4, -150.0, -150.0, -60.0, -3.0, -3.0, -3.0],
+             'hi': [1e6, 1e6, 100.0, 150.0, 150.0, 60.0, 3.0, 3.0, 3.0]},
+    'imu': {'group': 'plant', 'period_s': 0.01, 'stale_after_s': 0.1,
+            'lo': [-80.0, -80.0, -80.0], 'hi': [80.0, 80.0, 80.0]},
+    'air_data': {'group': 'plant', 'period_s': 0.01, 'stale_after_s': 0.1,
+                 'lo': [15.0, 15.0, -0.5, -0.5], 'hi': [130.0, 130.0, 0.5, 0.5]},
+    'trajectory': {'group': 'trajectory', 'period_s': 0.01, 'stale_after_s': 0.1,
+                   'frozen_after_s': 1.0,
+                   'lo': [-5000.0, -5000.0, -150.0, -150.0, -7.0, -1.0, -1.0, -1.0, -1e6, -1e6],
+                   'hi': [5000.0, 5000.0, 150.0, 150.0, 7.0, 1.0, 1.0, 1.0, 1e6, 1e6]},
+    'traj_ctrl': {'group': 'trajectory', 'period_s': 0.01, 'stale_after_s': 0.1,
+                  'lo': [-3.0, -3.0], 'hi': [3.0, 3.0]},
+}
+
+#: the signals a suspended trajectory (an operator mode that does not fly it) stops monitoring
+TRAJECTORY_SIGNALS = ('trajectory', 'traj_ctrl')
+
+
+def _ignore(msg):
+    pass
+
+
+def parse_events(text):
+    """The ``events`` parameter: a JSON list of ``{t_s, mode, heading_rad?, alt_m?,
+    airspeed_kt?}`` sorted by t_s ('' = none); ConfigError naming the problem."""
+    text = (text or '').strip() if isinstance(text, str) else text
+    if not text:
+        return []
+    try:
+        evs = json.loads(text) if isinstance(text, str) else text
+    except ValueError:
+        raise ConfigError(f'parameter events must be a JSON list, got {text!r}') from None
+    if not isinstance(evs, list):
+        raise ConfigError('parameter events must be a JSON list of mode requests')
+    out = []
+    for i, e in enumerate(evs):
+        if not isinstance(e, dict) or 'mode' not in e or 't_s' not in e:
+            raise ConfigError(f'events[{i}] must be a mapping with t_s and mode, got {e!r}')
+        try:
+            t = float(e['t_s'])
+        except (TypeError, ValueError):
+            raise ConfigError(f'events[{i}].t_s must be a number, got {e["t_s"]!r}') from None
+        if not (math.isfinite(t) and t >= 0):
+            raise ConfigError(f'events[{i}].t_s must be finite and >= 0, got {e["t_s"]!r}')
+        out.append(dict(e, t_s=t))
+    return sorted(out, key=lambda e: e['t_s'])
+
+
+class SystemAutomationStep:
+    def __init__(self, params, log_error=None, log_info=None):
+        self.log_error = log_error or _ignore
+        self.log_info = log_info or _ignore
+        self.configure(params)
+
+    def configure(self, params):
+        p = dict(params or {})
+        try:
+            rate = float(p.get('rate_hz', 100.0))
+            if not (math.isfinite(rate) and rate > 0):
+                raise ValueError(f'parameter rate_hz must be > 0, got {rate}')
+            sig = copy.deepcopy(SIGNALS)
+            for name, over in (p.get('signals') or {}).items():
+                if name not in sig:
+                    raise ValueError(f'unknown parameter signals.{name} (signals: {", ".join(sig)})')
+                sig[name].update(over or {})
+            monitor = Monitor.from_params({'signals': sig})
+            machine = ModeMachine.from_params(p.get('modes') or {})
+            engage = str(p.get('engage', WAYPOINT_NAV))
+            if engage not in ('', STANDBY, WAYPOINT_NAV):
+                raise ValueError(f"parameter engage must be 'waypoint_nav', 'standby' or '', got {engage!r}")
+            events = parse_events(p.get('events', ''))
+        except ConfigError:
+            raise
+        except (TypeError, ValueError) as e:
+            raise ConfigError(str(e)) from None
+        if getattr(self, 'machine', None) is not None:
+            # a run-time parameter change: keep the mode state, take new events only
+            self.events = [e for e in events if e['t_s'] > self.machine.t_s]
+            return
+        self.dt = 1.0 / rate
+        self.dt_ns = int(round(1e9 / rate))
+        self.monitor = monitor
+        self.machine = machine
+        self.engage = engage
+        self.events = events
+        self.requests = []               # operator requests waiting for the next step
+        self.new_transitions = []        # transitions of the last step (for the mode topic)
+        self.rejections = []             # [{t_s, request, reason}] of the last step
+        self.status_changed = True
+        self._levels = None
+        self._t_last = None
+        self.epoch = 0
+
+    # ------------------------------------------------------------------ operator requests
+    def request(self, req):
+        """Queue an operator request (dict: mode, heading_deg|heading_rad, alt_m,
+        airspeed_kt); it is applied at the next step."""
+        self.requests.append(req)
+
+    @staticmethod
+    def _normalize(req):
+        if not isinstance(req, dict):
+            raise RequestRejected(f'a mode request must be a mapping, got {req!r}')
+        r = dict(req)
+        r.pop('t_s', None)
+        if 'heading_deg' in r:
+            h = r.pop('heading_deg')
+            if h is not None:
+                try:
+                    r['heading_rad'] = math.radians(float(h))
+                except (TypeError, ValueError):
+                    raise RequestRejected(f'heading_deg must be a number, got {h!r}') from None
+        return r
+
+    def _apply(self, t, req, source):
+        try:
+            tr = self.machine.request(t, self._normalize(req))
+            tr = dict(tr, reason=f'{source}: {tr["reason"]}' if source != 'operator' else tr['reason'])
+            self.machine.transitions[-1] = dict(self.machine.transitions[-1], reason=tr['reason'])
+        except RequestRejected as e:
+            self.rejections.append({'t_s': t, 'request': req, 'reason': e.reason})
+            self.log_error(f'{source} mode request {req} rejected: {e.reason}')
+
+    # ------------------------------------------------------------------ the step
+    def _values(self, state, air, traj, u):
+        out = {}
+        if state is not None and not isinstance(state, Exception):
+            out['odom'] = list(state.pos_ned) + list(state.vel_ned) + list(state.omega_b)
+            out['imu'] = list(state.f_b)
+        if air is not None and not isinstance(air, Exception):
+            out['air_data'] = [air.tas_mps, air.cas_mps, air.alpha_rad, air.beta_rad]
+        if traj is not None:
+            if isinstance(traj, Exception):
+                out['trajectory'] = [math.nan] * 10
+            else:
+                out['trajectory'] = [traj.dy, traj.dz, traj.dy_dot, traj.dz_dot, traj.chi_T,
+                                     traj.gamma_T, traj.chi_T_dot, traj.gamma_T_dot,
+                                     traj.ref_pos_ned[0], traj.ref_pos_ned[1]]
+        if u is not None:
+            out['traj_ctrl'] = [u[1], u[2]] if not isinstance(u, Exception) else [math.nan] * 2
+        return out
+
+    def step(self, t_s, state, air, traj=None, u=None, traj_active=None):
+        """Monitor, events, requests, mode machine at stamp ``t_s``; returns the ModeCommand
+        for the next stamp.  ``traj_active`` False: traj_gen reports its trajectory suspended
+        by the mode (an operator mode that does not fly it): its signals are then not judged;
+        None: judged from the mode of this stamp."""
+        t = float(t_s)
+        m = self.machine
+        if traj_active is None:
+            traj_active = m.mode in NEEDS_TRAJECTORY or m.mode in FAILSAFE_MODES or \
+                self._t_last is None
+        self.new_transitions, self.rejections = [], []
+        n0 = len(m.transitions)
+        mon = self.monitor
+        first = self._t_last is None
+        # 1. a gap since the last stamp: signals stale before the new samples are taken
+        pre = {} if first else {n: (lv, r) for n, lv, r in mon.check(t)}
+        vals = self._values(state, air, traj, u)
+        for name, v in vals.items():
+            mon.update(name, t, v)
+        post = {n: (lv, r) for n, lv, r in mon.check(t)}
+        levels = {}
+        for n, (lv, r) in post.items():
+            if n in pre and pre[n][0] == ERROR and lv != ERROR and pre[n][1].startswith('stale'):
+                lv, r = pre[n]                         # the gap is the fault of this stamp
+            levels[n] = (lv, r)
+        if not traj_active:
+            for n in TRAJECTORY_SIGNALS:
+                levels[n] = ('OK', 'suspended by the mode')
+        plant = [(n, r) for n, (lv, r) in levels.items()
+                 if mon.monitors[n].group == 'plant' and lv == ERROR]
+        trajg = [(n, r) for n, (lv, r) in levels.items()
+                 if mon.monitors[n].group == 'trajectory' and lv == ERROR]
+        if first:
+            plant = [(n, r) for n, r in plant if not r.startswith('no data')]
+        plant_valid = not plant
+        traj_valid = not trajg
+        pr = '; '.join(f'{n}: {r}' for n, r in plant)
+        tr = '; '.join(f'{n}: {r}' for n, r in trajg)
+        # 2. navigation state for the mode targets
+        alt = hdg = vs = None
+        if state is not None and not isinstance(state, Exception) and 'odom' in vals and \
+                all(math.isfinite(x) for x in vals['odom']):
+            _, chi, _ = frames.kinematic_angles(state.vel_ned)
+            alt, hdg, vs = -float(state.pos_ned[2]), float(chi), -float(state.vel_ned[2])
+        # 3. engage the plan at the first stamp
+        if first and self.engage == WAYPOINT_NAV:
+            m.update(t, plant_valid, True, alt_m=alt, heading_rad=hdg, vs_mps=vs)
+            ok, res = m.try_request(t, {'mode': WAYPOINT_NAV})
+            if ok:
+                m.transitions[-1] = dict(m.transitions[-1], reason='flight plan engaged')
+        # 4. scheduled events and operator requests.  A suspended trajectory is re-planned
+        # by traj_gen at the next stamp when a mode engages it: it counts as valid until then.
+        pending = []
+        while self.events and self.events[0]['t_s'] <= t + 1e-9:
+            ev = self.events.pop(0)
+            pending.append((ev, f'plan event at t={ev["t_s"]:g} s'))
+        pending += [(r, 'operator') for r in self.requests]
+        self.requests = []
+        for req, source in pending:
+            m.update(t, plant_valid, traj_valid or not traj_active, alt_m=alt, heading_rad=hdg,
+                     vs_mps=vs)
+            self._apply(t, req, source)
+        if not traj_active and m.mode in NEEDS_TRAJECTORY:
+            traj_valid, tr = True, ''
+        # 5. validity -> failsafes, capture
+        m.update(t, plant_valid, traj_valid, alt_m=alt, heading_rad=hdg, vs_mps=vs,
+                 plant_reason=pr, traj_reason=tr)
+        self.new_transitions = m.transitions[n0:]
+        self.epoch += len(self.new_transitions)
+        for trn in self.new_transitions:
+            self.log_info(f't={trn["t_s"]:.2f} s: {trn["previous"]} -> {trn["mode"]} ({trn["reason"]})')
+        key = tuple(sorted((n, lv) for n, (lv, _) in levels.items()))
+        self.status_changed = key != self._levels or bool(self.new_transitions)
+        self._levels = key
+        self.levels = levels
+        self._t_last = t
+        return self.mode_command()
+
+    def initial_command(self):
+        """The mode command of the first stamp, before any data (the consumers' stamp 0 must
+        not wait for the trajectory chain that needs it): what the first step engages."""
+        if self.engage == WAYPOINT_NAV:
+            return ModeCommand(WAYPOINT_NAV, None, None, self.machine.targets['airspeed_kt'] * KT_TO_MPS,
+                               True, True, 1)
+        return self.mode_command()
+
+    def mode_command(self):
+        a = self.machine.active()
+        spd = a.get('airspeed_kt')
+        return ModeCommand(a['mode'], a.get('heading_rad'), a.get('alt_m'),
+                           None if spd is None else spd * KT_TO_MPS, a['plant_valid'],
+                           a['traj_valid'], self.epoch)
+
+    @property
+    def in_failsafe(self):
+        return self.machine.mode in FAILSAFE_MODES
+
+    def history(self):
+        """mode_history: [{t_s, mode, reason}] of every transition so far."""
+        return [{'t_s': tr['t_s'], 'mode': tr['mode'], 'reason': tr['reason']}
+                for tr in self.machine.transitions]
+
+    def status(self):
+        """[(signal, level, reason)] of the last step (the DiagnosticArray content)."""
+        return [(n, lv, r) for n, (lv, r) in sorted(self.levels.items())]
