@@ -6,6 +6,8 @@
     data = gen.update(t_s, pos_ned, vel_ned, wind_ned_est, tas_mps)   # TrajectoryData
     gen.path_points(ds_m=20.0)   # (N, 3) NED of the trajectory planned so far
     gen.planned                  # {'turn_radii_m': [...], 'loiter_radius_m': ..., ...}
+    gen.rejoin(t_s, pos_ned, vel_ned)        # new generator: present state -> rest of the plan
+    gen.loiter_here(t_s, pos_ned, vel_ned)   # new generator: endless loiter entered from here
 
 Planning is incremental ("3+1 waypoints", paper Sect. 2.1): the manoeuvre at the next
 waypoint (and the radius of a loiter right after it, which fixes the leg line between them)
@@ -15,6 +17,8 @@ wind estimate.  The radius uses the maximum expected ground speed over the cours
 sweeps, R = V_max / chi_dot_turn.  See docs/trajectory_generation.md for the constructions
 and the footpoint / rate formulas.
 """
+import copy
+import dataclasses
 from dataclasses import dataclass
 import math
 
@@ -115,6 +119,7 @@ class TrajectoryGenerator:
         self._targets = [_Target(w) for w in targets]
         self._k = 0                      # next target whose manoeuvre is to be planned
         self._segs = []
+        self._seg_tgt = []               # per segment: index of the target not yet reached
         self._prof = VerticalProfile(self._start_alt)
         self._alt_prev = self._start_alt
         self._planning_done = False
@@ -200,13 +205,16 @@ class TrajectoryGenerator:
     def _warn(self, msg):
         self.warnings.append(msg)
 
-    def _append(self, seg):
+    def _append(self, seg, target=None):
+        """Append seg; ``target``: index of the target not yet reached on it (default: the
+        target k being planned - its leg and manoeuvre)."""
         if self._segs:
             prev = self._segs[-1]
             seg.S0 = prev.S0 + prev.length
         else:
             seg.S0 = 0.0
         self._segs.append(seg)
+        self._seg_tgt.append(self._k if target is None else target)
         return seg
 
     def _restack(self, start):
@@ -307,7 +315,7 @@ class TrajectoryGenerator:
             self._climb_on(leg, tg.alt)
             n, e, _, _, _ = leg.eval(leg.length)
             self._ext_index = len(self._segs)
-            self._append(Line((n, e), chi1, math.inf, 'leg'))
+            self._append(Line((n, e), chi1, math.inf, 'leg'), len(self._targets))
             self._planning_done = True
             self._k += 1
             return
@@ -360,8 +368,10 @@ class TrajectoryGenerator:
         self.planned['turns'].append({'waypoint': tg.index, 'type': kind, 'radius_m': R,
                                       'clothoid_m': L, 'V_max_mps': V,
                                       'delta_deg': math.degrees(delta)})
+        # a fly-by is reached when its turn ends, a fly-over when it is overflown
+        reached = k + 1 if kind == 'fly_over' else k
         for s in segs:
-            self._append(s)
+            self._append(s, reached)
         n, e, chi, _ = segs[-1].end_state()
         self._k += 1
         self._open_leg((n, e), chi)
@@ -459,12 +469,12 @@ class TrajectoryGenerator:
             arc = self._append(Arc((n, e), chi_a, sg / R, math.inf, 'loiter'))
             self._pending_loiter = {'index': len(self._segs) - 1, 'sweep': sweep, 'R': R,
                                     'duration_s': dur}
-            ex = self._append(Clothoid(Xs, chi_s, sg / R, 0.0, L, 'loiter_exit'))
+            ex = self._append(Clothoid(Xs, chi_s, sg / R, 0.0, L, 'loiter_exit'), k + 1)
         else:
             arc = self._append(Arc((n, e), chi_a, sg / R, R * (sweep + TWO_PI * turns),
                                    'loiter'))
             n, e, chi, _ = arc.end_state()
-            ex = self._append(Clothoid((n, e), chi, sg / R, 0.0, L, 'loiter_exit'))
+            ex = self._append(Clothoid((n, e), chi, sg / R, 0.0, L, 'loiter_exit'), k + 1)
         n, e, chi, _ = ex.end_state()
         self._k += 1
         self._open_leg((n, e), chi)
@@ -655,6 +665,177 @@ class TrajectoryGenerator:
                 'kappa': k, 'dkappa': dk, 'dgamma_dS': h2 / (1.0 + h1 * h1), 'segment': j,
                 's': s}
 
+    # ------------------------------------------------------------------ re-planning
+    @property
+    def next_waypoint(self):
+        """The plan waypoint not yet reached on the active segment (None when none is left).
+
+        A fly-by counts as reached when its turn ends, a fly-over when it is overflown, a
+        loiter when its exit clothoid begins (a final loiter is never left)."""
+        j = self._seg_tgt[self._i] if self._initialized else 0
+        return self._targets[j].wp if j < len(self._targets) else None
+
+    def rejoin(self, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
+        """A new generator from the present state on to the rest of the plan.
+
+        The new plan (``dataclasses.replace`` of this plan) starts at the present position
+        and altitude (-pos_ned[2]) on the course atan2(v_E, v_N) and has the waypoints from
+        :attr:`next_waypoint` on, so the start capture turn (``geo.capture_turn``) turns onto
+        the leg to it; then it flies on exactly like this plan (types, loiters, altitudes,
+        config, airspeed).  A loiter being flown is rejoined with the turns / duration still
+        to fly.  The trajectory starts at the present altitude (dz = 0); the climb/descent
+        to the next waypoint's altitude runs on the capture leg.  Point waypoints (but the
+        last) closer than the capture turn radius are skipped (warning).  After the plan is
+        complete the new generator is complete from the start (on the final loiter, or
+        straight on from the present state).  Radii use this generator's wind estimate and TAS
+        (or wind_ned_est / tas_mps if given); the new generator has already processed
+        (t_s, pos_ned, vel_ned).
+        See docs/trajectory_generation.md, "Re-planning for the auto-flight modes".
+        """
+        start = self._present(pos_ned, vel_ned)
+        est = self._estimates(wind_ned_est, tas_mps)
+        if self._complete:
+            return self._completed(t_s, pos_ned, vel_ned, start, est)
+        if not self._initialized:
+            wps = list(self.plan.waypoints) if self.plan.start is None else \
+                [tg.wp for tg in self._targets]
+        else:
+            j = self._seg_tgt[self._i]
+            wps = [tg.wp for tg in self._targets[j:]]
+            if wps and self._targets[j].type == 'loiter' and \
+                    self._segs[self._i].kind in ('loiter_entry', 'loiter'):
+                wps[0] = self._loiter_rest(t_s, self._targets[j])
+        if not wps:
+            return self._completed(t_s, pos_ned, vel_ned, start, est)
+        warnings = []
+        P = (start['north_m'], start['east_m'])
+        R_cap, _ = self._turn_params(est[2])         # the start capture turn's radius
+
+        def dist(w):
+            return math.hypot(w.north_m - P[0], w.east_m - P[1])
+
+        while len(wps) > 1 and wps[0].type != 'loiter' and dist(wps[0]) < R_cap:
+            warnings.append('rejoin: waypoint %s only %.0f m away (capture radius %.0f m); '
+                            'skipped' % (wps[0].index, dist(wps[0]), R_cap))
+            wps.pop(0)
+        if wps[0].type == 'loiter':
+            wps[0] = self._loiter_join(wps[0], start, est, warnings)
+        elif dist(wps[0]) < 1.0:            # over the last waypoint: the plan is complete
+            return self._completed(t_s, pos_ned, vel_ned, start, est)
+        return self._spawn(_replace(self.plan, start=start, waypoints=wps), t_s, pos_ned,
+                           vel_ned, est, warnings)
+
+    def loiter_here(self, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
+                    wind_ned_est=None, tas_mps=None):
+        """A new generator that loiters about a centre abeam the present state, never complete.
+
+        Plan: start = present state, one loiter waypoint at the present altitude with
+        duration_s = inf.  The centre lies R + p to the ``direction`` side and m ahead
+        (``geo.clothoid_shift``), so the path starts at the aircraft with its course and zero
+        curvature and the loiter-entry clothoid ends on the circle of radius R (footpoint
+        distance from the centre <= sqrt((R + p)^2 + m^2), R from the circle entry on).
+        R: radius_m, default the 5 deg/s rule at V_a + |w| with the current wind (like the
+        plan's loiters).  Wind/TAS estimates as in :meth:`rejoin`.
+        """
+        if direction not in ('left', 'right'):
+            raise ValueError("direction must be 'left' or 'right', got %r" % (direction,))
+        start = self._present(pos_ned, vel_ned)
+        est = self._estimates(wind_ned_est, tas_mps)
+        c, R = self._here_centre(start, direction, radius_m, est)
+        base = self.plan.waypoints[-1]
+        wp = _replace(base, north_m=c[0], east_m=c[1], alt_m=start['alt_m'], type='loiter',
+                      radius_m=R, direction=direction, turns=None, duration_s=math.inf,
+                      index=None)
+        return self._spawn(_replace(self.plan, start=start, waypoints=[wp]), t_s, pos_ned,
+                           vel_ned, est)
+
+    @staticmethod
+    def _present(pos_ned, vel_ned):
+        """Start dict of the present state (course from the horizontal velocity)."""
+        return {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
+                'alt_m': -float(pos_ned[2]),
+                'heading_rad': math.atan2(float(vel_ned[1]), float(vel_ned[0]))}
+
+    def _estimates(self, wind_ned_est, tas_mps):
+        """(wind_ne, tas, V_a + |w|) for re-planning: the given estimates, else this
+        generator's; V_a + |w| is the speed of the start capture turn and of loiters."""
+        wind = self._wind if wind_ned_est is None else \
+            (float(wind_ned_est[0]), float(wind_ned_est[1]))
+        tas = float(tas_mps) if tas_mps is not None and tas_mps > 0.0 else self._tas
+        return wind, tas, max(tas, self._airspeed_cmd) + math.hypot(*wind)
+
+    def _here_centre(self, start, direction, radius_m, est):
+        """(centre, R) of the loiter circle entered tangentially from the start state: the
+        entry clothoid (0 -> 1/R over L) starts there, the centre lies m + 1 cm ahead and
+        R + p to the turn side (geo.clothoid_shift; the 1 cm keeps the entry from starting
+        behind the leg start by round-off)."""
+        R, L = self._turn_params(est[2], radius_m)
+        p, m = geo.clothoid_shift(R, L)
+        sg = -1.0 if direction == 'left' else 1.0
+        chi = start['heading_rad']
+        a, b = m + 0.01, sg * (R + p)
+        return (start['north_m'] + a * math.cos(chi) - b * math.sin(chi),
+                start['east_m'] + a * math.sin(chi) + b * math.cos(chi)), R
+
+    def _loiter_join(self, wp, start, est, warnings):
+        """The loiter waypoint to capture first: re-centred onto the tangential entry from the
+        start state if that moves it by less than R/4 (the aircraft is flying the circle
+        already; the capture turn would loop or find no tangent), moved 1 m if the start is
+        over its centre (the generator would take it for the start point)."""
+        c, R = self._here_centre(start, getattr(wp, 'direction', 'right'),
+                                 getattr(wp, 'radius_m', None), est)
+        shift = math.hypot(c[0] - wp.north_m, c[1] - wp.east_m)
+        if shift < 0.25 * R:
+            warnings.append('rejoin: loiter %s re-centred by %.0f m for a tangential entry'
+                            % (wp.index, shift))
+            return _replace(wp, north_m=c[0], east_m=c[1])
+        if math.hypot(wp.north_m - start['north_m'], wp.east_m - start['east_m']) < 1.0:
+            chi = start['heading_rad']
+            warnings.append('rejoin: over the centre of loiter %s; centre moved 1 m' % wp.index)
+            return _replace(wp, north_m=wp.north_m + math.cos(chi),
+                            east_m=wp.east_m + math.sin(chi))
+        return wp
+
+    def _loiter_rest(self, t_s, tg):
+        """Loiter waypoint of target tg with the turns / duration still to fly (counted from
+        the circle entry, like the plan's)."""
+        if self._segs[self._i].kind != 'loiter':
+            return tg.wp                     # still on the entry clothoid: all of it
+        turns, dur = self._loiter_amount(tg)
+        if dur is not None:
+            t0 = self._loiter_t0 if self._loiter_t0 is not None else t_s
+            return _replace(tg.wp, duration_s=max(dur - (t_s - t0), 0.0), turns=None)
+        flown = max(self._s, 0.0) / (TWO_PI * tg.R)
+        return _replace(tg.wp, turns=max(turns - flown, 0.0), duration_s=None)
+
+    def _completed(self, t_s, pos_ned, vel_ned, start, est):
+        """A complete generator: on the final loiter, or straight on from the present state."""
+        last = self._targets[-1].wp if self._targets else self.plan.waypoints[-1]
+        warnings = []
+        if last.type == 'loiter':
+            wp = self._loiter_join(last, start, est, warnings)
+        else:
+            chi = start['heading_rad']
+            wp = _replace(last, north_m=start['north_m'] + 1000.0 * math.cos(chi),
+                          east_m=start['east_m'] + 1000.0 * math.sin(chi),
+                          alt_m=start['alt_m'], type='fly_by', radius_m=None)
+        return self._spawn(_replace(self.plan, start=start, waypoints=[wp]), t_s, pos_ned,
+                           vel_ned, est, warnings, complete=True)
+
+    def _spawn(self, plan, t_s, pos_ned, vel_ned, est, warnings=(), complete=False):
+        """New generator on plan with this one's config and the wind/TAS estimates est,
+        updated once with the present state.  The acceleration estimate (finite difference
+        of vel_ned) carries over if this generator was updated within the last 0.5 s (not
+        after a pause, e.g. while the trajectory was suspended in heading hold)."""
+        gen = TrajectoryGenerator(plan, self.cfg)
+        gen._wind, gen._tas = est[0], est[1]
+        if self._t_prev is not None and 0.0 <= t_s - self._t_prev <= 0.5:
+            gen._t_prev, gen._v_prev, gen._acc = self._t_prev, self._v_prev, self._acc
+        gen.warnings = list(warnings)
+        gen._complete = bool(complete)
+        gen.update(t_s, pos_ned, vel_ned)
+        return gen
+
     # ------------------------------------------------------------------ output path
     def path_points(self, ds_m=20.0):
         """(N, 3) NED points of the trajectory planned so far (inf segments: one circle of a
@@ -678,6 +859,16 @@ class TrajectoryGenerator:
             n, e = self._start
             pts.append((n, e, -self._start_alt))
         return np.array(pts, dtype=float)
+
+
+def _replace(obj, **changes):
+    """dataclasses.replace, or a shallow copy with the changes for other plan/waypoint types."""
+    if dataclasses.is_dataclass(obj):
+        return dataclasses.replace(obj, **changes)
+    new = copy.copy(obj)
+    for k, v in changes.items():
+        setattr(new, k, v)
+    return new
 
 
 def min_leg_fn(config=None, wind_mps=0.0):
