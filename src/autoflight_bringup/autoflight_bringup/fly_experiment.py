@@ -303,11 +303,15 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             samples = hl.samples
             latest = dict(hl.latest)
             latest['mode_history'] = hl.sysauto.history()
+            latest['rejected_requests'] = list(hl.sysauto.rejected_log)
             latest['replans'] = list(hl.traj_gen.replans)
         else:
             def on_finish(sup):
                 latest.update(sup.latest)
+                latest['received'] = {LOG_TOPICS[k][1]: n for k, n in sup.counts.items()}
                 latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
+                latest['rejected_requests'] = mode_history_from_msgs(sup.collected.get('mode', []),
+                                                                     rejected=True)
             samples, _ = graph.run_graph(
                 NODES, [str(f) for f in files] + [params], LOG_TOPICS, log.on_sample,
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
@@ -324,6 +328,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         res['bag'] = os.path.join(out_dir, 'bag')
     if fault_events:
         res['fault_events'] = fault_events
+    if latest.get('received'):
+        res['messages_received'] = latest['received']     # by the supervisor, per topic
     if headless:
         res['record'] = 'not recorded: --nodes none runs no ROS graph (no topics to record)'
         if hl is not None:
@@ -403,6 +409,7 @@ def finalize(out_dir, log, res, latest, error=None):
     res['loiter_last_circle_mean_abs_dev_lat_m'] = metrics.last_circle_mean_abs(
         full['t_s'], full['dev_lat_m'], full['chi_ref_deg'], full['segment_kind'])
     res['mode_history'] = latest.get('mode_history') or []
+    res['rejected_requests'] = latest.get('rejected_requests') or []
     if latest.get('replans'):
         res['replans'] = latest['replans']
     if getattr(log, 'missing', None):
@@ -426,19 +433,19 @@ def _mode_qos():
     return MODE_QOS
 
 
-def mode_history_from_msgs(msgs):
-    """mode_history [{t_s, mode, reason}] from the /autoflight/mode messages (transitions;
-    rejected requests are listed with ``rejected``)."""
+def mode_history_from_msgs(msgs, rejected=False):
+    """mode_history [{t_s, mode, reason}] from the /autoflight/mode messages (the
+    transitions), or with ``rejected`` the rejected requests [{t_s, request, reason}]."""
     out = []
     for m in msgs:
         try:
             d = json.loads(m.data)
         except (ValueError, AttributeError):
             continue
-        if 'mode' in d:
+        if 'mode' in d and not rejected:
             out.append({'t_s': d.get('t_s'), 'mode': d['mode'], 'reason': d.get('reason', '')})
-        elif 'rejected' in d or 'request' in d:
-            out.append({'t_s': d.get('t_s'), 'rejected': d.get('request', d.get('rejected')),
+        elif rejected and ('rejected' in d or 'request' in d):
+            out.append({'t_s': d.get('t_s'), 'request': d.get('request', d.get('rejected')),
                         'reason': d.get('reason', '')})
     return out
 
@@ -463,9 +470,15 @@ def _recorder(bag_dir, info, context):
     rec._run_info_pub = pub
     must = [t for _, t in LOG_TOPICS.values()] + ['/clock', '/autothrust/cmd', RUN_INFO_TOPIC]
 
+    state = {'ready': False}
+
     def ready():
-        subs = rec.subscriptions_by_topic
-        return all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
+        # a start-up gate: once every topic is recorded it stays open (a node that dies
+        # later must not stop the graph; the bag keeps what the others publish)
+        if not state['ready']:
+            subs = rec.subscriptions_by_topic
+            state['ready'] = all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
+        return state['ready']
     rec.ready = ready
     return rec
 
@@ -500,6 +513,7 @@ def report(bag_dir, out_dir):
     log = FlightLog(info.get('log_rate_hz', 20.0))
     need = set(LOG_TOPICS) - set(OPTIONAL_TOPICS)
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
+    latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)
     for st in sorted(per_stamp):
         if set(per_stamp[st]) >= need:
             log.on_sample(st, per_stamp[st])

@@ -65,6 +65,7 @@ class Supervisor(Node):
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
         self.input_timeout_s = input_timeout_s
         self._wait_since = None
+        self.counts = {}                        # messages received per topic key
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
         self.samples = 0
@@ -83,6 +84,7 @@ class Supervisor(Node):
             self.create_subscription(t, topic, self.collected[key].append, qos_)
 
     def _on_msg(self, key, msg):
+        self.counts[key] = self.counts.get(key, 0) + 1
         done = self.sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
             if self.sync.optional and self._wait_since is None and self.sync.waiting_on():

@@ -184,8 +184,9 @@ class SignalMonitor:
                 isinstance(self.hi, list) and len(self.hi) != len(self.values):
             n = len(self.lo if isinstance(self.lo, list) else self.hi)
             return ERROR, f'expected {n} components, got {len(self.values)}'
-        for i, v in enumerate(self.values):
-            lo, hi = self._bound(self.lo, i), self._bound(self.hi, i)
+        lo_l = self.lo if isinstance(self.lo, list) else [self.lo] * len(self.values)
+        hi_l = self.hi if isinstance(self.hi, list) else [self.hi] * len(self.values)
+        for i, (v, lo, hi) in enumerate(zip(self.values, lo_l, hi_l)):
             if v < lo or v > hi:
                 return ERROR, f'value {v:.6g} out of range [{lo:.6g}, {hi:.6g}] (component {i})'
         age = t - self.t_last

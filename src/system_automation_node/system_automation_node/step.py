@@ -120,6 +120,7 @@ class SystemAutomationStep:
         self.requests = []               # operator requests waiting for the next step
         self.new_transitions = []        # transitions of the last step (for the mode topic)
         self.rejections = []             # [{t_s, request, reason}] of the last step
+        self.rejected_log = []           # ... of the whole run
         self.status_changed = True
         self._levels = None
         self._t_last = None
@@ -152,7 +153,9 @@ class SystemAutomationStep:
             tr = dict(tr, reason=f'{source}: {tr["reason"]}' if source != 'operator' else tr['reason'])
             self.machine.transitions[-1] = dict(self.machine.transitions[-1], reason=tr['reason'])
         except RequestRejected as e:
-            self.rejections.append({'t_s': t, 'request': req, 'reason': e.reason})
+            rj = {'t_s': t, 'request': req, 'reason': e.reason}
+            self.rejections.append(rj)
+            self.rejected_log.append(rj)
             self.log_error(f'{source} mode request {req} rejected: {e.reason}')
 
     # ------------------------------------------------------------------ the step
@@ -189,15 +192,19 @@ class SystemAutomationStep:
         mon = self.monitor
         first = self._t_last is None
         # 1. a gap since the last stamp: signals stale before the new samples are taken
-        pre = {} if first else {n: (lv, r) for n, lv, r in mon.check(t)}
+        gaps = {}
+        if not first:
+            for n, sm in mon.monitors.items():
+                if sm.t_last is not None and t - sm.t_last > sm.stale_after_s:
+                    gaps[n] = (f'stale: last sample {t - sm.t_last:.3f} s old '
+                               f'(limit {sm.stale_after_s:.3f} s)')
         vals = self._values(state, air, traj, u)
         for name, v in vals.items():
             mon.update(name, t, v)
-        post = {n: (lv, r) for n, lv, r in mon.check(t)}
         levels = {}
-        for n, (lv, r) in post.items():
-            if n in pre and pre[n][0] == ERROR and lv != ERROR and pre[n][1].startswith('stale'):
-                lv, r = pre[n]                         # the gap is the fault of this stamp
+        for n, lv, r in mon.check(t):
+            if n in gaps and lv != ERROR:
+                lv, r = ERROR, gaps[n]                 # the gap is the fault of this stamp
             levels[n] = (lv, r)
         if not traj_active:
             for n in TRAJECTORY_SIGNALS:
@@ -272,9 +279,10 @@ class SystemAutomationStep:
         return self.machine.mode in FAILSAFE_MODES
 
     def history(self):
-        """mode_history: [{t_s, mode, reason}] of every transition so far."""
+        """mode_history: [{t_s, mode, reason}] of every transition so far (after the
+        machine's construction in standby)."""
         return [{'t_s': tr['t_s'], 'mode': tr['mode'], 'reason': tr['reason']}
-                for tr in self.machine.transitions]
+                for tr in self.machine.transitions[1:]]
 
     def status(self):
         """[(signal, level, reason)] of the last step (the DiagnosticArray content)."""

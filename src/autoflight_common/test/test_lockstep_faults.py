@@ -1,0 +1,111 @@
+"""Optional lockstep inputs (a dead publisher) and fault-injection specifications."""
+import math
+
+import pytest
+
+from autoflight_common.faults import Fault, FaultSchedule, parse_fault, to_param
+from autoflight_common.lockstep import StampSync
+from autoflight_common.modes import (MODES, ModeCommand, hold_command, mode_cmd_from_dict,
+                                     mode_cmd_values, MODE_CMD_NAMES, mode_name)
+
+
+def test_optional_input_is_waited_for_until_expired():
+    s = StampSync(['a', 'b'], optional=['b'])
+    assert s.put('a', 1, 'a1') is None                 # b never seen: waited for, not expirable
+    assert s.expire() is None
+    assert s.put('b', 1, 'b1') == {'a': 'a1', 'b': 'b1'}
+    assert s.put('a', 2, 'a2') is None
+    assert s.waiting_on() == (2, ['b'])
+    assert s.expire() == {'a': 'a2'}                    # b seen before: absent now
+    assert s.absent == {'b'}
+    assert s.put('a', 3, 'a3') == {'a': 'a3'}           # not waited for while absent
+    assert s.put('b', 3, 'b3') is None                  # late for 3: back from the next stamp
+    assert s.absent == set()
+    assert s.put('a', 4, 'a4') is None
+    assert s.put('b', 4, 'b4') == {'a': 'a4', 'b': 'b4'}
+
+
+def test_required_inputs_never_expire():
+    s = StampSync(['a', 'b'], optional=['b'])
+    s.put('a', 1, 1)
+    s.put('b', 1, 1)
+    assert s.put('b', 2, 2) is None
+    assert s.waiting_on() is None                        # a (required) is missing
+    assert s.expire() is None
+
+
+def test_repeat_of_a_done_stamp():
+    s = StampSync(['a'], optional=())
+    assert s.put('a', 5, 1) == {'a': 1}
+    assert s.put('a', 5, 1) == 'repeat'
+    assert s.put('a', 4, 1) is None
+
+
+def test_unknown_optional_name():
+    with pytest.raises(KeyError):
+        StampSync(['a'], optional=['x'])
+
+
+@pytest.mark.parametrize('spec,exp', [
+    ('kill:traj_ctrl_node@60+5', Fault('kill', 'traj_ctrl_node', 60.0, 5.0)),
+    ('nan:/traj_gen/trajectory@10.5+3', Fault('nan', '/traj_gen/trajectory', 10.5, 3.0)),
+    ('drop:plant_sim_node@1', Fault('drop', 'plant_sim_node', 1.0, math.inf)),
+    ('freeze:traj_gen_node@0+0.5', Fault('freeze', 'traj_gen_node', 0.0, 0.5)),
+])
+def test_parse_fault(spec, exp):
+    f = parse_fault(spec, nodes=['traj_ctrl_node', 'plant_sim_node', 'traj_gen_node'],
+                    topics={'/traj_gen/trajectory'})
+    assert f == exp
+    assert parse_fault(f.spec()) == f
+
+
+@pytest.mark.parametrize('spec,msg', [
+    ('kill', 'expected KIND:TARGET@T'), ('boom:x@1', 'unknown kind'),
+    ('kill:/traj_gen/trajectory@1', 'needs a node name'), ('nan:nosuch_node@1', 'unknown node'),
+    ('nan:/no/such@1', 'unknown topic'), ('nan:traj_gen_node@x', 'T must be a number'),
+    ('nan:traj_gen_node@-1', 'T must be'), ('nan:traj_gen_node@1+0', 'DUR must be > 0'),
+    ('nan:traj_gen_node@1+nan', 'finite'), ('nan:traj gen@1', 'expected'),
+])
+def test_parse_fault_errors(spec, msg):
+    with pytest.raises(ValueError, match=msg):
+        parse_fault(spec, nodes=['traj_gen_node'], topics={'/traj_gen/trajectory'})
+
+
+def test_schedule_actions_by_node_and_topic():
+    fs = [parse_fault('nan:traj_gen_node@10+2'), parse_fault('drop:/plant/odom@5+1'),
+          parse_fault('freeze:traj_gen_node@11+5'), parse_fault('kill:traj_gen_node@1+1')]
+    sch = FaultSchedule(fs, 'traj_gen_node')
+    assert sch.action(9.99, '/traj_gen/trajectory') is None
+    assert sch.action(10.0, '/traj_gen/trajectory') == 'nan'
+    assert sch.action(11.5, '/traj_gen/trajectory') == 'nan'      # nan wins over freeze
+    assert sch.action(12.0, '/traj_gen/trajectory') == 'freeze'
+    assert sch.action(16.0, '/traj_gen/trajectory') is None
+    assert sch.action(1.5, '/traj_gen/trajectory') is None        # kill is the runner's
+    plant = FaultSchedule(fs, 'plant_sim_node')
+    assert plant.action(5.5, '/plant/odom') == 'drop'
+    assert plant.action(5.5, '/plant/imu') is None
+    assert FaultSchedule.from_param(to_param(fs), 'traj_gen_node').faults == sch.faults
+    assert not FaultSchedule.from_param('', 'x')
+    with pytest.raises(ValueError, match='JSON'):
+        FaultSchedule.from_param('nan:x@1', 'x')
+
+
+def test_mode_command_wire_roundtrip():
+    mc = ModeCommand('heading_hold', 1.25, 1500.0, 46.3, True, False, 7)
+    d = dict(zip(MODE_CMD_NAMES, mode_cmd_values(mc)))
+    assert mode_cmd_from_dict(d) == mc
+    mc2 = ModeCommand('waypoint_nav')
+    assert mode_cmd_from_dict(dict(zip(MODE_CMD_NAMES, mode_cmd_values(mc2)))) == mc2
+    for bad in (math.nan, -1, len(MODES), 1.5, 'x'):
+        with pytest.raises(ValueError):
+            mode_name(bad)
+    with pytest.raises(ValueError, match='lacks'):
+        mode_cmd_from_dict({'mode_code': 0})
+
+
+def test_hold_command_wings_level_limits():
+    assert hold_command((math.nan, 0.5, 0.3)) == (pytest.approx(math.nan, nan_ok=True), 0.0, 0.05)
+    u = hold_command((0.0, 0.2, -0.01), bank_limit_rad=math.radians(10))
+    assert u[1] == pytest.approx(math.tan(math.radians(10))) and u[2] == -0.01
+    assert hold_command(None)[1:] == (0.0, 0.0)
+    assert hold_command((1, math.nan, math.inf))[1:] == (0.0, 0.0)

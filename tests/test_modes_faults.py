@@ -1,0 +1,136 @@
+"""System automation through the graph: scheduled mode changes, and injected faults
+(``--inject``) the graph flies through (issue: system automation, failsafes and bad input)."""
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+from autoflight_bringup.fly_experiment import run_fly
+
+pytestmark = pytest.mark.graph
+HERE = os.path.dirname(os.path.abspath(__file__))
+EVENTS_PLAN = os.path.join(HERE, 'plans', 'events_short.yaml')
+FAULT_PLAN = os.path.join(HERE, 'plans', 'fault_climb.yaml')
+
+
+def _rows(path):
+    with open(path, newline='') as f:
+        return list(csv.DictReader(f))
+
+
+def _col(rows, k):
+    return [float(r[k]) for r in rows]
+
+
+def _wrap(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
+@pytest.fixture(scope='module')
+def events_flight(tmp_path_factory):
+    """The plan's events flown headless (bit-identical to the graph: tests/test_headless.py)."""
+    out = tmp_path_factory.mktemp('events')
+    res = run_fly(EVENTS_PLAN, str(out), wind_kt=10.0, wind_from_deg=200.0, nodes='none')
+    return out, res, _rows(out / 'timeseries.csv')
+
+
+def test_each_scheduled_mode_is_flown(events_flight):
+    out, res, rows = events_flight
+    assert res['completed'], res.get('failure')
+    modes = [h['mode'] for h in res['mode_history']]
+    assert modes == ['waypoint_nav', 'heading_hold', 'flight_level_change', 'altitude_hold',
+                     'altitude_hold', 'waypoint_nav']
+    assert 'captured' in res['mode_history'][3]['reason']
+    seen = [r['mode'] for r in rows]
+    for m in ('heading_hold', 'flight_level_change', 'altitude_hold'):
+        assert m in seen                                  # visible in timeseries.csv
+
+    def window(t0, t1):
+        return [r for r in rows if t0 <= float(r['t_s']) < t1]
+    # heading hold to 45 deg: the course reached within 5 deg
+    hh = window(30.0, 40.0)
+    assert all(abs(_wrap(float(r['chi_deg']) - 45.0)) <= 5.0 for r in hh)
+    # flight level change to 1150 m then altitude hold: within 15 m
+    ah = window(80.0, 100.0)
+    assert all(abs(float(r['alt_m']) - 1150.0) <= 15.0 for r in ah)
+    # airspeed held within 5 kt through the autopilot modes
+    ap = window(10.0, 100.0)
+    assert all(abs(float(r['airspeed_kt']) - 90.0) <= 5.0 for r in ap)
+    # back on the plan from where the aircraft was: re-planned once, tracked tightly again
+    assert [p['kind'] for p in res['replans']] == ['rejoin']
+    back = window(130.0, 1e9)
+    assert max(abs(float(r['dev_lat_m'])) for r in back) <= 10.0
+    # the deviation metrics count only where the trajectory is flown
+    assert res['lateral_deviation_m']['max_abs'] <= 10.0
+    assert res['mode_time_s']['heading_hold'] == pytest.approx(30.0, abs=0.05)
+
+
+FAULTS = ['kill:traj_ctrl_node@20+5', 'drop:plant_sim_node@50+1', 'nan:traj_gen_node@75+3']
+
+
+@pytest.fixture(scope='module')
+def faulted(tmp_path_factory):
+    out = tmp_path_factory.mktemp('faults')
+    cmd = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', FAULT_PLAN, '--out', str(out),
+           '--wind-kt', '15', '--wind-from-deg', '250', '--nodes', 'processes']
+    for f in FAULTS:
+        cmd += ['--inject', f]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    return out, p
+
+
+def test_the_flight_completes_through_the_faults(faulted):
+    out, p = faulted
+    assert p.returncode == 0, p.stderr[-2000:]
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['completed']
+    assert [f['spec'] for f in m['faults']] == FAULTS
+    assert [(e['event'], e['node']) for e in m['fault_events']] == [
+        ('killed', 'traj_ctrl_node'), ('restarted', 'traj_ctrl_node')]
+    env = m['envelope']
+    assert env['max_bank_deg'] <= 45.0
+    assert 65.0 <= env['min_airspeed_kt'] and env['max_airspeed_kt'] <= 160.0
+    rows = _rows(out / 'timeseries.csv')
+    for k in ('north_m', 'east_m', 'alt_m', 'elevator_deg', 'aileron_deg', 'rudder_deg',
+              'throttle'):
+        assert all(math.isfinite(v) for v in _col(rows, k)), k
+
+
+def test_mode_history_shows_each_failsafe_and_its_recovery(faulted):
+    out, _ = faulted
+    h = json.loads((out / 'metrics.json').read_text())['mode_history']
+    seq = [(x['mode'], x['t_s']) for x in h]
+    modes = [s[0] for s in seq]
+    # kill at 20 s: the controller's output goes stale -> trajectory failsafe -> back after the restart
+    i = modes.index('failsafe_trajectory')
+    assert 20.0 <= seq[i][1] <= 21.0 and 'traj_ctrl' in h[i]['reason']
+    assert modes[i + 1] == 'waypoint_nav' and seq[i + 1][1] >= 25.0
+    # drop of the plant's outputs at 50 s for 1 s: a gap in the plant data -> plant failsafe
+    j = modes.index('failsafe_plant')
+    assert 51.0 <= seq[j][1] <= 51.5 and 'stale' in h[j]['reason']
+    assert modes[j + 1] == 'waypoint_nav' and 'plant data recovered' in h[j + 1]['reason']
+    # NaN trajectory data at 75 s for 3 s -> trajectory failsafe -> re-engaged 2 s after
+    k = modes.index('failsafe_trajectory', j)
+    assert 75.0 <= seq[k][1] <= 75.1 and 'non-finite' in h[k]['reason']
+    assert modes[k + 1] == 'waypoint_nav' and 80.0 <= seq[k + 1][1] <= 80.5
+
+
+def test_no_nan_reaches_an_actuator_and_the_bag_loses_nothing(faulted):
+    out, _ = faulted
+    from rosbags.highlevel import AnyReader
+    from pathlib import Path
+    m = json.loads((out / 'metrics.json').read_text())
+    counts = {}
+    with AnyReader([Path(out / 'bag')]) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/actuator_cmd':
+                msg = reader.deserialize(raw, conn.msgtype)
+                assert all(math.isfinite(v) for v in msg.position)
+    for topic, n in m['messages_received'].items():
+        assert counts.get(topic, 0) >= n, topic       # everything the supervisor saw is in the bag
+    assert counts['/autoflight/mode'] == len(m['mode_history'])
