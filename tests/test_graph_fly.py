@@ -90,6 +90,21 @@ def _autoflight(*args, cwd=None):
      'airspeed_kt'),
     ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 500, east_m: 0, alt_m: 1000}\n'
      '  - {north_m: 500, east_m: 500, alt_m: 1000}\n', 'too short'),
+    ('- 1\n- 2\n', 'mapping'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n',
+     'waypoints[1]'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: ten, east_m: 0, alt_m: 1000}\n',
+     'waypoints[1].north_m'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 5000, east_m: 0, alt_m: 1000, type: hover}\n',
+     'waypoints[1].type'),
+    ('origin: {lat_deg: 48, lon_deg: 11, alt_m: 500}\nwaypoints:\n  - {lat_deg: 48, lon_deg: 11, alt_m: 1000}\n'
+     '  - {lat_deg: 95, lon_deg: 11, alt_m: 1000}\n', 'waypoints[1].lat_deg'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 5000, east_m: 0, alt_m: 99999}\n',
+     'waypoints[1].alt_m'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 5000, east_m: 0, alt_m: 1000, type: loiter, radius_m: -5}\n',
+     'waypoints[1].radius_m'),
+    ('waypoints:\n  - {north_m: 0, east_m: 0, alt_m: 1000}\n  - {north_m: 5000, east_m: 0, alt_m: 1000}\n'
+     'events:\n  - {t_s: 10, mode: barrel_roll}\n', 'events[0].mode'),
 ])
 def test_bad_plan_exits_2_and_keeps_results(tmp_path, text, field):
     plan = tmp_path / 'bad.yaml'
@@ -112,6 +127,14 @@ def test_missing_plan_and_bad_options_exit_2(tmp_path):
     assert r.returncode == 2 and '--controller' in r.stderr
     r = _autoflight('fly', PLAN, '--out', str(tmp_path / 'o'), '--wind-kt', 'nan')
     assert r.returncode == 2 and '--wind-kt' in r.stderr
+    for spec, msg in (('kill:/plant/odom@5', 'needs a node name'), ('nan:no_node@5', 'unknown node'),
+                      ('drop:plant_sim_node@x', 'T must be'), ('oops', 'KIND:TARGET@T')):
+        r = _autoflight('fly', PLAN, '--out', str(tmp_path / 'o'), '--inject', spec)
+        assert r.returncode == 2 and msg in r.stderr and 'Traceback' not in r.stderr, r.stderr
+    r = _autoflight('fly', PLAN, '--out', str(tmp_path / 'o'), '--nodes', 'none', '--inject',
+                    'nan:traj_gen_node@5+1')
+    assert r.returncode == 2 and 'node graph' in r.stderr
+    assert not (tmp_path / 'o').exists()
 
 
 def test_fly_bag_is_complete_and_readable_by_rosbags(flown):

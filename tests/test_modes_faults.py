@@ -124,13 +124,19 @@ def test_no_nan_reaches_an_actuator_and_the_bag_loses_nothing(faulted):
     from rosbags.highlevel import AnyReader
     from pathlib import Path
     m = json.loads((out / 'metrics.json').read_text())
-    counts = {}
+    stamps, n_mode = {}, 0
+    logged = set(m['stamps_received'])
     with AnyReader([Path(out / 'bag')]) as reader:
         for conn, _, raw in reader.messages():
-            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/autoflight/mode':
+                n_mode += 1
+            if conn.topic not in logged:
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            st = msg.header.stamp
+            stamps.setdefault(conn.topic, set()).add(st.sec * 10**9 + st.nanosec)
             if conn.topic == '/actuator_cmd':
-                msg = reader.deserialize(raw, conn.msgtype)
                 assert all(math.isfinite(v) for v in msg.position)
-    for topic, n in m['messages_received'].items():
-        assert counts.get(topic, 0) >= n, topic       # everything the supervisor saw is in the bag
-    assert counts['/autoflight/mode'] == len(m['mode_history'])
+    for topic, n in m['stamps_received'].items():
+        assert len(stamps.get(topic, ())) >= n, topic  # every stamp the supervisor saw is in the bag
+    assert n_mode == len(m['mode_history'])

@@ -248,8 +248,11 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             'initial': {'airspeed_kt': float(plan.airspeed_kt), 'alt_m': float(start['alt_m']),
                         'north_m': float(start['north_m']), 'east_m': float(start['east_m']),
                         'heading_deg': heading * RAD_TO_DEG},
+            # the plan's origin.alt_m is its ground elevation: the Dryden intensities and scale
+            # lengths depend on the height above ground (docs/wind.md)
             'wind': {'speed_kt': float(wind_kt), 'from_deg': float(wind_from_deg),
-                     'turbulence': turbulence, 'seed': int(seed)},
+                     'turbulence': turbulence, 'seed': int(seed),
+                     'ground_alt_m': float(plan.origin.alt_m) if plan.origin is not None else 0.0},
             'max_sim_s': t_max, 'clock': clock,
             # lockstep: the plant also waits for the supervisor's ack (nothing of a run is lost);
             # realtime: it never waits
@@ -308,7 +311,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         else:
             def on_finish(sup):
                 latest.update(sup.latest)
-                latest['received'] = {LOG_TOPICS[k][1]: n for k, n in sup.counts.items()}
+                latest['received'] = {LOG_TOPICS[k][1]: len(v) for k, v in sup.stamps.items()}
                 latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
                 latest['rejected_requests'] = mode_history_from_msgs(sup.collected.get('mode', []),
                                                                      rejected=True)
@@ -329,7 +332,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     if fault_events:
         res['fault_events'] = fault_events
     if latest.get('received'):
-        res['messages_received'] = latest['received']     # by the supervisor, per topic
+        # distinct stamps the supervisor received per topic (a lockstep re-send counts once)
+        res['stamps_received'] = latest['received']
     if headless:
         res['record'] = 'not recorded: --nodes none runs no ROS graph (no topics to record)'
         if hl is not None:

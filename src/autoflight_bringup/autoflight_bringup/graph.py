@@ -65,7 +65,8 @@ class Supervisor(Node):
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
         self.input_timeout_s = input_timeout_s
         self._wait_since = None
-        self.counts = {}                        # messages received per topic key
+        self.stamps = {}                        # the distinct stamps received per topic key
+        self.stopped = False
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
         self.samples = 0
@@ -84,8 +85,9 @@ class Supervisor(Node):
             self.create_subscription(t, topic, self.collected[key].append, qos_)
 
     def _on_msg(self, key, msg):
-        self.counts[key] = self.counts.get(key, 0) + 1
-        done = self.sync.put(key, stamp_to_ns(msg.header.stamp), msg)
+        st = stamp_to_ns(msg.header.stamp)
+        self.stamps.setdefault(key, set()).add(st)
+        done = self.sync.put(key, st, msg)
         if done is None:
             if self.sync.optional and self._wait_since is None and self.sync.waiting_on():
                 self._wait_since = time.monotonic()
@@ -102,6 +104,8 @@ class Supervisor(Node):
                 self._wait_since = time.monotonic()
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # Until every extra node (the recorder) is ready, no ack: the plant re-sends the stamp.
+        if self.stopped:
+            return                              # the run is over: the plant steps no more
         if self.ack_gate is None or self.ack_gate():
             self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
 
@@ -301,6 +305,12 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
                 continue
             next_check = now + 0.05
             if done():
+                # no more acks (the lockstep plant stops), then let every subscriber in this
+                # process (the recorder) take what is still on its way
+                sup.stopped = True
+                t_drain = time.monotonic() + 0.5
+                while time.monotonic() < t_drain:
+                    executor.spin_once(timeout_sec=0.05)
                 break
             dead = graph.dead()
             if dead:

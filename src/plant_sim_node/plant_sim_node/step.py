@@ -56,7 +56,7 @@ class PlantSimStep:
         wind = WindModel(speed_mps=num(p, 'wind.speed_kt', 0.0) * KT_TO_MPS,
                          from_rad=num(p, 'wind.from_deg', 0.0) * DEG_TO_RAD,
                          turbulence=turb, seed=int(num(p, 'wind.seed', 0.0)), dt=self.dt,
-                         wingspan_m=span_m)
+                         wingspan_m=span_m, ground_alt_m=num(p, 'wind.ground_alt_m', 0.0))
         if self.backend == 'native':
             self.plant = Plant(params, dt=self.dt, wind=wind)
             self.trim = trim_level(params, tas, alt, mass_kg=mass)

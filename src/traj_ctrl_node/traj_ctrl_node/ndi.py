@@ -114,6 +114,18 @@ class ControllerConfig:
                        constant of the inner loop's roll-angle (normal-acceleration) response,
                        so the realised specific force, not the command, follows the path
                        (0: the paper's NDI; docs/ndi.md)
+    dob_y_tau_s        [s] lateral disturbance observer (beyond the paper; 0 = off): the
+                       lateral kinematic acceleration the aircraft actually achieves (measured
+                       f_y,K, from the accelerometers) is compared with what the inner loop's
+                       designed response M(s) makes of the command that was sent; the
+                       input-equivalent difference d = M^-1 a - u (gust side forces, roll-angle
+                       errors from gust moments, inner-loop model error) is estimated through
+                       Q(s) = 1/(dob_y_tau_s s + 1)^2 and subtracted from the f_y command.
+                       Nominally (a = M u) the estimate is zero: the command response and the
+                       error dynamics (omega_y) are unchanged; disturbances are rejected by
+                       1 - Q(s) instead of only by the omega_y loop (docs/ndi.md 5b)
+    dob_y_model_s      [s] (tau_1, tau_2) of M(s) = 1/((tau_1 s + 1)(tau_2 s + 1)): the
+                       designed roll-angle (spiral) pole at -1 rad/s and the roll subsidence
     g                  [m/s^2] gravity used for normalisation and the limits
     """
     variant: str = 'ndi'
@@ -133,6 +145,8 @@ class ControllerConfig:
     use_angular_accel: bool = False
     lead_y_s: float = 0.0
     lead_z_s: float = 0.0
+    dob_y_tau_s: float = 0.0
+    dob_y_model_s: tuple = (1.0, 0.2)
     g: float = 9.80665
 
     def __post_init__(self):
@@ -151,6 +165,14 @@ class ControllerConfig:
             val = getattr(self, name)
             if not (math.isfinite(val) and 0.0 <= val <= 5.0):
                 raise ValueError(f'ControllerConfig.{name} must be within [0, 5] s, got {val}')
+        if not (math.isfinite(self.dob_y_tau_s) and 0.0 <= self.dob_y_tau_s <= 10.0):
+            raise ValueError(f'ControllerConfig.dob_y_tau_s must be within [0, 10] s, '
+                             f'got {self.dob_y_tau_s}')
+        m = tuple(float(x) for x in self.dob_y_model_s)
+        if len(m) != 2 or not all(math.isfinite(x) and 0.0 <= x <= 5.0 for x in m):
+            raise ValueError(f'ControllerConfig.dob_y_model_s must be two time constants in '
+                             f'[0, 5] s, got {self.dob_y_model_s}')
+        self.dob_y_model_s = m
         for name in ('ki_y', 'ki_z'):
             val = getattr(self, name)
             if not (math.isfinite(val) and val <= 0.0):
@@ -206,10 +228,37 @@ class TrajectoryController:
         self.int_z = 0.0
         self._segment = None
         self.last = {}
+        # disturbance observer: Q-lag states of the measured acceleration (a1, a2) and of the
+        # sent command (u1, u2); the command sent last step
+        self._dob = None
+        self._u_sent_y = None
+        self.d_hat_y = 0.0
+
+    def _dob_update(self, a_meas, dt):
+        """d_hat = Q (M^-1 a - u_sent), Q = 1/(tau s + 1)^2, M^-1 = (t1 s + 1)(t2 s + 1)."""
+        tau = self.cfg.dob_y_tau_s
+        t1, t2 = self.cfg.dob_y_model_s
+        u = self._u_sent_y
+        if self._dob is None:           # start in the steady state of the current signals
+            self._dob = [a_meas, a_meas, u, u]
+        a1, a2, u1, u2 = self._dob
+        if dt > 0.0:
+            k = 1.0 - math.exp(-dt / tau)
+            a1 += k * (a_meas - a1)
+            a2 += k * (a1 - a2)
+            u1 += k * (u - u1)
+            u2 += k * (u1 - u2)
+            self._dob = [a1, a2, u1, u2]
+        # (t1 s + 1)(t2 s + 1) applied to a2 = Q a: derivatives from the lag equations
+        a1_dot = (a_meas - a1) / tau
+        a2_dot = (a1 - a2) / tau
+        a2_ddot = (a1_dot - a2_dot) / tau
+        self.d_hat_y = a2 + (t1 + t2) * a2_dot + t1 * t2 * a2_ddot - u2
+        return self.d_hat_y
 
     # ------------------------------------------------------------------ hot path
     def step(self, traj, V_K, chi_K, gamma_K, df_x_K, dt,
-             gamma_min=-math.inf, gamma_max=math.inf):
+             gamma_min=-math.inf, gamma_max=math.inf, f_y_K=None):
         """One controller step.
 
         traj             autoflight_common.state.TrajectoryData (dx = dx_dot = 0 assumed)
@@ -217,6 +266,8 @@ class TrajectoryController:
         df_x_K           measured Delta f_x,K [m/s^2] (eq. 26), feedforward only
         dt               controller time step [s] (used by the integrator of 'ndi_i')
         gamma_min/max    permissible flight-path angles [rad] from the auto-flight node
+        f_y_K            measured lateral specific force in K [m/s^2] (= the lateral kinematic
+                         acceleration); used by the disturbance observer only (None: off)
         Non-finite inputs raise ValueError naming the input.
         """
         c = self.cfg
@@ -293,6 +344,11 @@ class TrajectoryController:
         rz = vz - fz
         u_y = (g22 * ry - g12 * rz) / det
         u_z = (-g21 * ry + g11 * rz) / det
+        d_hat = 0.0
+        if c.dob_y_tau_s > 0.0 and f_y_K is not None and math.isfinite(f_y_K):
+            if self._u_sent_y is not None:
+                d_hat = self._dob_update(f_y_K, dt)
+            u_y -= d_hat
         u_y_raw, u_z_raw = u_y, u_z
 
         # vertical limits: load factor n_z,K = cos gK - dfz/g in [nz_min, nz_max]
@@ -346,7 +402,9 @@ class TrajectoryController:
                 self.int_z = self._imax_z if iz > self._imax_z else (
                     -self._imax_z if iz < -self._imax_z else iz)
 
+        self._u_sent_y = u_y
         self.last = {
+            'd_hat_y': d_hat,
             'v': (vy, vz), 'f': (fy, fz), 'G': ((g11, g12), (g21, g22)), 'det': det,
             'dchi': dchi, 'dchi_limited': dchi_lim != dchi, 'det_guard': det_guard,
             'u_raw': (u_y_raw, u_z_raw), 'u': (u_y, u_z),

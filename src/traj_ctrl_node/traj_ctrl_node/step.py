@@ -91,6 +91,8 @@ class TrajCtrlStep:
             if isinstance(traj, Exception):
                 raise traj
             kw = {}
+            if getattr(getattr(self.core, 'cfg', None), 'dob_y_tau_s', 0.0) > 0.0:
+                kw['f_y_K'] = float(f_K[1])
             if self.needs_air:
                 fs = traj_extra['footpoint_speed_mps']
                 kw = dict(wind_ned=wind_ned, tas_mps=air.tas_mps,
