@@ -50,6 +50,9 @@ Energy protection (:class:`EnergyProtection`)
     ``k_e`` times the margin: at V_lo it is the steady full-thrust climb, below V_lo the
     aircraft must accelerate (gamma_max < steady climb); likewise at V_NO with idle thrust.
     Both are capped to +-gamma_abs_max_deg; gamma_min < gamma_max always (f_min <= f_max).
+    The margins use the CAS low-passed by ``cas_filter_tau_s`` (2 s): a gust is not an energy
+    deficit (in light turbulence the raw CAS margin made the protection pull the path down in
+    every downdraft: 8.2 m vertical deviation on an unseen plan, 3.0 m with the filter).
 """
 from dataclasses import dataclass
 import math
@@ -276,7 +279,7 @@ class EnergyProtectionConfig:
     v_s_kt: float = 63.6               # stall speed (CAS, clean, MTOW), V_lo = 1.3 V_S
     v_no_kt: float = 155.0             # V_NO (CAS)
     v_lo_factor: float = 1.3
-    k_e: float = 0.1                   # [1/s] allowed approach rate of V to a limit per margin
+    k_e: float = 0.2                   # [1/s] allowed approach rate of V to a limit per margin (5 s)
     gamma_abs_max_deg: float = 15.0
     estimator: str = 'measured'        # 'measured' | 'model'
     accel_per_throttle_mps2: float = 2.03   # b_ref = dV_dot/dthrottle at v_ref (measured estimator)
@@ -284,6 +287,7 @@ class EnergyProtectionConfig:
     throttle_max: float = 1.0
     throttle_idle: float = 0.0
     fx_filter_tau_s: float = 1.0
+    cas_filter_tau_s: float = 2.0      # the margins use the CAS low-passed: gusts are not energy
     # model estimator: thrust T = n eta P lever / max(V, v_static), drag CD0 + k CL^2
     mass_kg: float = 1700.0
     wing_area_m2: float = 16.29
@@ -297,7 +301,7 @@ class EnergyProtectionConfig:
 
     def __post_init__(self):
         _pos(self, ('v_s_kt', 'v_no_kt', 'v_lo_factor', 'k_e', 'gamma_abs_max_deg',
-                    'accel_per_throttle_mps2', 'v_ref_mps', 'fx_filter_tau_s', 'mass_kg',
+                    'accel_per_throttle_mps2', 'v_ref_mps', 'fx_filter_tau_s', 'cas_filter_tau_s', 'mass_kg',
                     'wing_area_m2', 'cd0', 'k_induced', 'engines', 'engine_power_max_w',
                     'prop_efficiency', 'prop_v_static_mps', 'g'))
         if self.estimator not in ('measured', 'model'):
@@ -329,6 +333,7 @@ class EnergyProtection:
 
     def reset(self):
         self.fx_filt = None
+        self.cas_filt = None
         self.last = {}
 
     def _model_fx(self, V, rho, throttle, gamma):
@@ -365,6 +370,11 @@ class EnergyProtection:
             _fin('rho', rho)
             f_max = self._model_fx(V, rho, c.throttle_max, gamma_K)
             f_min = self._model_fx(V, rho, c.throttle_idle, gamma_K)
+        if self.cas_filt is None or dt <= 0.0:
+            self.cas_filt = cas if self.cas_filt is None else self.cas_filt
+        else:
+            self.cas_filt += (1.0 - math.exp(-dt / c.cas_filter_tau_s)) * (cas - self.cas_filt)
+        cas = self.cas_filt
         tpc = V / cas if cas > 1.0 else 1.0          # margins in true speed
         m_lo = (cas - c.v_lo_mps) * tpc
         m_hi = (c.v_hi_mps - cas) * tpc
