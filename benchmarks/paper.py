@@ -42,6 +42,18 @@ EXTRA = [
 ]
 NODES = 'single'
 
+#: the same plans on every plant (issue: swap the plant); the c310's speed range (100-145 kt)
+#: excludes the plans' 90 kt, so it flies them at 120 kt (--airspeed-kt)
+#: key, plan path, aircraft, airspeed_kt or None, wind_kt, wind_from_deg
+PLANT_RUNS = [
+    (f'{ac}_{name}', path, ac, v, w, wf)
+    for ac, v in (('da42', None), ('c172p', None), ('c310', 120.0))
+    for name, path, w, wf in (
+        ('triangle', os.path.join(PLANS, 'triangle.yaml'), 0.0, 0.0),
+        ('mixed_15kt', os.path.join(ROOT, 'benchmarks', 'plans', 'mixed.yaml'), 15.0, 250.0),
+        ('sharp_15kt', os.path.join(ROOT, 'benchmarks', 'plans', 'sharp.yaml'), 15.0, 90.0))
+]
+
 
 def _one(job):
     key, plan, controller, wind, extra, out_root, domain, nodes = job
@@ -63,6 +75,18 @@ def _extra(job):
     return key, res
 
 
+def _plant(job):
+    key, plan, aircraft, v, wind, wind_from, out_root, domain, nodes = job
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    from autoflight_bringup.fly_experiment import run_fly
+    try:
+        res = run_fly(plan, os.path.join(out_root, key), wind_kt=wind, wind_from_deg=wind_from,
+                      nodes=nodes, record=False, aircraft=aircraft, airspeed_kt=v)
+    except ValueError as e:                 # e.g. a plan the aircraft cannot fly
+        res = {'completed': False, 'failure': str(e)}
+    return key, res
+
+
 def fmt(x, n=2):
     return 'n/a' if x is None else f'{x:.{n}f}'
 
@@ -81,14 +105,19 @@ def main(argv=None):
     jobs = [r + (args.out, 150 + i, args.nodes) for i, r in enumerate(RUNS)]
     res = {}
     extra_jobs = [r + (args.out, 180 + i, args.nodes) for i, r in enumerate(EXTRA)]
+    plant_jobs = [r + (args.out, 200 + i, args.nodes) for i, r in enumerate(PLANT_RUNS)]
+    plants = {}
     with cf.ProcessPoolExecutor(max_workers=args.jobs) as ex:
         for key, r in list(ex.map(_one, jobs)) + list(ex.map(_extra, extra_jobs)):
             res[key] = r
             lat = r['lateral_deviation_m']
             print(f"{key:22s} completed={r['completed']} max|dy| {lat['max_abs']:.2f} m  "
                   f"RMS {lat['rms']:.2f} m  max|dz| {r['vertical_deviation_m']['max_abs']:.2f} m", flush=True)
+        for key, r in ex.map(_plant, plant_jobs):
+            plants[key] = r
+            print(f"{key:22s} completed={r['completed']} {r.get('failure') or ''}", flush=True)
     with open(os.path.join(args.out, 'summary.json'), 'w') as f:
-        json.dump(res, f, indent=1, default=float)
+        json.dump({'runs': res, 'plants': plants}, f, indent=1, default=float)
     figdir = os.path.join(os.path.dirname(args.doc), 'figures')
     os.makedirs(figdir, exist_ok=True)
     for key in res:
@@ -96,12 +125,12 @@ def main(argv=None):
             src = os.path.join(args.out, key, 'plots', p)
             if os.path.exists(src):
                 shutil.copy(src, os.path.join(figdir, f'{key}_{p}'))
-    write_doc(args.doc, res, time.monotonic() - t0, args.nodes)
+    write_doc(args.doc, res, time.monotonic() - t0, args.nodes, plants)
     print(f'wrote {args.doc}')
     return 0
 
 
-def write_doc(path, res, wall, nodes='single'):
+def write_doc(path, res, wall, nodes='single', plants=None):
     L = lambda k: res[k]['lateral_deviation_m']  # noqa: E731
     V = lambda k: res[k]['vertical_deviation_m']  # noqa: E731
     tri, pd = res['triangle_ndi'], res['triangle_pd']
@@ -181,6 +210,31 @@ def write_doc(path, res, wall, nodes='single'):
         'plant starts in the gust field at t = 0 (a lateral gust in the initial ground velocity), '
         'which the ω_y loop needs ~10 s to remove.',
         '',
+    ]
+    if plants:
+        lines += [
+            '## The same plans on every plant',
+            '',
+            'Same controller executables and plans; only the parameter file changes (`--plant`, '
+            'docs/plants.md). The c310 flies at 120 kt (`--airspeed-kt 120`: its speed range, '
+            '100–145 kt, excludes the plans\' 90 kt); radii follow from the speed by the 5 °/s rule.',
+            '',
+            '| plant | plan | wind | completed | max \\|Δy\\| [m] | RMS Δy [m] | max \\|Δz\\| [m] | max bank [°] | CAS range [kt] |',
+            '|---|---|---|---|---|---|---|---|---|',
+        ]
+        for (key, plan, ac, v, w, wf) in PLANT_RUNS:
+            r = plants.get(key, {})
+            if not r.get('lateral_deviation_m'):
+                lines.append(f"| {ac} | {os.path.basename(plan)} | {w:g} kt | False ({r.get('failure')}) | | | | | |")
+                continue
+            lines.append(
+                f"| {'jsbsim:' + ac if ac != 'da42' else ac} | {os.path.basename(plan)} | "
+                f"{w:g} kt from {wf:g}° | {r['completed']} | {fmt(r['lateral_deviation_m']['max_abs'])} | "
+                f"{fmt(r['lateral_deviation_m']['rms'])} | {fmt(r['vertical_deviation_m']['max_abs'])} | "
+                f"{fmt(r['envelope']['max_bank_deg'], 1)} | {fmt(r['envelope']['min_airspeed_kt'], 0)}–"
+                f"{fmt(r['envelope']['max_airspeed_kt'], 0)} |")
+        lines.append('')
+    lines += [
         '## Figures',
         '',
     ]

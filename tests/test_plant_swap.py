@@ -35,3 +35,25 @@ def test_c172p_flies_the_plan_through_the_graph(tmp_path):
     assert res['lateral_deviation_m']['rms'] <= 3.0
     assert res['vertical_deviation_m']['max_abs'] <= 8.0
     assert res['envelope']['max_bank_deg'] <= 35.0
+
+
+def test_c310_flies_a_plan_at_its_own_speed(tmp_path):
+    """The c310 (JSBSim) at 120 kt, inside its speed range: the plan's 90 kt replaced by
+    --airspeed-kt; headless (the graph's per-step code, bit-identical to it)."""
+    res = run_fly(PLAN, str(tmp_path), controller='ndi', wind_kt=10.0, wind_from_deg=200.0,
+                  nodes='none', aircraft='c310', airspeed_kt=120.0)
+    assert res['plant'] == 'jsbsim:c310' and res['airspeed_cmd_kt'] == 120.0
+    assert res['completed'], res.get('failure')
+    assert res['lateral_deviation_m']['max_abs'] <= 15.0
+    assert res['lateral_deviation_m']['rms'] <= 3.0
+    assert res['vertical_deviation_m']['max_abs'] <= 8.0
+    assert res['envelope']['max_bank_deg'] <= 35.0
+    assert 110.0 <= res['envelope']['min_airspeed_kt'] and res['envelope']['max_airspeed_kt'] <= 130.0
+
+
+def test_airspeed_outside_the_aircraft_range_is_bad_input(tmp_path):
+    with pytest.raises(ValueError, match='--airspeed-kt must be within 100..145'):
+        run_fly(PLAN, str(tmp_path / 'o'), nodes='none', aircraft='c310', airspeed_kt=90.0)
+    with pytest.raises(ValueError, match='airspeed_kt'):
+        run_fly(PLAN, str(tmp_path / 'o'), nodes='none', aircraft='c310')   # the plan's 90 kt
+    assert not (tmp_path / 'o').exists()

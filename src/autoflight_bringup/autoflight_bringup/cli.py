@@ -47,6 +47,8 @@ def build_parser():
                                                  '(selects the configuration of that plant)')
     f.add_argument('--log-rate-hz', type=float, default=20.0, help='timeseries.csv rate (metrics use every step)')
     f.add_argument('--no-record', action='store_true', help='do not record the graph into OUT/bag')
+    f.add_argument('--airspeed-kt', type=float, default=None,
+                   help="commanded CAS instead of the plan's airspeed_kt (within the aircraft's limits)")
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
@@ -112,7 +114,8 @@ def main(argv=None):
                           wind_from_deg=args.wind_from_deg, turbulence=args.turbulence,
                           seed=args.seed, nodes=args.nodes, max_sim_s=args.max_sim_s,
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
-                          record=not args.no_record, clock=args.clock, inject=args.inject)
+                          record=not args.no_record, clock=args.clock, inject=args.inject,
+                          airspeed_kt=args.airspeed_kt)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "

@@ -144,8 +144,10 @@ def _throttle_cmd(d):
 
 
 def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
-             aircraft, log_rate_hz):
-    """Everything checked before a node starts; returns (plan, parameter files)."""
+             aircraft, log_rate_hz, airspeed_kt=None):
+    """Everything checked before a node starts; returns (plan, parameter files).
+    ``airspeed_kt`` (``--airspeed-kt``) replaces the plan's commanded airspeed (e.g. for an
+    aircraft whose speed range excludes it) and is checked against the aircraft's limits."""
     from traj_gen_node.generator import GeneratorConfig, min_leg_fn
     from traj_gen_node.plan import load_plan
     if controller not in CONTROLLERS:
@@ -171,7 +173,15 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
     files = config.aircraft_files(aircraft)
     tg = config.load_node_params(files, 'traj_gen_node')
     lim = tg.get('airspeed_limits_kt', [70.0, 170.0])
-    plan = load_plan(plan_path, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
+    if airspeed_kt is None:
+        plan = load_plan(plan_path, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
+    else:
+        if not (math.isfinite(airspeed_kt) and float(lim[0]) <= airspeed_kt <= float(lim[1])):
+            raise ValueError(f'--airspeed-kt must be within {float(lim[0]):g}..{float(lim[1]):g} kt '
+                             f'for aircraft {aircraft}, got {airspeed_kt:g}')
+        import dataclasses
+        plan = load_plan(plan_path, airspeed_limits_kt=(1.0, 1000.0))
+        plan = dataclasses.replace(plan, airspeed_kt=float(airspeed_kt))
     gcfg = GeneratorConfig(**{k: float(v) for k, v in (tg.get('generator') or {}).items()})
     plan.check_geometry(min_leg_fn(gcfg, wind_kt * KT_TO_MPS))
     return plan, files
@@ -221,12 +231,12 @@ def parse_injections(specs, nodes):
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=()):
+            inject=(), airspeed_kt=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
-                           max_sim_s, aircraft, log_rate_hz)
+                           max_sim_s, aircraft, log_rate_hz, airspeed_kt)
     faults = parse_injections(inject, NODES)
     if faults and nodes == 'none':
         raise ValueError('--inject needs a node graph (--nodes processes or single): '
@@ -258,7 +268,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             # realtime: it never waits
             'wait_for_acks': [graph.ACK_TOPIC] if clock == 'lockstep' else ['']},
         'autopilot_node': {'cas_cmd_kt': float(plan.airspeed_kt)},
-        'traj_gen_node': {'plan_file': os.path.abspath(plan_path)},
+        'traj_gen_node': {'plan_file': os.path.abspath(plan_path),
+                          'airspeed_kt': float(airspeed_kt) if airspeed_kt is not None else 0.0},
         'traj_ctrl_node': {'variant': controller},
         'system_automation_node': {'events': event_params(plan),
                                    'modes': {'airspeed_kt': float(plan.airspeed_kt)}},

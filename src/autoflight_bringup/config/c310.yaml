@@ -47,17 +47,17 @@ inner_loop_node:
 
 autopilot_node:
   ros__parameters:
-    energy_protection: {v_s_kt: 78.0, v_no_kt: 180.0}   # C310 (approx., KCAS): V_S clean, V_NO
+    energy_protection: {accel_per_throttle_mps2: 5.69, v_ref_mps: 64.8, v_s_kt: 78.0, v_no_kt: 180.0}   # C310 (approx., KCAS): V_S clean, V_NO
     rate_hz: 100.0
     cas_cmd_kt: 140.0
-    autothrust:                   # NOTE: DA42 values, to be re-derived from linearize_jsbsim. PI on CAS [throttle per m/s], from the linear speed dynamics at 90 kt
-      kp: 0.274                   # (omega 0.3 rad/s, zeta 0.9; docs/inner_loop.md)
-      ki: 0.0466
+    autothrust:                   # PI on CAS [throttle per m/s] from the JSBSim model's linear speed dynamics
+      kp: 0.096                   # (omega 0.3 rad/s, zeta 0.9), printed by `autoflight design-inner-loop --aircraft c310`
+      ki: 0.0166
       throttle_min: 0.0
       throttle_max: 1.0
       rate_limit_ps: 0.5
-      k_gamma_ff: 4.84            # throttle per unit sin(gamma_K) at v_ref: g / (dVdot/dthrottle) from the
-      v_ref_mps: 46.3             # linearization at 90 kt (2.03 m/s^2 per unit throttle); thrust ~ P/V
+      k_gamma_ff: 1.72            # g / (dVdot/dthrottle) = g / 5.69 m/s^2 at the design speed
+      v_ref_mps: 64.8
 
 cmd_transform_node:
   ros__parameters:
@@ -91,7 +91,7 @@ traj_ctrl_node:
     # paper Sect. 4: omega_y 0.23, omega_z 0.45 for NDI and the linear PD alike; |dchi| <= 60 deg in G.
     # lead_y_s: inner-loop lag compensation of the curvature feedforward (beyond the paper; 0 = as
     # printed): the time constant of the designed roll-angle response (spiral pole at -1 rad/s).
-    ndi: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 35.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0}
+    ndi: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 35.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0, dob_y_tau_s: 0.5}   # dob: docs/ndi.md 5b (M(s) with the DA42 roll time constant 0.2 s)
     pd: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 35.0, nz_min: 0.0, nz_max: 2.0}
     l1: {bank_max_deg: 35.0}      # ArduPilot defaults otherwise: period 17 s, damping 0.75 (docs/baselines.md)
     npfg: {bank_max_deg: 35.0}    # PX4 defaults otherwise: period 10 s, damping 0.7

@@ -476,6 +476,24 @@ def main(argv=None):
         f.write(text)
     print(poles_summary(designs))
     print(f'wrote {out}')
+    # the autothrust's gains from the same model (config autopilot_node.autothrust, by hand)
+    ap = (data.get('autopilot_node') or {}).get('ros__parameters') or {}
+    cas = float(ap.get('cas_cmd_kt', speeds[len(speeds) // 2]))
+    cas = min(max(cas, min(speeds)), max(speeds))
+    try:
+        from autopilot_node.autothrust import design_from_linear, speed_dynamics
+        from autoflight_common import isa
+        d = design_point(params, cas, args.alt_m, args.mass_kg)
+        A, B, C = d.linear.longitudinal()[:3]
+        a, b = speed_dynamics(A, B, C)
+        tpc = (isa.tas_from_cas((cas + 1.0) * KT_TO_MPS, args.alt_m)
+               - isa.tas_from_cas(cas * KT_TO_MPS, args.alt_m)) / KT_TO_MPS
+        kp, ki = design_from_linear(A, B, C, omega=0.3, zeta=0.9, tas_per_cas=tpc)
+        print(f'autothrust at {cas:g} kt (omega 0.3 rad/s, zeta 0.9): kp {kp:.3f}, ki {ki:.4f}, '
+              f'k_gamma_ff {9.80665 / b:.2f}, v_ref_mps {d.tas_mps:.1f}; '
+              f'energy_protection.accel_per_throttle_mps2 {b:.2f}')
+    except ImportError:                # autopilot_node not installed
+        pass
     return 0
 
 

@@ -48,8 +48,19 @@ class TrajGenStep:
         if not plan_file:
             raise ConfigError('missing parameter plan_file (the flight plan YAML)')
         lim = params.get('airspeed_limits_kt', [70.0, 170.0])
+        lo, hi = float(lim[0]), float(lim[1])
         try:
-            plan = load_plan(plan_file, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
+            v_over = float(params.get('airspeed_kt', 0.0) or 0.0)
+        except (TypeError, ValueError):
+            raise ConfigError(f'parameter airspeed_kt must be a number, got {params.get("airspeed_kt")!r}') from None
+        try:
+            if v_over:                     # the plan's airspeed replaced (autoflight fly --airspeed-kt)
+                if not lo <= v_over <= hi:
+                    raise ConfigError(f'parameter airspeed_kt {v_over:g} outside {lo:g}..{hi:g} kt')
+                plan = dataclasses.replace(load_plan(plan_file, airspeed_limits_kt=(1.0, 1000.0)),
+                                           airspeed_kt=v_over)
+            else:
+                plan = load_plan(plan_file, airspeed_limits_kt=(lo, hi))
         except PlanError as e:
             raise ConfigError(str(e)) from None
         if self.core is not None and self._plan_file == plan_file:
