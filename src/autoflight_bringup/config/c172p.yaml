@@ -91,7 +91,7 @@ traj_ctrl_node:
     # paper Sect. 4: omega_y 0.23, omega_z 0.45 for NDI and the linear PD alike; |dchi| <= 60 deg in G.
     # lead_y_s: inner-loop lag compensation of the curvature feedforward (beyond the paper; 0 = as
     # printed): the time constant of the designed roll-angle response (spiral pole at -1 rad/s).
-    ndi: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0, dob_y_tau_s: 0.5}   # dob: docs/ndi.md 5b (M(s) with the DA42 roll time constant 0.2 s)
+    ndi: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0, dob_y_tau_s: 0.5, dob_y_model_s: [1.0, 0.16]}   # dob: docs/ndi.md 5b; M(s): spiral pole -1, this aircraft's roll mode (docs/plants.md)
     pd: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0}
     l1: {bank_max_deg: 30.0}      # ArduPilot defaults otherwise: period 17 s, damping 0.75 (docs/baselines.md)
     npfg: {bank_max_deg: 30.0}    # PX4 defaults otherwise: period 10 s, damping 0.7

@@ -18,7 +18,8 @@ from autoflight_common.modes import ModeCommand
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (KINEMATIC_FRAME, autothrust_cmd_to_msg, msg_to_actuators,
                                         msg_to_air_data, msg_to_mode_cmd, msgs_to_state, vector3)
-from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
+from autoflight_common.ros.node_base import (AUTOPILOT_U_TOPIC, GAMMA_LIMITS_TOPIC, MODE_CMD_TOPIC,
+                                             LockstepNode, run_node, uses_modes)
 
 from .step import AutopilotStep
 
@@ -28,8 +29,6 @@ TRIGGERS = {
     'air': (JointState, '/plant/air_data'),
     'act': (JointState, '/plant/actuators'),
 }
-AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
-GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
 
 
 def _triggers(params):

@@ -15,7 +15,7 @@ from autoflight_common.ros import qos
 from autoflight_common.modes import ModeCommand
 from autoflight_common.ros.msgs import (inner_loop_cmd_to_msg, msg_to_mode_cmd, msg_to_odom_state,
                                         vector3_values)
-from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
+from autoflight_common.ros.node_base import AUTOPILOT_U_TOPIC, MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 from autoflight_common.wire import INNER_LOOP_CMD_NAMES  # noqa: F401 - re-exported
 
 from .step import CmdTransformStep
@@ -25,7 +25,6 @@ TRIGGERS = {
     'odom': (Odometry, '/plant/odom'),
     'u': (Vector3Stamped, '/traj_ctrl/u_ol_nrm_K'),
 }
-AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
 
 
 def _triggers(params):

@@ -14,7 +14,7 @@ from sensor_msgs.msg import Imu, JointState
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (msg_wind_ned, KINEMATIC_FRAME, msg_to_air_data, msg_to_trajectory,
                                         msgs_to_state, vector3, vector3_values)
-from autoflight_common.ros.node_base import LockstepNode, run_node, uses_modes
+from autoflight_common.ros.node_base import GAMMA_LIMITS_TOPIC, LockstepNode, run_node, uses_modes
 
 from .step import VARIANTS, TrajCtrlStep, make_controller  # noqa: F401 - re-exported
 
@@ -26,7 +26,6 @@ TRIGGERS = {
 }
 
 
-GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
 
 
 def _triggers(params):

@@ -147,6 +147,9 @@ class LockstepNode(Node):
 
 #: the per-step mode command of system_automation_node (stamped with the stamp it applies to)
 MODE_CMD_TOPIC = '/autoflight/mode_cmd'
+#: the autopilot's outer-loop command and its energy protection's gamma limits (next stamp)
+AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
+GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
 
 
 def uses_modes(params):
