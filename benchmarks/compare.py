@@ -102,6 +102,7 @@ def plot_overlays(out_root, figdir, names):
     for plan in PLANS:
         for (w, _, _) in WINDS:
             fig, ax = plt.subplots(1, 2, figsize=(14, 5.5), gridspec_kw={'width_ratios': [1, 1.6]})
+            ymax = 1.0
             for i, n in enumerate(names):
                 f = os.path.join(out_root, f'{plan}_{w}_{n}', 'timeseries.csv')
                 if not os.path.exists(f):
@@ -110,12 +111,16 @@ def plot_overlays(out_root, figdir, names):
                 col = lambda k: [float(r[k]) for r in rows]  # noqa: E731
                 lw = 1.6 if n == 'ndi' else 0.9
                 ax[0].plot(col('east_m'), col('north_m'), lw=lw, label=n, color=f'C{i}')
-                ax[1].plot(col('t_s'), col('dev_lat_m'), lw=lw, label=n, color=f'C{i}')
+                dy = col('dev_lat_m')
+                if n != 'pd':            # the linear PD's turn deviations would hide the others
+                    ymax = max(ymax, max(abs(v) for v in dy if v == v))
+                ax[1].plot(col('t_s'), dy, lw=lw, label=n, color=f'C{i}')
+            ax[1].set_ylim(-1.3 * ymax, 1.3 * ymax)
             ax[0].set_aspect('equal', adjustable='datalim')
             ax[0].set_xlabel('east [m]')
             ax[0].set_ylabel('north [m]')
             ax[1].set_xlabel('t [s]')
-            ax[1].set_ylabel('Δy [m] (right +)')
+            ax[1].set_ylabel('Δy [m] (right +; pd clipped)')
             for a in ax:
                 a.grid(True)
             ax[1].legend(ncol=4, fontsize=8)
