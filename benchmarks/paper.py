@@ -206,9 +206,10 @@ def write_doc(path, res, wall, nodes='single', plants=None):
         'are fixed by the project. The NDI\'s lateral disturbance observer (docs/ndi.md §5b) compares '
         'the measured lateral specific force with what the inner loop\'s designed response makes of '
         'the command and removes the difference, so disturbances are rejected within ~1 s without '
-        'changing the command response. The largest max |Δy| of a seed comes from the start: the '
-        'plant starts in the gust field at t = 0 (a lateral gust in the initial ground velocity), '
-        'which the ω_y loop needs ~10 s to remove.',
+        'changing the command response. The start is "established on the leg": the plant turns the '
+        'initial heading so that the ground course, gust included, is the leg\'s (without it the '
+        'first gust sample is a course error at t = 0: seed 3 gave 9.4 / 9.7 m max |Δy| from that '
+        'transient alone).',
         '',
     ]
     if plants:

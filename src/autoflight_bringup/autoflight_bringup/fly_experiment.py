@@ -248,8 +248,10 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     t_max = float(max_sim_s) if max_sim_s else estimate_duration_s(plan)
     start = plan.initial_state()
     heading = float(start['heading_rad'])
-    if plan.start is None or plan.start.get('heading_rad') is None:
+    on_leg = plan.start is None or plan.start.get('heading_rad') is None
+    if on_leg:
         # the default start flies the first leg: its direction is a course, so crab into the wind
+        # (and, in turbulence, into the gust the aircraft starts in: established on the leg)
         heading = crab_heading(heading, wind_kt * KT_TO_MPS, math.radians(wind_from_deg),
                                float(plan.airspeed_kt) * KT_TO_MPS)
     os.makedirs(out_dir, exist_ok=True)
@@ -257,7 +259,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'plant_sim_node': {
             'initial': {'airspeed_kt': float(plan.airspeed_kt), 'alt_m': float(start['alt_m']),
                         'north_m': float(start['north_m']), 'east_m': float(start['east_m']),
-                        'heading_deg': heading * RAD_TO_DEG},
+                        'heading_deg': heading * RAD_TO_DEG, 'align_course_with_gust': on_leg},
             # the plan's origin.alt_m is its ground elevation: the Dryden intensities and scale
             # lengths depend on the height above ground (docs/wind.md)
             'wind': {'speed_kt': float(wind_kt), 'from_deg': float(wind_from_deg),

@@ -224,11 +224,14 @@ class Plant:
         self._ws = (tuple(float(v) for v in w), tuple(float(v) for v in g),
                     tuple(float(v) for v in gr))
 
-    def reset(self, trim_point, pos_ned=(0.0, 0.0, -1000.0), psi=0.0):
+    def reset(self, trim_point, pos_ned=(0.0, 0.0, -1000.0), psi=0.0, align_course_with_gust=False):
         """Start from a trim point at ``pos_ned`` with heading ``psi`` [rad], t_s = 0.
 
         The trim's air-relative velocity is kept: with wind, the ground velocity is
         T_OB v_air + wind_ned (+ gust), so airspeed, alpha and beta start at their trim values.
+        ``align_course_with_gust``: the heading is turned so that the initial ground course is
+        the one ``psi`` gives in the mean wind alone (a start "established on the leg" inside the
+        gust field; otherwise the first gust sample is a course error at t = 0).
         """
         tp = trim_point
         if abs(tp.mass_kg - self.model.m) > 1e-9:
@@ -244,6 +247,17 @@ class Plant:
             self.wind.reset()
         self._sample_wind(tp.tas_mps)
         wind_ned, gust_b, _ = self._ws
+        if align_course_with_gust and any(g != 0.0 for g in gust_b):
+            v_air = np.array([float(v) for v in x[3:6]])
+            w = np.asarray(wind_ned, dtype=float)
+            g0 = frames.T_BO_from_quat(x[6:10]).T @ v_air + w
+            target = math.atan2(g0[1], g0[0])
+            gb = np.asarray(gust_b, dtype=float)        # body axes: the same for any heading
+            for _ in range(4):
+                g1 = frames.T_BO_from_quat(x[6:10]).T @ (v_air + gb) + w
+                d = frames.wrap_pi(math.atan2(g1[1], g1[0]) - target)
+                ps, th, ph = frames.euler_from_quat(x[6:10])
+                x[6:10] = [float(v) for v in frames.quat_from_euler(ps - d, th, ph)]
         T = frames.T_BO_from_quat(x[6:10])
         w_b = T @ np.asarray(wind_ned, dtype=float)
         for i in range(3):

@@ -63,9 +63,15 @@ class PlantSimStep:
         else:
             self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js)
             self.trim = trim_jsbsim(name, tas, alt, mass_kg=mass)
+        kw = {}
+        align = get(p, 'initial.align_course_with_gust', False)
+        if not isinstance(align, bool):
+            raise ConfigError(f'parameter initial.align_course_with_gust must be true or false, got {align!r}')
+        if align and self.backend == 'native':
+            kw['align_course_with_gust'] = True
         self.plant.reset(self.trim, pos_ned=(num(p, 'initial.north_m', 0.0),
                                              num(p, 'initial.east_m', 0.0), -alt),
-                         psi=num(p, 'initial.heading_deg', 0.0) * DEG_TO_RAD)
+                         psi=num(p, 'initial.heading_deg', 0.0) * DEG_TO_RAD, **kw)
         self.origin_deg = (num(p, 'origin.lat_deg', 48.25), num(p, 'origin.lon_deg', 11.65))
         self.last_cmd = self.trim.command
         self.k = 0
