@@ -99,13 +99,15 @@ def main(argv=None):
     ap.add_argument('--nodes', default=NODES, choices=['single', 'processes', 'none'],
                     help='single (default): the lockstep node graph in one process; none: the '
                          'headless loop, bit-identical to it and ~8x faster')
+    ap.add_argument('--skip-plants', action='store_true', help='without the table of every plant')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     t0 = time.monotonic()
     jobs = [r + (args.out, 150 + i, args.nodes) for i, r in enumerate(RUNS)]
     res = {}
     extra_jobs = [r + (args.out, 180 + i, args.nodes) for i, r in enumerate(EXTRA)]
-    plant_jobs = [r + (args.out, 200 + i, args.nodes) for i, r in enumerate(PLANT_RUNS)]
+    plant_jobs = [] if args.skip_plants else [r + (args.out, 200 + i, args.nodes)
+                                              for i, r in enumerate(PLANT_RUNS)]
     plants = {}
     with cf.ProcessPoolExecutor(max_workers=args.jobs) as ex:
         for key, r in list(ex.map(_one, jobs)) + list(ex.map(_extra, extra_jobs)):
