@@ -17,8 +17,9 @@ from std_msgs.msg import String
 
 from autoflight_common import faults as faultmod, frames
 from autoflight_common.ros.msgs import (msg_wind_ned, msg_to_actuators, msg_to_air_data,
-                                        msg_to_inner_loop_cmd, msg_to_mode_cmd, msg_to_trajectory,
-                                        msgs_to_state, vector3_values)
+                                        msg_to_autothrust_cmd, msg_to_inner_loop_cmd,
+                                        msg_to_mode_cmd, msg_to_trajectory, msgs_to_state,
+                                        vector3_values)
 from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -66,25 +67,25 @@ def fly_sample(m, last=None):
     last = last or {}
     d = {'state': msgs_to_state(m['odom'], m['imu']), 'air': msg_to_air_data(m['air']),
          'wind_ned': msg_wind_ned(m['air']), 'act': msg_to_actuators(m['act'])}
-    conv = {'traj': lambda x: msg_to_trajectory(x)[0], 'il': msg_to_inner_loop_cmd,
-            'u': vector3_values, 'cmd': msg_to_actuators, 'mode': msg_to_mode_cmd,
-            'u_ap': vector3_values, 'thr': lambda x: x.position[0] if len(x.position) else math.nan}
+    traj = None                      # the trajectory counts as flown when this stamp says so
+    if 'traj' in m:
+        try:
+            traj = msg_to_trajectory(m['traj'])
+        except ValueError:
+            pass
+    d['traj'] = traj[0] if traj is not None else last.get('traj')
+    d['traj_active'] = traj is not None and traj[1]['active']
+    conv = {'il': msg_to_inner_loop_cmd, 'u': vector3_values, 'cmd': msg_to_actuators,
+            'mode': msg_to_mode_cmd, 'u_ap': vector3_values,
+            'thr': msg_to_autothrust_cmd}
     for k, f in conv.items():
+        d[k] = last.get(k)
         if k in m:
             try:
                 d[k] = f(m[k])
             except ValueError:
-                d[k] = last.get(k)
-        else:
-            d[k] = last.get(k)
-    if 'traj' in m:
-        try:
-            d['traj_active'] = msg_to_trajectory(m['traj'])[1]['active']
-        except ValueError:
-            d['traj_active'] = False
-    else:
-        d['traj_active'] = False
-    d['missing'] = [k for k in conv if k not in m]
+                pass
+    d['missing'] = [k for k in ('traj',) + tuple(conv) if k not in m]
     return d
 
 
@@ -132,15 +133,8 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         'aileron_deg': act.aileron * RAD_TO_DEG, 'rudder_deg': act.rudder * RAD_TO_DEG,
         'wind_n_mps': w[0], 'wind_e_mps': w[1], 'traj_active': int(bool(active)),
         'cmd_source': ('trajectory' if u_sel is u else 'autopilot'),
-        'throttle_cmd': _throttle_cmd(d),
+        'throttle_cmd': d['thr'][0] if d.get('thr') is not None else math.nan,
     }
-
-
-def _throttle_cmd(d):
-    thr = d.get('thr')
-    if thr is None:
-        return math.nan
-    return float(thr[0]) if isinstance(thr, (tuple, list)) else float(thr)
 
 
 def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,

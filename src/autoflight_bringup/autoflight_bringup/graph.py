@@ -17,6 +17,7 @@ from functools import partial
 
 import rclpy
 from rclpy.node import Node
+from rclpy.time import Time
 from std_msgs.msg import Header
 
 from autoflight_common.lockstep import StampSync
@@ -64,7 +65,6 @@ class Supervisor(Node):
         super().__init__(name, **kwargs)
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
         self.input_timeout_s = input_timeout_s
-        self._wait_since = None
         self.stamps = {}                        # the distinct stamps received per topic key
         self.stopped = False
         self.on_sample = on_sample
@@ -89,19 +89,16 @@ class Supervisor(Node):
         self.stamps.setdefault(key, set()).add(st)
         done = self.sync.put(key, st, msg)
         if done is None:
-            if self.sync.optional and self._wait_since is None and self.sync.waiting_on():
-                self._wait_since = time.monotonic()
+            self.sync.note_wait(time.monotonic())
             return
         self._done(done, msg.header.stamp)
 
     def _done(self, done, stamp):
         if isinstance(done, dict):
-            self._wait_since = None
             self.samples += 1
             self.last_sample_wall = time.monotonic()
             self.on_sample(self.sync.last_done_ns, done)
-            if self.sync.optional and self.sync.waiting_on():
-                self._wait_since = time.monotonic()
+            self.sync.note_wait(time.monotonic())
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # Until every extra node (the recorder) is ready, no ack: the plant re-sends the stamp.
         if self.stopped:
@@ -111,14 +108,9 @@ class Supervisor(Node):
 
     def check_timeouts(self):
         """Complete a sample without the optional topics that stayed away (a dead node)."""
-        if self._wait_since is None or time.monotonic() - self._wait_since < self.input_timeout_s:
-            return
-        done = self.sync.expire()
-        if done is None:
-            self._wait_since = None if not self.sync.waiting_on() else time.monotonic()
-            return
-        from rclpy.time import Time
-        self._done(done, Time(nanoseconds=self.sync.last_done_ns).to_msg())
+        res = self.sync.expire_due(time.monotonic(), self.input_timeout_s)
+        if res is not None:
+            self._done(res[0], Time(nanoseconds=self.sync.last_done_ns).to_msg())
 
     def matched(self):
         return all(s.get_publisher_count() > 0 for s in self._subs)

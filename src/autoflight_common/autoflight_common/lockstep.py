@@ -24,7 +24,8 @@ class StampSync:
     went silent).  An absent input is not waited for, and its key is missing from the
     completed dicts, until a message of it arrives again.  An optional input that has never
     arrived is not expired (start-up is not a fault), so in a healthy graph the joins, and so
-    the results, never depend on wall time.
+    the results, never depend on wall time.  The caller keeps the wall clock: :meth:`note_wait`
+    after each input, :meth:`expire_due` from a timer.
     """
 
     def __init__(self, names, max_pending=64, optional=()):
@@ -40,6 +41,7 @@ class StampSync:
         self._pending = {}
         self.last_done_ns = None
         self.max_pending = int(max_pending)
+        self.wait_since = None           # wall time since the oldest stamp waits on optionals
 
     def _needed(self):
         return len(self.names) - len(self.absent)
@@ -73,6 +75,7 @@ class StampSync:
         for old in [s for s in self._pending if s < stamp_ns]:
             del self._pending[old]
         self.last_done_ns = stamp_ns
+        self.wait_since = None
         return slot
 
     def waiting_on(self):
@@ -98,10 +101,28 @@ class StampSync:
         self.absent.update(expirable)
         return self._finish(st)
 
+    def note_wait(self, now):
+        """Start the wait clock (wall time ``now``) when the oldest pending stamp has its
+        required inputs and waits on optional ones only."""
+        if self.optional and self.wait_since is None and self.waiting_on():
+            self.wait_since = now
+
+    def expire_due(self, now, timeout_s):
+        """When the wait has lasted ``timeout_s``: :meth:`expire`; returns (completed dict,
+        the inputs declared absent) or None."""
+        if self.wait_since is None or now - self.wait_since < timeout_s:
+            return None
+        missing = (self.waiting_on() or (None, []))[1]
+        done = self.expire()
+        self.wait_since = None
+        self.note_wait(now)              # the next stamp may be waiting already
+        return None if done is None else (done, missing)
+
     def reset(self):
         self._pending.clear()
         self.last_done_ns = None
         self.absent.clear()
+        self.wait_since = None
 
 
 class Decimator:

@@ -40,6 +40,15 @@ MODE_CMD_NAMES = ('mode_code', 'heading_rad', 'alt_m', 'airspeed_mps', 'plant_va
                   'traj_valid', 'epoch')
 
 
+def uses_modes(params):
+    """The node parameter ``modes`` (default true): follow /autoflight/mode_cmd."""
+    from .params import ConfigError
+    v = params.get('modes', True)
+    if not isinstance(v, bool):
+        raise ConfigError(f'parameter modes must be true or false, got {v!r}')
+    return v
+
+
 def mode_code(name):
     """The wire code of a mode name (its index in ``MODES``)."""
     try:

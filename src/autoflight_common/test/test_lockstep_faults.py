@@ -109,3 +109,21 @@ def test_hold_command_wings_level_limits():
     assert u[1] == pytest.approx(math.tan(math.radians(10))) and u[2] == -0.01
     assert hold_command(None)[1:] == (0.0, 0.0)
     assert hold_command((1, math.nan, math.inf))[1:] == (0.0, 0.0)
+
+
+def test_wait_clock_expires_after_the_timeout_only():
+    s = StampSync(['a', 'b'], optional=['b'])
+    s.put('a', 1, 1)
+    s.put('b', 1, 1)
+    assert s.put('a', 2, 2) is None
+    s.note_wait(10.0)
+    assert s.wait_since == 10.0
+    s.note_wait(10.3)                       # already waiting: the clock is not restarted
+    assert s.expire_due(10.4, 0.5) is None
+    assert s.expire_due(10.5, 0.5) == ({'a': 2}, ['b'])
+    assert s.wait_since is None
+    s.put('a', 3, 3)                        # b absent: not waited for
+    assert s.put('b', 4, 4) is None
+    s.note_wait(11.0)
+    assert s.wait_since is None             # b back; stamp 4 waits for a (required): no clock
+    assert s.expire_due(20.0, 0.5) is None

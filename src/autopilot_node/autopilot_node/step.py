@@ -17,6 +17,7 @@ import dataclasses
 import math
 
 from autoflight_common import frames
+from autoflight_common.modes import uses_modes
 from autoflight_common.params import ConfigError
 from autoflight_common.units import KT_TO_MPS
 
@@ -67,9 +68,7 @@ class AutopilotStep:
             if not (math.isfinite(k_gamma_ff) and k_gamma_ff >= 0.0 and v_ref_mps > 0.0):
                 raise ValueError('autothrust.k_gamma_ff must be >= 0 and v_ref_mps > 0')
             core = Autothrust(**{k: float(v) for k, v in at.items()})
-            modes_on = params.get('modes', True)
-            if not isinstance(modes_on, bool):
-                raise ValueError(f'parameter modes must be true or false, got {modes_on!r}')
+            modes_on = uses_modes(params)
             hh = HeadingHold(_dc(HeadingHoldConfig, params.get('heading_hold'), 'heading_hold'))
             flc = FlightLevelChange(_dc(FlightLevelChangeConfig, params.get('flight_level_change'),
                                         'flight_level_change'))
@@ -93,8 +92,10 @@ class AutopilotStep:
                              math.radians(ep.cfg.gamma_abs_max_deg))
         self.last_u = (NAN, 0.0, 0.0)
 
-    def step(self, state, air, act=None):
-        """(throttle, cas_cmd_mps); ``act`` (measured actuator positions) while ``needs_reset``."""
+    def step(self, state, air, act=None, cas_cmd_mps=None):
+        """(throttle, cas_cmd_mps); ``act`` (measured actuator positions) while ``needs_reset``;
+        ``cas_cmd_mps`` the mode's target (None: the configured ``cas_cmd_kt``)."""
+        cas_cmd = self.cas_cmd_mps if cas_cmd_mps is None else cas_cmd_mps
         try:
             if self.needs_reset:
                 # bumpless (re)start: from the measured levers, or the last throttle commanded
@@ -104,12 +105,12 @@ class AutopilotStep:
             _, _, gamma_K = frames.kinematic_angles(state.vel_ned)
             # flight-path feedforward: the thrust change that holds the speed on gamma_K
             ff = self.k_gamma_ff * (air.tas_mps / self.v_ref_mps) * math.sin(gamma_K)
-            th = self.core.step(self.cas_cmd_mps, air.cas_mps, self.dt, ff)
+            th = self.core.step(cas_cmd, air.cas_mps, self.dt, ff)
         except ValueError as e:
             self.log_error(f'{e}; holding the last throttle')
             th = self.last_throttle if self.last_throttle is not None else self._throttle0
         self.last_throttle = th
-        return th, self.cas_cmd_mps
+        return th, cas_cmd
 
     # ------------------------------------------------------------------ auto-flight modes
     def _engage(self, mc, throttle_now):
@@ -137,11 +138,7 @@ class AutopilotStep:
         u = (NAN, 0.0, 0.0)
         try:
             if thr == 'autothrust':
-                saved, self.cas_cmd_mps = self.cas_cmd_mps, cas_cmd
-                try:
-                    th, _ = self.step(state, air, act)
-                finally:
-                    self.cas_cmd_mps = saved
+                th, _ = self.step(state, air, act, cas_cmd)
             else:
                 th = self.last_throttle if self.last_throttle is not None else th_now
             V, chi, gam = frames.kinematic_angles(state.vel_ned)

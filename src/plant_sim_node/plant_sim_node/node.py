@@ -99,12 +99,7 @@ class PlantSimNode(Node):
 
     def _pub(self, pub, msg, t_s):
         """Publish through the injected faults; False when the message was dropped."""
-        if self.faults.schedule:
-            msg = self.faults.filter(pub.topic_name, msg, t_s)
-            if msg is None:
-                return False
-        pub.publish(msg)
-        return True
+        return self.faults.publish(pub, msg, t_s) is not None
 
     def _publish_state(self):
         """Publish the state of the current stamp; while injected faults drop every state

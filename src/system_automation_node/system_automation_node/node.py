@@ -59,7 +59,7 @@ class SystemAutomationNode(LockstepNode):
                                                    qos.STREAM)
 
     def _on_first_odom(self, msg):
-        if self.core._t_last is not None:
+        if self.core.started:
             return
         ns = stamp_to_ns(msg.header.stamp)
         self.pub_cmd.publish(mode_cmd_to_msg(self.core.initial_command(), ns))

@@ -148,10 +148,12 @@ class SystemAutomationStep:
         return r
 
     def _apply(self, t, req, source):
+        tr = self.machine.transitions
+        n = len(tr)
         try:
-            tr = self.machine.request(t, self._normalize(req))
-            tr = dict(tr, reason=f'{source}: {tr["reason"]}' if source != 'operator' else tr['reason'])
-            self.machine.transitions[-1] = dict(self.machine.transitions[-1], reason=tr['reason'])
+            self.machine.request(t, self._normalize(req))
+            if source != 'operator':         # the request's transition (a capture may follow)
+                tr[n] = dict(tr[n], reason=f'{source}: {tr[n]["reason"]}')
         except RequestRejected as e:
             rj = {'t_s': t, 'request': req, 'reason': e.reason}
             self.rejections.append(rj)
@@ -258,6 +260,11 @@ class SystemAutomationStep:
         self.levels = levels
         self._t_last = t
         return self.mode_command()
+
+    @property
+    def started(self):
+        """A step has been computed (the first stamp's data have been seen)."""
+        return self._t_last is not None
 
     def initial_command(self):
         """The mode command of the first stamp, before any data (the consumers' stamp 0 must

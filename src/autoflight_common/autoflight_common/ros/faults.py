@@ -36,6 +36,9 @@ def _nan_fill(m):
 
 
 class FaultFilter:
+    """``publish(pub, msg, t_s)`` publishes through the faults; :meth:`filter` gives the message
+    that would be published (None: dropped)."""
+
     def __init__(self, schedule):
         self.schedule = schedule
         self._last = {}                 # topic -> last message published before a freeze
@@ -59,3 +62,13 @@ class FaultFilter:
         if hasattr(msg, 'header'):
             out.header = msg.header
         return out
+
+    def publish(self, publisher, msg, t_s):
+        """Publish ``msg`` (stamped ``t_s``) through the faults; returns what was published
+        (None when dropped)."""
+        if self.schedule:
+            msg = self.filter(publisher.topic_name, msg, t_s)
+            if msg is None:
+                return None
+        publisher.publish(msg)
+        return msg

@@ -17,6 +17,7 @@ from rcl_interfaces.msg import SetParametersResult
 
 from ..faults import FaultSchedule
 from ..lockstep import StampSync
+from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
 from . import qos
@@ -55,7 +56,6 @@ class LockstepNode(Node):
         if callable(triggers):               # inputs that depend on the parameters
             triggers, optional = triggers(self.params)
         self._sync = StampSync(list(triggers), optional=optional)
-        self._wait_since = None
         if optional:
             self._timeout_timer = self.create_timer(
                 min(0.1, self.input_timeout_s / 2), self._on_timeout_check,
@@ -94,18 +94,14 @@ class LockstepNode(Node):
 
     def emit(self, publisher, msg):
         """Publish a lockstep output (through the injected faults) and cache it for repeats."""
-        if self.faults.schedule:
-            msg = self.faults.filter(publisher.topic_name, msg, stamp_to_ns(msg.header.stamp) * 1e-9)
-            if msg is None:
-                return
-        publisher.publish(msg)
-        self._cache.append((publisher, msg))
+        msg = self.faults.publish(publisher, msg, stamp_to_ns(msg.header.stamp) * 1e-9)
+        if msg is not None:
+            self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
         done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
-            if self._sync.optional and self._wait_since is None and self._sync.waiting_on():
-                self._wait_since = time.monotonic()
+            self._sync.note_wait(time.monotonic())
             return
         if done == 'repeat':                 # a re-sent input: answer with the same outputs
             for pub, m in self._cache:
@@ -114,20 +110,15 @@ class LockstepNode(Node):
         self._run_step(done)
 
     def _run_step(self, done):
-        self._wait_since = None
         self._cache = []
         self.on_step(self._sync.last_done_ns, done)
-        if self._sync.optional and self._sync.waiting_on():
-            self._wait_since = time.monotonic()
+        self._sync.note_wait(time.monotonic())
 
     def _on_timeout_check(self):
-        if self._wait_since is None or time.monotonic() - self._wait_since < self.input_timeout_s:
+        res = self._sync.expire_due(time.monotonic(), self.input_timeout_s)
+        if res is None:
             return
-        missing = (self._sync.waiting_on() or (None, []))[1]
-        done = self._sync.expire()
-        if done is None:
-            self._wait_since = None if not self._sync.waiting_on() else time.monotonic()
-            return
+        done, missing = res
         self.get_logger().warning(f'input(s) {missing} absent for {self.input_timeout_s:g} s: '
                                   'going on without them until they return')
         self._run_step(done)
@@ -150,14 +141,6 @@ MODE_CMD_TOPIC = '/autoflight/mode_cmd'
 #: the autopilot's outer-loop command and its energy protection's gamma limits (next stamp)
 AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
 GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
-
-
-def uses_modes(params):
-    """The node parameter ``modes`` (default true): follow /autoflight/mode_cmd."""
-    v = params.get('modes', True)
-    if not isinstance(v, bool):
-        raise ConfigError(f'parameter modes must be true or false, got {v!r}')
-    return v
 
 
 def make_executor():
