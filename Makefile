@@ -61,9 +61,9 @@ paper: build
 	@$(ACTIVATE)
 	python benchmarks/paper.py
 
-compare: build
+compare: build  ## COMPARE_ARGS=--resume goes on after an interruption
 	@$(ACTIVATE)
-	python benchmarks/compare.py
+	python benchmarks/compare.py $(COMPARE_ARGS)
 
 clean:
 	rm -rf build install log out

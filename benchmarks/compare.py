@@ -27,26 +27,83 @@ L1_PERIODS = (10.0, 12.0, 14.0, 17.0, 20.0)
 NPFG_PERIODS = (6.0, 8.0, 10.0, 12.0, 15.0)
 
 
+L1_DEFAULT_PERIOD_S, NPFG_DEFAULT_PERIOD_S = 17.0, 10.0   # docs/baselines.md
+#: rough sim duration of one flight per plan [min], to start the longest first
+PLAN_MINUTES = {'spiral': 23.0, 'triangle': 11.5, 'turn150': 7.5}
+
+
+def spec(plan, controller, wind, turb, lat_cfg, nodes):
+    """What determines a flight (and nothing else): equal specs are flown once."""
+    return {'plan': plan, 'controller': controller, 'wind_kt': wind, 'turbulence': turb,
+            'lateral': lat_cfg or None, 'nodes': nodes, 'seed': 1, 'wind_from_deg': 180.0}
+
+
 def fly(job):
-    key, plan, controller, wind, turb, lat_cfg, nodes, out_root, domain = job
+    run_dir, sp, domain = job
     os.environ['ROS_DOMAIN_ID'] = str(domain)
     from autoflight_bringup.fly_experiment import run_fly
-    extra = {'traj_ctrl_node': {controller: dict(lat_cfg, bank_max_deg=35.0)}} if lat_cfg else None
-    res = run_fly(PLANS[plan], os.path.join(out_root, key), controller=controller, wind_kt=wind,
-                  wind_from_deg=180.0, turbulence=turb, seed=1, nodes=nodes, record=False,
-                  extra_overrides=extra)
-    return key, {k: res.get(k) for k in ('completed', 'failure', 'lateral_deviation_m',
-                                         'vertical_deviation_m', 'envelope', 'realtime_factor')}
+    ctrl, lat = sp['controller'], sp['lateral']
+    extra = {'traj_ctrl_node': {ctrl: dict(lat, bank_max_deg=35.0)}} if lat else None
+    res = run_fly(PLANS[sp['plan']], run_dir, controller=ctrl, wind_kt=sp['wind_kt'],
+                  wind_from_deg=sp['wind_from_deg'], turbulence=sp['turbulence'], seed=sp['seed'],
+                  nodes=sp['nodes'], record=False, extra_overrides=extra)
+    out = {k: res.get(k) for k in ('completed', 'failure', 'lateral_deviation_m',
+                                   'vertical_deviation_m', 'envelope', 'realtime_factor',
+                                   'sim_time_s', 'wall_time_s')}
+    with open(os.path.join(run_dir, 'compare_job.json'), 'w') as f:   # written last: complete
+        json.dump({'spec': sp, 'result': out}, f, indent=1, default=float)
+    return run_dir, out
 
 
-def run(jobs, n):
-    out = {}
-    with cf.ProcessPoolExecutor(max_workers=n) as ex:
-        for key, r in ex.map(fly, jobs):
+class Runner:
+    """Flies jobs {key: spec} on ``n`` worker processes, each distinct spec once (longest plan
+    first); with ``resume`` a run directory whose compare_job.json has the same spec is reused.
+    ``dirs[key]`` is the run directory that holds a key's timeseries.csv."""
+
+    def __init__(self, out_root, n, resume=False):
+        self.out_root, self.n, self.resume = out_root, n, resume
+        self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
+        self._domain = iter(range(200, 10_000))
+
+    def _cached(self, run_dir, sp):
+        try:
+            with open(os.path.join(run_dir, 'compare_job.json')) as f:
+                done = json.load(f)
+        except (OSError, ValueError):
+            return None
+        return done['result'] if done.get('spec') == sp else None
+
+    def run(self, jobs):
+        todo = {}
+        for key, sp in jobs.items():
+            sk = json.dumps(sp, sort_keys=True)
+            if sk in self.by_spec or sk in todo:
+                continue
+            run_dir = os.path.join(self.out_root, key)
+            hit = self._cached(run_dir, sp) if self.resume else None
+            if hit is not None:
+                self.by_spec[sk] = (run_dir, hit)
+                self.reused += 1
+            else:
+                todo[sk] = (run_dir, sp)
+        order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES[j[1]['plan']])
+        with cf.ProcessPoolExecutor(max_workers=self.n) as ex:
+            futs = {ex.submit(fly, (d, sp, next(self._domain))): json.dumps(sp, sort_keys=True)
+                    for d, sp in order}
+            for fut in cf.as_completed(futs):
+                run_dir, r = fut.result()
+                self.by_spec[futs[fut]] = (run_dir, r)
+                self.flown += 1
+                print(f"{os.path.basename(run_dir):40s} completed={r['completed']} "
+                      f"max|dy| {r['lateral_deviation_m']['max_abs']:.2f} "
+                      f"RMS {r['lateral_deviation_m']['rms']:.2f} "
+                      f"({r['realtime_factor']:.1f}x real time)", flush=True)
+        out = {}
+        for key, sp in jobs.items():
+            run_dir, r = self.by_spec[json.dumps(sp, sort_keys=True)]
+            self.dirs[key] = run_dir
             out[key] = r
-            print(f"{key:40s} completed={r['completed']} max|dy| {r['lateral_deviation_m']['max_abs']:.2f} "
-                  f"RMS {r['lateral_deviation_m']['rms']:.2f}", flush=True)
-    return out
+        return out
 
 
 def main(argv=None):
@@ -55,33 +112,43 @@ def main(argv=None):
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--out', default=os.path.join(ROOT, 'out', 'compare'))
     ap.add_argument('--doc', default=os.path.join(ROOT, 'docs', 'results.md'))
+    ap.add_argument('--resume', action='store_true',
+                    help='reuse the finished runs in --out that have the same spec '
+                         '(an interrupted `make compare` goes on where it stopped)')
     args = ap.parse_args(argv)
     t0 = time.monotonic()
-    dom = iter(range(200, 10_000))
-    # 1. the tuning pass (triangle, 20 kt)
-    tune_jobs = [(f'tune_l1_{p:g}', 'triangle', 'l1', 20.0, 'none', {'period_s': p}, args.nodes, args.out, next(dom))
-                 for p in L1_PERIODS]
-    tune_jobs += [(f'tune_npfg_{p:g}', 'triangle', 'npfg', 20.0, 'none', {'period_s': p}, args.nodes, args.out, next(dom))
-                  for p in NPFG_PERIODS]
-    tune = run(tune_jobs, args.jobs)
+    runner = Runner(args.out, args.jobs, args.resume)
+    # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
+    sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
+    tune_jobs, tune_cfg = {}, {}
+    for law, (p0, periods) in sweep.items():
+        for p in periods:
+            cfg = None if p == p0 else {'period_s': p}
+            tune_jobs[f'tune_{law}_{p:g}'] = spec('triangle', law, 20.0, 'none', cfg, args.nodes)
+            tune_cfg[(law, p)] = cfg
+    tune = runner.run(tune_jobs)
     best = {}
-    for law, periods in (('l1', L1_PERIODS), ('npfg', NPFG_PERIODS)):
+    for law, (_, periods) in sweep.items():
         ok = [(tune[f'tune_{law}_{p:g}']['lateral_deviation_m']['rms'], p) for p in periods
               if tune[f'tune_{law}_{p:g}']['completed']]
         best[law] = min(ok)[1]
-    # 2. every case
+    # 2. every case (the tuning pass's flights are not flown again)
     ctrls = [('ndi', 'ndi', None), ('ndi_i', 'ndi_i', None), ('pd', 'pd', None), ('l1', 'l1', None),
-             ('npfg', 'npfg', None), ('l1_tuned', 'l1', {'period_s': best['l1']}),
-             ('npfg_tuned', 'npfg', {'period_s': best['npfg']})]
-    jobs = [(f'{plan}_{w}_{name}', plan, ctrl, wkt, turb, cfg, args.nodes, args.out, next(dom))
-            for plan in PLANS for (w, wkt, turb) in WINDS for (name, ctrl, cfg) in ctrls]
-    res = run(jobs, args.jobs)
+             ('npfg', 'npfg', None), ('l1_tuned', 'l1', tune_cfg[('l1', best['l1'])]),
+             ('npfg_tuned', 'npfg', tune_cfg[('npfg', best['npfg'])])]
+    jobs = {f'{plan}_{w}_{name}': spec(plan, ctrl, wkt, turb, cfg, args.nodes)
+            for plan in PLANS for (w, wkt, turb) in WINDS for (name, ctrl, cfg) in ctrls}
+    res = runner.run(jobs)
+    wall = time.monotonic() - t0
     with open(os.path.join(args.out, 'compare.json'), 'w') as f:
-        json.dump({'tuning': tune, 'best': best, 'runs': res}, f, indent=1, default=float)
-    figs = plot_overlays(args.out, os.path.join(os.path.dirname(args.doc), 'figures'),
+        json.dump({'tuning': tune, 'best': best, 'runs': res, 'dirs': runner.dirs},
+                  f, indent=1, default=float)
+    figs = plot_overlays(runner.dirs, os.path.join(os.path.dirname(args.doc), 'figures'),
                          [c[0] for c in ctrls])
-    write_doc(args.doc, res, tune, best, ctrls, args.nodes, time.monotonic() - t0, figs)
-    print(f'wrote {args.doc}#comparison')
+    flights = [r for _, r in runner.by_spec.values()]
+    write_doc(args.doc, res, tune, best, ctrls, args.nodes, wall, figs,
+              flights=flights, reused=runner.reused)
+    print(f'wrote {args.doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
     return 0
 
 
@@ -92,7 +159,7 @@ def _read_csv(path):
     return rows
 
 
-def plot_overlays(out_root, figdir, names):
+def plot_overlays(dirs, figdir, names):
     """One figure per plan and wind: the flown paths over each other and Δy(t) of every
     controller (from the runs' timeseries.csv); returns {(plan, wind): file name}."""
     from autoflight_bringup import outputs
@@ -104,7 +171,7 @@ def plot_overlays(out_root, figdir, names):
             fig, ax = plt.subplots(1, 2, figsize=(14, 5.5), gridspec_kw={'width_ratios': [1, 1.6]})
             ymax = 1.0
             for i, n in enumerate(names):
-                f = os.path.join(out_root, f'{plan}_{w}_{n}', 'timeseries.csv')
+                f = os.path.join(dirs.get(f'{plan}_{w}_{n}', ''), 'timeseries.csv')
                 if not os.path.exists(f):
                     continue
                 rows = _read_csv(f)
@@ -133,10 +200,25 @@ def plot_overlays(out_root, figdir, names):
     return figs
 
 
-def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None):
+def _how_flown(nodes, wall, flights, reused):
+    sim = sum(r.get('sim_time_s') or 0.0 for r in flights)
+    fly_wall = sum(r.get('wall_time_s') or 0.0 for r in flights)
+    where = ('through the node graph, all nodes in one process' if nodes == 'single' else
+             'through the node graph, one process per node' if nodes == 'processes' else
+             'headless (the nodes\' per-step code without ROS; bit-identical to the graph, '
+             'tests/test_headless.py)')
+    text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}`): '
+            f'{len(flights)} flights {where}, {sim / 3600:.1f} h of simulated flight in '
+            f'{fly_wall / 3600:.1f} h of wall time summed over the flights')
+    if reused:
+        text += f' ({reused} of them from an interrupted run, `--resume`)'
+    return text + f'; this invocation {wall / 60:.0f} min. '
+
+
+def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0):
     names = [c[0] for c in ctrls]
     lines = ['', '## Comparison', '',
-             f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}`), {wall / 60:.0f} min. '
+             _how_flown(nodes, wall, flights, reused) +
              'Wind from 180°; light turbulence with seed 1. Every controller drives the same command '
              'transformation and inner loop; l1 and npfg replace only the lateral law (the vertical '
              'channel is the NDI\'s). Published defaults: L1 period 17 s, damping 0.75; NPFG period 10 s, '
@@ -144,7 +226,9 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None):
              f'L1 period {best["l1"]:g} s, NPFG period {best["npfg"]:g} s.', '',
              '| tuning run | max \\|Δy\\| [m] | RMS Δy [m] |', '|---|---|---|']
     for k, r in tune.items():
-        lines.append(f"| {k} | {r['lateral_deviation_m']['max_abs']:.2f} | {r['lateral_deviation_m']['rms']:.2f} |")
+        law, p = k.split('_')[1], float(k.split('_')[2])
+        dflt = ' (default)' if p == {'l1': L1_DEFAULT_PERIOD_S, 'npfg': NPFG_DEFAULT_PERIOD_S}[law] else ''
+        lines.append(f"| {k}{dflt} | {r['lateral_deviation_m']['max_abs']:.2f} | {r['lateral_deviation_m']['rms']:.2f} |")
     lines += ['', '### max \\|Δy\\| / RMS Δy [m], and the ratio RMS(ndi) / RMS(controller)', '',
               '| case | ' + ' | '.join(names) + ' |', '|---|' + '---|' * len(names)]
     for plan in PLANS:
