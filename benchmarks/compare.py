@@ -23,7 +23,7 @@ PLANS = {
     'turn150': os.path.join(ROOT, 'benchmarks', 'plans', 'sharp.yaml'),
 }
 WINDS = [('0kt', 0.0, 'none'), ('20kt', 20.0, 'none'), ('40kt', 40.0, 'none'), ('20kt_light', 20.0, 'light')]
-L1_PERIODS = (10.0, 12.0, 14.0, 17.0, 20.0)
+L1_PERIODS = (8.0, 10.0, 12.0, 14.0, 17.0, 20.0)   # 8 s brackets the optimum (6 s: RMS 116 m)
 NPFG_PERIODS = (6.0, 8.0, 10.0, 12.0, 15.0)
 
 
