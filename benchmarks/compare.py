@@ -10,6 +10,7 @@ Writes docs/results.md#comparison (appended section) and docs/figures/compare_*.
 per-step code headless (bit-identical results, tests/test_headless.py) in a fraction of the time.
 """
 import argparse
+import glob
 import concurrent.futures as cf
 import json
 import os
@@ -55,55 +56,97 @@ def fly(job):
     return run_dir, out
 
 
+def _skey(sp):
+    return json.dumps(sp, sort_keys=True)
+
+
+def finished_runs(out_root):
+    """{spec key: (run dir, result)} of the finished runs under ``out_root`` (their
+    compare_job.json, written last)."""
+    found = {}
+    for d in sorted(glob.glob(os.path.join(out_root, '*', 'compare_job.json'))):
+        try:
+            with open(d) as f:
+                done = json.load(f)
+            found.setdefault(_skey(done['spec']), (os.path.dirname(d), done['result']))
+        except (OSError, ValueError, KeyError, TypeError):
+            continue                       # an unreadable record is a run to fly again
+    return found
+
+
 class Runner:
     """Flies jobs {key: spec} on ``n`` worker processes, each distinct spec once (longest plan
-    first); with ``resume`` a run directory whose compare_job.json has the same spec is reused.
-    ``dirs[key]`` is the run directory that holds a key's timeseries.csv."""
+    first).  ``resume``: a finished run under ``out_root`` with the same spec is reused.
+    ``fly=False`` flies nothing: a spec without a finished run is taken from ``fallback``
+    ({spec key with nodes 'none': (dir, result)}, a headless compare) and its keys are listed in
+    ``from_fallback``.  ``dirs[key]`` is the run directory that holds a key's timeseries.csv."""
 
-    def __init__(self, out_root, n, resume=False):
-        self.out_root, self.n, self.resume = out_root, n, resume
+    def __init__(self, out_root, n, resume=False, fly=True, fallback=None):
+        self.out_root, self.n, self.fly = out_root, n, fly
+        self.cache = finished_runs(out_root) if (resume or not fly) else {}
+        self.fallback = fallback or {}
         self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
+        self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
         self._domain = iter(range(200, 10_000))
-
-    def _cached(self, run_dir, sp):
-        try:
-            with open(os.path.join(run_dir, 'compare_job.json')) as f:
-                done = json.load(f)
-        except (OSError, ValueError):
-            return None
-        return done['result'] if done.get('spec') == sp else None
 
     def run(self, jobs):
         todo = {}
         for key, sp in jobs.items():
-            sk = json.dumps(sp, sort_keys=True)
+            sk = _skey(sp)
             if sk in self.by_spec or sk in todo:
                 continue
-            run_dir = os.path.join(self.out_root, key)
-            hit = self._cached(run_dir, sp) if self.resume else None
-            if hit is not None:
-                self.by_spec[sk] = (run_dir, hit)
+            if sk in self.cache:
+                self.by_spec[sk] = self.cache[sk]
+                self.own.add(sk)
                 self.reused += 1
+            elif not self.fly:
+                ref = self.fallback.get(_skey(dict(sp, nodes='none')))
+                if ref is None:
+                    raise SystemExit(f'compare: error: {key} has neither a finished run in '
+                                     f'{self.out_root} nor one in the headless reference')
+                self.by_spec[sk] = ref
             else:
-                todo[sk] = (run_dir, sp)
+                todo[sk] = (os.path.join(self.out_root, key), sp)
         order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES[j[1]['plan']])
-        with cf.ProcessPoolExecutor(max_workers=self.n) as ex:
-            futs = {ex.submit(fly, (d, sp, next(self._domain))): json.dumps(sp, sort_keys=True)
-                    for d, sp in order}
-            for fut in cf.as_completed(futs):
-                run_dir, r = fut.result()
-                self.by_spec[futs[fut]] = (run_dir, r)
-                self.flown += 1
-                print(f"{os.path.basename(run_dir):40s} completed={r['completed']} "
-                      f"max|dy| {r['lateral_deviation_m']['max_abs']:.2f} "
-                      f"RMS {r['lateral_deviation_m']['rms']:.2f} "
-                      f"({r['realtime_factor']:.1f}x real time)", flush=True)
+        if order:
+            with cf.ProcessPoolExecutor(max_workers=self.n) as ex:
+                futs = {ex.submit(fly, (d, sp, next(self._domain))): _skey(sp) for d, sp in order}
+                for fut in cf.as_completed(futs):
+                    run_dir, r = fut.result()
+                    self.by_spec[futs[fut]] = (run_dir, r)
+                    self.own.add(futs[fut])
+                    self.flown += 1
+                    print(f"{os.path.basename(run_dir):40s} completed={r['completed']} "
+                          f"max|dy| {r['lateral_deviation_m']['max_abs']:.2f} "
+                          f"RMS {r['lateral_deviation_m']['rms']:.2f} "
+                          f"({r['realtime_factor']:.1f}x real time)", flush=True)
         out = {}
         for key, sp in jobs.items():
-            run_dir, r = self.by_spec[json.dumps(sp, sort_keys=True)]
+            sk = _skey(sp)
+            run_dir, r = self.by_spec[sk]
             self.dirs[key] = run_dir
             out[key] = r
+            if sk not in self.own:
+                self.from_fallback.add(key)
         return out
+
+
+def cross_check(runner, ref):
+    """Every flight of ``runner`` against the same spec flown headless (``ref``): (number
+    compared, [(spec, field, graph value, headless value)] that differ)."""
+    fields = (('lateral_deviation_m', 'max_abs'), ('lateral_deviation_m', 'rms'),
+              ('vertical_deviation_m', 'max_abs'), ('vertical_deviation_m', 'rms'))
+    n, diffs = 0, []
+    for sk in sorted(runner.own):
+        r, sp = runner.by_spec[sk][1], json.loads(sk)
+        hit = ref.get(_skey(dict(sp, nodes='none')))
+        if hit is None or sp['nodes'] == 'none':
+            continue
+        n += 1
+        for a, b in fields:
+            if r[a][b] != hit[1][a][b] or r['completed'] != hit[1]['completed']:
+                diffs.append((sp, f'{a}.{b}', r[a][b], hit[1][a][b]))
+    return n, diffs
 
 
 def main(argv=None):
@@ -115,9 +158,20 @@ def main(argv=None):
     ap.add_argument('--resume', action='store_true',
                     help='reuse the finished runs in --out that have the same spec '
                          '(an interrupted `make compare` goes on where it stopped)')
+    ap.add_argument('--headless-ref', metavar='DIR',
+                    help='the --out of a `--nodes none` compare: every flight is checked against '
+                         'the same flight flown headless (the section says which agree)')
+    ap.add_argument('--partial', action='store_true',
+                    help='fly nothing: write the section from the finished runs in --out; cases '
+                         'not flown yet are taken from --headless-ref and marked')
     args = ap.parse_args(argv)
+    if args.partial and not args.headless_ref:
+        ap.error('--partial needs --headless-ref (where the cases not flown yet come from)')
+    if args.headless_ref and not os.path.isdir(args.headless_ref):
+        ap.error(f'--headless-ref {args.headless_ref}: no such directory')
+    ref = finished_runs(args.headless_ref) if args.headless_ref else {}
     t0 = time.monotonic()
-    runner = Runner(args.out, args.jobs, args.resume)
+    runner = Runner(args.out, args.jobs, args.resume, fly=not args.partial, fallback=ref)
     # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
     sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
     tune_jobs, tune_cfg = {}, {}
@@ -145,9 +199,11 @@ def main(argv=None):
                   f, indent=1, default=float)
     figs = plot_overlays(runner.dirs, os.path.join(os.path.dirname(args.doc), 'figures'),
                          [c[0] for c in ctrls])
-    flights = [r for _, r in runner.by_spec.values()]
+    flights = [runner.by_spec[sk][1] for sk in runner.own]
+    check = cross_check(runner, ref) if ref else None
     write_doc(args.doc, res, tune, best, ctrls, args.nodes, wall, figs,
-              flights=flights, reused=runner.reused)
+              flights=flights, reused=runner.reused, marked=runner.from_fallback, check=check,
+              total=len(runner.by_spec))
     print(f'wrote {args.doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
     return 0
 
@@ -200,25 +256,45 @@ def plot_overlays(dirs, figdir, names):
     return figs
 
 
-def _how_flown(nodes, wall, flights, reused):
+def _how_flown(nodes, wall, flights, reused, total):
     sim = sum(r.get('sim_time_s') or 0.0 for r in flights)
     fly_wall = sum(r.get('wall_time_s') or 0.0 for r in flights)
     where = ('through the node graph, all nodes in one process' if nodes == 'single' else
              'through the node graph, one process per node' if nodes == 'processes' else
              'headless (the nodes\' per-step code without ROS; bit-identical to the graph, '
              'tests/test_headless.py)')
+    n = len(flights)
     text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}`): '
-            f'{len(flights)} flights {where}, {sim / 3600:.1f} h of simulated flight in '
-            f'{fly_wall / 3600:.1f} h of wall time summed over the flights')
+            + (f'{n} flights' if n == total else f'{n} of the {total} flights') +
+            f' {where}, {sim / 3600:.1f} h of simulated flight in '
+            f'{fly_wall / 3600:.1f} h of wall time summed over them')
     if reused:
-        text += f' ({reused} of them from an interrupted run, `--resume`)'
+        text += f' ({reused} of them from earlier invocations, `--resume`)'
+    if n < total:
+        text += (f'; the other {total - n} (cells marked †) are not flown through the graph yet: '
+                 'their numbers are the same flights headless (`--partial --headless-ref`)')
     return text + f'; this invocation {wall / 60:.0f} min. '
 
 
-def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0):
+def _check_text(check):
+    n, diffs = check
+    if not n:
+        return []
+    if not diffs:
+        return [f'Cross-check: each of the {n} flights through the graph gives the same max and RMS '
+                '|Δy| and |Δz| as the same flight headless, to the last bit.', '']
+    worst = ', '.join(f"{d[0]['plan']} {d[0]['controller']} {d[0]['wind_kt']:g} kt {d[1]} "
+                      f"{d[2]:.6g} vs {d[3]:.6g}" for d in diffs[:5])
+    return [f'Cross-check: of {n} flights through the graph, {len({json.dumps(d[0]) for d in diffs})} '
+            f'differ from the same flight headless: {worst}.', '']
+
+
+def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0,
+              marked=(), check=None, total=None):
     names = [c[0] for c in ctrls]
+    mark = lambda k: ' †' if k in marked else ''  # noqa: E731
     lines = ['', '## Comparison', '',
-             _how_flown(nodes, wall, flights, reused) +
+             _how_flown(nodes, wall, flights, reused, total or len(flights)) +
              'Wind from 180°; light turbulence with seed 1. Every controller drives the same command '
              'transformation and inner loop; l1 and npfg replace only the lateral law (the vertical '
              'channel is the NDI\'s). Published defaults: L1 period 17 s, damping 0.75; NPFG period 10 s, '
@@ -228,7 +304,8 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
     for k, r in tune.items():
         law, p = k.split('_')[1], float(k.split('_')[2])
         dflt = ' (default)' if p == {'l1': L1_DEFAULT_PERIOD_S, 'npfg': NPFG_DEFAULT_PERIOD_S}[law] else ''
-        lines.append(f"| {k}{dflt} | {r['lateral_deviation_m']['max_abs']:.2f} | {r['lateral_deviation_m']['rms']:.2f} |")
+        lines.append(f"| {k}{dflt}{mark(k)} | {r['lateral_deviation_m']['max_abs']:.2f} | "
+                     f"{r['lateral_deviation_m']['rms']:.2f} |")
     lines += ['', '### max \\|Δy\\| / RMS Δy [m], and the ratio RMS(ndi) / RMS(controller)', '',
               '| case | ' + ' | '.join(names) + ' |', '|---|' + '---|' * len(names)]
     for plan in PLANS:
@@ -239,7 +316,8 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
                 r = res[f'{plan}_{w}_{n}']
                 lat = r['lateral_deviation_m']
                 flag = '' if r['completed'] else ' (not completed)'
-                cells.append(f"{lat['max_abs']:.1f} / {lat['rms']:.2f} ({base / lat['rms']:.2f}){flag}")
+                cells.append(f"{lat['max_abs']:.1f} / {lat['rms']:.2f} ({base / lat['rms']:.2f})"
+                             f"{flag}{mark(f'{plan}_{w}_{n}')}")
             lines.append(f'| {plan} {w} | ' + ' | '.join(cells) + ' |')
     goal = []
     for plan in PLANS:
@@ -249,6 +327,7 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
                         and nd <= res[f'{plan}_{w}_npfg_tuned']['lateral_deviation_m']['rms'] / 2.0)
     lines += ['', f'The project\'s goal (NDI RMS ≤ 1/3 of L1\'s and ≤ 1/2 of NPFG\'s, tuned) holds in '
               f'{sum(goal)} of {len(goal)} cases.', '']
+    lines += _check_text(check) if check else []
     if figs:
         lines += ['### Overlaid paths and lateral deviations', '']
         for (plan, w), name in figs.items():

@@ -129,3 +129,30 @@ print(g.samples)
     p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split()[-1] == '51'
+
+
+def test_the_flight_log_ends_at_completion(tmp_path, monkeypatch):
+    """A graph notices the plan's completion a few stamps late (it polls): the samples after
+    the completing one are not part of the flight, so the metrics equal the headless ones."""
+    from autoflight_bringup import fly_experiment as fe
+    seen = []
+    orig = fe.FlightLog.on_data
+
+    def rec(self, stamp_ns, d):
+        seen.append((stamp_ns, d))
+        orig(self, stamp_ns, d)
+    monkeypatch.setattr(fe.FlightLog, 'on_data', rec)
+    res = run_fly(PLAN, str(tmp_path / 'h'), controller='ndi', wind_kt=10.0, wind_from_deg=270.0,
+                  nodes='none', record=False)
+    monkeypatch.setattr(fe.FlightLog, 'on_data', orig)
+    assert res['completed'] and seen
+    log = fe.FlightLog(20.0)
+    last_ns, last = seen[-1]
+    for stamp_ns, d in seen + [(last_ns + k * 10_000_000, last) for k in range(1, 8)]:
+        log.on_data(stamp_ns, d)
+    assert log.ended and log.complete
+    assert len(log.full['t_s']) == len(seen) == res['samples']
+    assert log.t == pytest.approx(res['sim_time_s'])
+    again = fe.finalize(str(tmp_path / 'again'), log, {}, {})
+    assert again['lateral_deviation_m'] == res['lateral_deviation_m']
+    assert again['vertical_deviation_m'] == res['vertical_deviation_m']

@@ -295,6 +295,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'aircraft': aircraft, 'nodes': nodes,
         'wind': {'speed_kt': wind_kt, 'from_deg': wind_from_deg, 'turbulence': turbulence, 'seed': seed},
         'airspeed_cmd_kt': float(plan.airspeed_kt), 'log_rate_hz': log_rate_hz, 'clock': clock,
+        'max_sim_s': t_max,
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
     }
@@ -304,7 +305,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     extra_nodes = []
     if record:
         extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context))
-    done = lambda: log.complete or log.failure is not None or log.t >= t_max - 1e-6  # noqa: E731
+    log.t_max = t_max
+    done = lambda: log.ended  # noqa: E731
     hl = None
     try:
         if headless:
@@ -366,9 +368,14 @@ class FlightLog:
         self._last = None
         self.missing = {}                      # optional topic -> samples it was missing from
         self._mode = None
+        self.t_max = math.inf                  # the flight ends here (--max-sim-s), at the plan's
+        self.ended = False                     # completion or at a failure: later samples (a
+                                               # graph stops a few stamps late) are not the flight
 
     def on_sample(self, stamp_ns, m):
         """A complete sample of the supervisor's messages (graph, bag)."""
+        if self.ended:
+            return
         d = fly_sample(m, self._last)
         self._last = d
         if d['missing']:
@@ -378,6 +385,8 @@ class FlightLog:
 
     def on_data(self, stamp_ns, d):
         """A data-model sample (:func:`fly_sample`; the headless loop calls this directly)."""
+        if self.ended:
+            return
         r = fly_row(stamp_ns, d)
         if self.on_row is not None:
             self.on_row(r)
@@ -399,6 +408,7 @@ class FlightLog:
                 self.failure = f't={r["t_s"]:.2f} s: altitude {r["alt_m"]:.0f} m (ground)'
             elif r['traj_active'] and abs(r['dev_lat_m']) > 2000.0:
                 self.failure = f't={r["t_s"]:.2f} s: lateral deviation {r["dev_lat_m"]:.0f} m'
+        self.ended = self.complete or self.failure is not None or self.t >= self.t_max - 1e-6
 
 
 def finalize(out_dir, log, res, latest, error=None):
@@ -522,6 +532,7 @@ def report(bag_dir, out_dir):
     if info is None:
         raise ValueError(f'{bag_dir}: not a bag of `autoflight fly` (no {RUN_INFO_TOPIC})')
     log = FlightLog(info.get('log_rate_hz', 20.0))
+    log.t_max = float(info.get('max_sim_s') or math.inf)
     need = set(LOG_TOPICS) - set(OPTIONAL_TOPICS)
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)
