@@ -67,6 +67,10 @@ def test_each_scheduled_mode_is_flown(events_flight):
     # the deviation metrics count only where the trajectory is flown
     assert res['lateral_deviation_m']['max_abs'] <= 10.0
     assert res['mode_time_s']['heading_hold'] == pytest.approx(30.0, abs=0.05)
+    # the logged command is the one the command transformation says it transformed
+    src = {m: {r['cmd_source'] for r in rows if r['mode'] == m} for m in set(seen)}
+    assert src['heading_hold'] == src['flight_level_change'] == {'autopilot'}
+    assert src['waypoint_nav'] == {'trajectory'}
 
 
 FAULTS = ['kill:traj_ctrl_node@20+5', 'drop:plant_sim_node@50+1', 'nan:traj_gen_node@75+3']

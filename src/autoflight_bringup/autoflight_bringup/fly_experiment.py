@@ -18,6 +18,7 @@ from std_msgs.msg import String
 from autoflight_common import faults as faultmod, frames
 from autoflight_common.ros.msgs import (msg_wind_ned, msg_to_actuators, msg_to_air_data,
                                         msg_to_autothrust_cmd, msg_to_inner_loop_cmd,
+                                        msg_to_inner_loop_selection,
                                         msg_to_mode_cmd, msg_to_trajectory, msgs_to_state,
                                         vector3_values)
 from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
@@ -85,11 +86,20 @@ def fly_sample(m, last=None):
                 d[k] = f(m[k])
             except ValueError:
                 pass
+    d['il_sel'] = last.get('il_sel')
+    if 'il' in m:
+        try:
+            d['il_sel'] = msg_to_inner_loop_selection(m['il'])
+        except ValueError:
+            pass
     d['missing'] = [k for k in ('traj',) + tuple(conv) if k not in m]
     return d
 
 
 _NAN3 = (math.nan, math.nan, math.nan)
+#: timeseries `cmd_source` of the command transformation's source (wire.CMD_SOURCES)
+CMD_SOURCE_COLUMN = {'traj_ctrl': 'trajectory', 'autopilot': 'autopilot', 'mixed': 'mixed',
+                     'hold': 'hold'}
 
 
 def fly_row(stamp_ns, d, mode='waypoint_nav'):
@@ -103,10 +113,15 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
     if active is None:
         ex = d.get('traj_extra')
         active = True if ex is None else bool(ex.get('active', True))
-    lat = mc.laws[0] if mc is not None else 'trajectory'
-    u_sel = u if (lat == 'trajectory' and u is not None and math.isfinite(u[1])) else d.get('u_ap')
-    if u_sel is None:
-        u_sel = u if u is not None else _NAN3
+    sel = d.get('il_sel')
+    if sel is not None:                  # what the command transformation says it transformed
+        u_sel, source = sel[0], CMD_SOURCE_COLUMN.get(sel[1], 'unknown')
+    else:                                # a publisher that does not say: the lateral law's
+        lat = mc.laws[0] if mc is not None else 'trajectory'
+        u_sel = u if (lat == 'trajectory' and u is not None and math.isfinite(u[1])) else d.get('u_ap')
+        if u_sel is None:
+            u_sel = u if u is not None else _NAN3
+        source = 'trajectory' if u_sel is u else 'autopilot'
     phi_cmd, nz_cmd = d['il'] if d.get('il') is not None else (math.nan, math.nan)
     if td is None:
         from autoflight_common.state import TrajectoryData
@@ -132,7 +147,7 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         'tas_kt': air.tas_mps * MPS_TO_KT, 'elevator_deg': act.elevator * RAD_TO_DEG,
         'aileron_deg': act.aileron * RAD_TO_DEG, 'rudder_deg': act.rudder * RAD_TO_DEG,
         'wind_n_mps': w[0], 'wind_e_mps': w[1], 'traj_active': int(bool(active)),
-        'cmd_source': ('trajectory' if u_sel is u else 'autopilot'),
+        'cmd_source': source,
         'throttle_cmd': d['thr'][0] if d.get('thr') is not None else math.nan,
     }
 

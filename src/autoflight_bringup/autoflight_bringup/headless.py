@@ -135,6 +135,8 @@ class HeadlessGraph:
             u_r = wire.wire_to_vector3(wire.vector3_to_wire(u))
             u_sel = self.cmd_transform.select(mc, u_r, u_ap) if modes else u_r
             il_cmd = self.cmd_transform.step(s, u_sel)
+            il_wire = wire.inner_loop_cmd_to_wire(
+                *il_cmd, u_sel, self.cmd_transform.source if modes else 'traj_ctrl')
             if modes:
                 # system automation on this stamp's data: the mode command of the next stamp
                 nxt = self.sysauto.step(t, s, a, td_r, u_r, extra['active'])
@@ -143,7 +145,9 @@ class HeadlessGraph:
                 self.gamma_limits = gl_next
         else:
             il_cmd = self.step_command.step(ns, s)
-        il_r = wire.wire_to_inner_loop_cmd(wire.named_dict(*wire.inner_loop_cmd_to_wire(*il_cmd)))
+            il_wire = wire.inner_loop_cmd_to_wire(*il_cmd)
+        il_d = wire.named_dict(*il_wire)
+        il_r = wire.wire_to_inner_loop_cmd(il_d)
 
         il = self.inner_loop
         out = il.step(s, a, act_r if self._il_act else None, il_r[0], il_r[1], thr[0])
@@ -152,6 +156,7 @@ class HeadlessGraph:
         cmd_r = wire.wire_to_actuators(wire.named_dict(*wire.actuators_to_wire(out)))
         return ns, {'state': s, 'air': a, 'wind_ned': w, 'act': act_r, 'thr': thr, 'traj': td_r,
                     'traj_extra': extra, 'u': u_r, 'il': il_r, 'cmd': cmd_r, 'mode': mc,
+                    'il_sel': wire.wire_to_inner_loop_selection(il_d),
                     'u_ap': u_ap}
 
     def run(self, on_data, done=None):

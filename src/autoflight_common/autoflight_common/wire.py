@@ -115,16 +115,38 @@ def wire_to_actuators(d) -> ActuatorCommand:
 # --------------------------------------------------------------------------- commands
 
 INNER_LOOP_CMD_NAMES = ('phi_cmd_rad', 'nz_cmd')
+#: what the command transformation transformed, after /inner_loop/cmd's two commands: the
+#: outer-loop command u_ol_nrm_K the mode's laws selected, and its source (an index into
+#: CMD_SOURCES: the trajectory controller, the autopilot, both per axis, the failsafe hold)
+INNER_LOOP_SEL_NAMES = ('u_ol_nrm_K_x', 'u_ol_nrm_K_y', 'u_ol_nrm_K_z', 'cmd_source')
+CMD_SOURCES = ('traj_ctrl', 'autopilot', 'mixed', 'hold')
 AUTOTHRUST_CMD_NAMES = ('throttle', 'cas_cmd_mps')
 
 
-def inner_loop_cmd_to_wire(phi_cmd, nz_cmd):
-    return named_vector(INNER_LOOP_CMD_NAMES, (phi_cmd, nz_cmd))
+def inner_loop_cmd_to_wire(phi_cmd, nz_cmd, u=None, source=None):
+    """/inner_loop/cmd; with ``u`` (the selected u_ol_nrm_K) and ``source`` (one of
+    CMD_SOURCES) also what was transformed."""
+    if u is None:
+        return named_vector(INNER_LOOP_CMD_NAMES, (phi_cmd, nz_cmd))
+    if source not in CMD_SOURCES:
+        raise ValueError(f'command source must be one of {CMD_SOURCES}, got {source!r}')
+    return named_vector(INNER_LOOP_CMD_NAMES + INNER_LOOP_SEL_NAMES,
+                        (phi_cmd, nz_cmd, *u, CMD_SOURCES.index(source)))
 
 
 def wire_to_inner_loop_cmd(d):
     """(phi_cmd_rad, nz_cmd); NaN (not controlled) for a missing component."""
     return d.get('phi_cmd_rad', NAN), d.get('nz_cmd', NAN)
+
+
+def wire_to_inner_loop_selection(d):
+    """(u_ol_nrm_K, source) that was transformed, or None when the message does not say (the
+    step-response commander, an older bag); source None for an unknown index."""
+    if not all(n in d for n in INNER_LOOP_SEL_NAMES):
+        return None
+    i = d['cmd_source']
+    src = CMD_SOURCES[int(i)] if (i == i and 0 <= i < len(CMD_SOURCES) and i == int(i)) else None
+    return tuple(d[n] for n in INNER_LOOP_SEL_NAMES[:3]), src
 
 
 def autothrust_cmd_to_wire(throttle, cas_cmd_mps):

@@ -127,3 +127,18 @@ def test_wait_clock_expires_after_the_timeout_only():
     s.note_wait(11.0)
     assert s.wait_since is None             # b back; stamp 4 waits for a (required): no clock
     assert s.expire_due(20.0, 0.5) is None
+
+
+def test_inner_loop_cmd_says_what_was_transformed():
+    from autoflight_common import wire
+    names, vals = wire.inner_loop_cmd_to_wire(0.1, 1.2, (math.nan, 0.3, -0.02), 'mixed')
+    d = wire.named_dict(names, vals)
+    assert wire.wire_to_inner_loop_cmd(d) == (0.1, 1.2)
+    u, src = wire.wire_to_inner_loop_selection(d)
+    assert src == 'mixed' and u[1:] == (0.3, -0.02) and math.isnan(u[0])
+    # a publisher that does not say (the step-response commander)
+    assert wire.wire_to_inner_loop_selection(wire.named_dict(*wire.inner_loop_cmd_to_wire(0.0, 1.0))) is None
+    for bad_index in (math.nan, -1.0, 4.0, 0.5):
+        assert wire.wire_to_inner_loop_selection(dict(d, cmd_source=bad_index))[1] is None
+    with pytest.raises(ValueError, match='source'):
+        wire.inner_loop_cmd_to_wire(0.0, 1.0, (0.0, 0.0, 0.0), 'trajectory')

@@ -48,6 +48,7 @@ class CmdTransformNode(LockstepNode):
 
     def on_step(self, stamp_ns, m):
         u = vector3_values(m['u']) if 'u' in m else None
+        source = 'traj_ctrl'
         if 'u_ap' in m:
             if 'mode' in m:
                 try:
@@ -55,8 +56,9 @@ class CmdTransformNode(LockstepNode):
                 except ValueError as e:
                     self.get_logger().error(f'{e}; keeping the last mode command')
             u = self.core.select(self._mode_cmd, u, vector3_values(m['u_ap']))
+            source = self.core.source
         phi_cmd, nz_cmd = self.core.step(msg_to_odom_state(m['odom']), u)
-        self.emit(self.pub, inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns))
+        self.emit(self.pub, inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns, u, source))
 
 
 def main(args=None):

@@ -116,13 +116,18 @@ def msg_to_actuators(msg) -> ActuatorCommand:
     return wire.wire_to_actuators(named_values(msg))
 
 
-def inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns):
-    return named(stamp_ns, BODY_FRAME, *wire.inner_loop_cmd_to_wire(phi_cmd, nz_cmd))
+def inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns, u=None, source=None):
+    return named(stamp_ns, BODY_FRAME, *wire.inner_loop_cmd_to_wire(phi_cmd, nz_cmd, u, source))
 
 
 def msg_to_inner_loop_cmd(msg):
     """(phi_cmd_rad, nz_cmd) of /inner_loop/cmd (NaN for a missing component)."""
     return wire.wire_to_inner_loop_cmd(named_values(msg))
+
+
+def msg_to_inner_loop_selection(msg):
+    """(u_ol_nrm_K, source) /inner_loop/cmd says was transformed, or None."""
+    return wire.wire_to_inner_loop_selection(named_values(msg))
 
 
 def autothrust_cmd_to_msg(throttle, cas_cmd_mps, stamp_ns):
