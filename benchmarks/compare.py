@@ -52,22 +52,35 @@ def fly(job):
                                    'vertical_deviation_m', 'envelope', 'realtime_factor',
                                    'sim_time_s', 'wall_time_s')}
     with open(os.path.join(run_dir, 'compare_job.json'), 'w') as f:   # written last: complete
-        json.dump({'spec': sp, 'result': out}, f, indent=1, default=float)
+        json.dump({'spec': sp, 'result': out, 'src_tree': src_tree()}, f, indent=1, default=float)
     return run_dir, out
+
+
+def src_tree():
+    """git's hash of src/ (None outside a git checkout): a resumed compare does not mix flights
+    of different code."""
+    import subprocess
+    try:
+        return subprocess.run(['git', 'rev-parse', 'HEAD:src'], cwd=ROOT, capture_output=True,
+                              text=True, check=True).stdout.strip() or None
+    except (OSError, subprocess.CalledProcessError):
+        return None
 
 
 def _skey(sp):
     return json.dumps(sp, sort_keys=True)
 
 
-def finished_runs(out_root):
+def finished_runs(out_root, tree=None):
     """{spec key: (run dir, result)} of the finished runs under ``out_root`` (their
-    compare_job.json, written last)."""
+    compare_job.json, written last); with ``tree``, not those flown with another src/."""
     found = {}
     for d in sorted(glob.glob(os.path.join(out_root, '*', 'compare_job.json'))):
         try:
             with open(d) as f:
                 done = json.load(f)
+            if tree and done.get('src_tree') and done['src_tree'] != tree:
+                continue                   # other code: fly it again
             found.setdefault(_skey(done['spec']), (os.path.dirname(d), done['result']))
         except (OSError, ValueError, KeyError, TypeError):
             continue                       # an unreadable record is a run to fly again
@@ -83,7 +96,7 @@ class Runner:
 
     def __init__(self, out_root, n, resume=False, fly=True, fallback=None):
         self.out_root, self.n, self.fly = out_root, n, fly
-        self.cache = finished_runs(out_root) if (resume or not fly) else {}
+        self.cache = finished_runs(out_root, src_tree()) if (resume or not fly) else {}
         self.fallback = fallback or {}
         self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
         self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
@@ -169,7 +182,7 @@ def main(argv=None):
         ap.error('--partial needs --headless-ref (where the cases not flown yet come from)')
     if args.headless_ref and not os.path.isdir(args.headless_ref):
         ap.error(f'--headless-ref {args.headless_ref}: no such directory')
-    ref = finished_runs(args.headless_ref) if args.headless_ref else {}
+    ref = finished_runs(args.headless_ref, src_tree()) if args.headless_ref else {}
     t0 = time.monotonic()
     runner = Runner(args.out, args.jobs, args.resume, fly=not args.partial, fallback=ref)
     # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
