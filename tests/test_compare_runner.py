@@ -1,0 +1,93 @@
+"""`make compare`'s bookkeeping (benchmarks/compare.py), without flying: each distinct flight once,
+--resume, the headless reference for --partial and the cross-check."""
+import json
+import os
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, 'benchmarks'))
+import compare  # noqa: E402
+
+
+def _fake_fly(job):
+    """Writes what compare.fly writes, with a result made from the spec (a different number
+    per spec, 'nodes' left out so a graph and a headless flight agree)."""
+    run_dir, sp, _ = job
+    os.makedirs(run_dir, exist_ok=True)
+    v = (len(json.dumps(dict(sp, nodes=None), sort_keys=True)) % 97) / 10.0
+    res = {'completed': True, 'failure': None, 'realtime_factor': 3.0, 'sim_time_s': 60.0,
+           'wall_time_s': 20.0, 'envelope': {},
+           'lateral_deviation_m': {'max_abs': v + 1.0, 'rms': v + 0.5},
+           'vertical_deviation_m': {'max_abs': v, 'rms': v / 2}}
+    with open(os.path.join(run_dir, 'compare_job.json'), 'w') as f:
+        json.dump({'spec': sp, 'result': res, 'src_tree': compare.src_tree()}, f)
+    with open(os.path.join(run_dir, 'flown'), 'a') as f:
+        f.write('x')
+    return run_dir, res
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    monkeypatch.setattr(compare, 'fly', _fake_fly)
+
+
+def _jobs(nodes):
+    s = compare.spec
+    return {'tune_l1_17': s('triangle', 'l1', 20.0, 'none', None, nodes),
+            'tune_l1_10': s('triangle', 'l1', 20.0, 'none', {'period_s': 10.0}, nodes),
+            'triangle_20kt_l1': s('triangle', 'l1', 20.0, 'none', None, nodes),
+            'triangle_20kt_l1_tuned': s('triangle', 'l1', 20.0, 'none', {'period_s': 10.0}, nodes),
+            'spiral_0kt_ndi': s('spiral', 'ndi', 0.0, 'none', None, nodes)}
+
+
+def test_each_distinct_flight_is_flown_once_and_resumed(tmp_path, fake):
+    r = compare.Runner(str(tmp_path), 1)
+    res = r.run(_jobs('single'))
+    assert r.flown == 3 and set(res) == set(_jobs('single'))
+    assert res['triangle_20kt_l1'] == res['tune_l1_17']
+    assert r.dirs['triangle_20kt_l1_tuned'] == r.dirs['tune_l1_10']
+    again = compare.Runner(str(tmp_path), 1, resume=True)
+    assert again.run(_jobs('single')) == res and again.flown == 0 and again.reused == 3
+    assert all(open(os.path.join(d, 'flown')).read() == 'x' for d in set(r.dirs.values()))
+    # a record of another src/ is flown again, an unreadable one too
+    rec = os.path.join(r.dirs['spiral_0kt_ndi'], 'compare_job.json')
+    with open(rec) as f:
+        d = json.load(f)
+    with open(rec, 'w') as f:
+        json.dump(dict(d, src_tree='0' * 40), f)
+    with open(os.path.join(r.dirs['tune_l1_17'], 'compare_job.json'), 'w') as f:
+        f.write('{not json')
+    third = compare.Runner(str(tmp_path), 1, resume=True)
+    third.run(_jobs('single'))
+    assert third.flown == 2 and third.reused == 1
+
+
+def test_partial_takes_the_headless_reference_and_cross_checks(tmp_path, fake):
+    ref_dir, graph_dir = tmp_path / 'ref', tmp_path / 'graph'
+    compare.Runner(str(ref_dir), 1).run(_jobs('none'))
+    g = compare.Runner(str(graph_dir), 1)
+    g.run({'spiral_0kt_ndi': _jobs('single')['spiral_0kt_ndi']})      # one flown so far
+    ref = compare.finished_runs(str(ref_dir))
+    p = compare.Runner(str(graph_dir), 1, fly=False, fallback=ref)
+    res = p.run(_jobs('single'))
+    assert p.flown == 0 and set(res) == set(_jobs('single'))
+    assert p.from_fallback == set(_jobs('single')) - {'spiral_0kt_ndi'}
+    n, diffs = compare.cross_check(p, ref)
+    assert n == 1 and diffs == []
+    # a graph flight that differs from its headless twin is reported
+    rec = os.path.join(p.dirs['spiral_0kt_ndi'], 'compare_job.json')
+    with open(rec) as f:
+        d = json.load(f)
+    d['result']['lateral_deviation_m']['rms'] += 1e-9
+    with open(rec, 'w') as f:
+        json.dump(d, f)
+    p2 = compare.Runner(str(graph_dir), 1, fly=False, fallback=ref)
+    p2.run(_jobs('single'))
+    n, diffs = compare.cross_check(p2, ref)
+    assert n == 1 and [x[1] for x in diffs] == ['lateral_deviation_m.rms']
+    assert 'differ' in compare._check_text((n, diffs))[0]
+    # nothing to take a missing flight from: a clear error
+    with pytest.raises(SystemExit, match='neither a finished run'):
+        compare.Runner(str(tmp_path / 'empty'), 1, fly=False, fallback={}).run(_jobs('single'))
