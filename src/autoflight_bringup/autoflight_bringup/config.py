@@ -5,6 +5,9 @@ from pathlib import Path
 import yaml
 
 PACKAGE = 'autoflight_bringup'
+#: the /clock rate of `fly` and `step` graphs (plant_sim_node.clock_rate_hz): node clocks
+#: (use_sim_time) advance in 0.1 s steps, the lockstep itself runs on the messages' stamps
+SIM_CLOCK_RATE_HZ = 10.0
 
 
 def share_dir() -> Path:

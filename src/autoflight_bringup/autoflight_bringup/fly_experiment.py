@@ -275,6 +275,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                      'turbulence': turbulence, 'seed': int(seed),
                      'ground_alt_m': float(plan.origin.alt_m) if plan.origin is not None else 0.0},
             'max_sim_s': t_max, 'clock': clock,
+            # node clocks (use_sim_time) in 0.1 s steps: the lockstep runs on the stamps
+            'clock_rate_hz': config.SIM_CLOCK_RATE_HZ,
             # lockstep: the plant also waits for the supervisor's ack (nothing of a run is lost);
             # realtime: it never waits
             'wait_for_acks': [graph.ACK_TOPIC] if clock == 'lockstep' else ['']},

@@ -83,7 +83,8 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
     os.makedirs(out_dir, exist_ok=True)
     overrides = {
         'plant_sim_node': {'initial': {'airspeed_kt': float(airspeed_kt), 'alt_m': float(alt_m)},
-                           'max_sim_s': float(t_end), 'wait_for_acks': [graph.ACK_TOPIC]},
+                           'max_sim_s': float(t_end), 'wait_for_acks': [graph.ACK_TOPIC],
+                           'clock_rate_hz': config.SIM_CLOCK_RATE_HZ},
         'autopilot_node': {'cas_cmd_kt': float(airspeed_kt), 'modes': False},  # no mode logic
         'step_command_node': {'step': {'axis': axis, 'amplitude': float(amplitude),
                                        't_step_s': float(t_step_s), 't_back_s': float(t_back)}},

@@ -5,6 +5,7 @@ Lockstep: publishes the state stamped t_k (and /clock), waits for /actuator_cmd 
 integrates one step, publishes t_k+1. Re-sends the state if the command does not come within
 ``resend_timeout_s`` (wall time), so a lost message or a late joiner never deadlocks the graph.
 """
+import math
 import time
 
 from functools import partial
@@ -20,6 +21,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState, NavSatFix
 
 from autoflight_common.geodesy import LocalFrame
+from autoflight_common.lockstep import Decimator
 from autoflight_common.params import ConfigError, get, num
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (NED_FRAME, actuators_to_msg, air_data_to_msg,
@@ -54,6 +56,13 @@ class PlantSimNode(Node):
         self.last_pub_wall = 0.0
 
         self.pub_clock = self.create_publisher(Clock, '/clock', qos.CLOCK)
+        # /clock at this rate of simulated time (0: every step).  The lockstep runs on the
+        # messages' stamps, not on /clock; every use_sim_time node takes each /clock message in
+        # a Python callback, which costs ~20 % of a single-process graph's step at 100 Hz
+        clock_rate_hz = num(p, 'clock_rate_hz', 0.0)
+        if not (math.isfinite(clock_rate_hz) and clock_rate_hz >= 0.0):
+            raise ConfigError(f'parameter clock_rate_hz must be >= 0 (0: every step), got {clock_rate_hz}')
+        self._clock_due = Decimator(clock_rate_hz).due if clock_rate_hz > 0.0 else (lambda ns: True)
         self.pub_odom = self.create_publisher(Odometry, '/plant/odom', qos.STREAM)
         self.pub_imu = self.create_publisher(Imu, '/plant/imu', qos.STREAM)
         self.pub_air = self.create_publisher(JointState, '/plant/air_data', qos.STREAM)
@@ -109,7 +118,8 @@ class PlantSimNode(Node):
             ns = self.stamp_ns
             st = ns_to_stamp(ns)
             t = ns * 1e-9
-            self.pub_clock.publish(Clock(clock=st))      # the simulation's clock never stops
+            if self._clock_due(ns):
+                self.pub_clock.publish(Clock(clock=st))  # the simulation's clock never stops
             state, air, wind_ned, act = self.core.outputs()
             od, imu = state_to_msgs(state, ns)
             sent = [self._pub(self.pub_odom, od, t), self._pub(self.pub_imu, imu, t),
