@@ -25,7 +25,10 @@ class StampSync:
     completed dicts, until a message of it arrives again.  An optional input that has never
     arrived is not expired (start-up is not a fault), so in a healthy graph the joins, and so
     the results, never depend on wall time.  The caller keeps the wall clock: :meth:`note_wait`
-    after each input, :meth:`expire_due` from a timer.
+    after each input, :meth:`expire_due` from a timer.  A caller that was not running (its
+    checks come further apart than ``max_gap_s``: the process was starved of CPU, so the input
+    may be waiting in its queue) restarts the wait instead of expiring: on a loaded machine a
+    healthy graph stays deterministic.
     """
 
     def __init__(self, names, max_pending=64, optional=()):
@@ -42,6 +45,8 @@ class StampSync:
         self.last_done_ns = None
         self.max_pending = int(max_pending)
         self.wait_since = None           # wall time since the oldest stamp waits on optionals
+        self.last_check = None           # wall time of the last expire_due
+        self.starved = 0                 # waits restarted because the checks came too late
 
     def _needed(self):
         return len(self.names) - len(self.absent)
@@ -107,10 +112,19 @@ class StampSync:
         if self.optional and self.wait_since is None and self.waiting_on():
             self.wait_since = now
 
-    def expire_due(self, now, timeout_s):
+    def expire_due(self, now, timeout_s, max_gap_s=None):
         """When the wait has lasted ``timeout_s``: :meth:`expire`; returns (completed dict,
-        the inputs declared absent) or None."""
-        if self.wait_since is None or now - self.wait_since < timeout_s:
+        the inputs declared absent) or None.  Checks more than ``max_gap_s`` (default
+        ``timeout_s / 2``) apart restart the wait (the caller was not running)."""
+        gap = None if self.last_check is None else now - self.last_check
+        self.last_check = now
+        if self.wait_since is None:
+            return None
+        if gap is not None and gap > (timeout_s / 2 if max_gap_s is None else max_gap_s):
+            self.wait_since = now
+            self.starved += 1
+            return None
+        if now - self.wait_since < timeout_s:
             return None
         missing = (self.waiting_on() or (None, []))[1]
         done = self.expire()

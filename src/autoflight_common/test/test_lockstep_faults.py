@@ -142,3 +142,21 @@ def test_inner_loop_cmd_says_what_was_transformed():
         assert wire.wire_to_inner_loop_selection(dict(d, cmd_source=bad_index))[1] is None
     with pytest.raises(ValueError, match='source'):
         wire.inner_loop_cmd_to_wire(0.0, 1.0, (0.0, 0.0, 0.0), 'trajectory')
+
+
+def test_a_starved_caller_restarts_the_wait_instead_of_expiring():
+    """Checks that come late (the process had no CPU, the input may be in its queue) do not
+    declare an input absent: the wait starts again."""
+    s = StampSync(['a', 'b'], optional=['b'])
+    s.put('a', 1, 1)
+    s.put('b', 1, 1)
+    s.put('a', 2, 2)
+    s.note_wait(10.0)
+    assert s.expire_due(10.1, 0.5) is None
+    assert s.expire_due(11.0, 0.5) is None and s.starved == 1     # 0.9 s without a check
+    assert s.wait_since == 11.0
+    assert s.expire_due(11.3, 0.5, max_gap_s=0.25) is None and s.starved == 2
+    for t in (11.4, 11.5, 11.6, 11.7):
+        assert s.expire_due(t, 0.5) is None
+    assert s.expire_due(11.8, 0.5) == ({'a': 2}, ['b'])             # 0.5 s of checks on time
+    assert s.put('b', 2, 2) is None                                  # (stale: already done)

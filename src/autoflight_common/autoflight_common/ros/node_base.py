@@ -57,9 +57,10 @@ class LockstepNode(Node):
             triggers, optional = triggers(self.params)
         self._sync = StampSync(list(triggers), optional=optional)
         if optional:
+            period = min(0.1, self.input_timeout_s / 2)
+            self._max_check_gap_s = max(self.input_timeout_s / 2, 3 * period)
             self._timeout_timer = self.create_timer(
-                min(0.1, self.input_timeout_s / 2), self._on_timeout_check,
-                clock=Clock(clock_type=ClockType.STEADY_TIME))
+                period, self._on_timeout_check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cache = []
         self._subs = []
         self._trigger_keys = []
@@ -115,7 +116,7 @@ class LockstepNode(Node):
         self._sync.note_wait(time.monotonic())
 
     def _on_timeout_check(self):
-        res = self._sync.expire_due(time.monotonic(), self.input_timeout_s)
+        res = self._sync.expire_due(time.monotonic(), self.input_timeout_s, self._max_check_gap_s)
         if res is None:
             return
         done, missing = res
