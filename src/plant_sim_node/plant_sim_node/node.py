@@ -35,6 +35,12 @@ from autoflight_common.ros.faults import FaultFilter
 from .step import PlantSimStep
 
 
+#: the lockstep watchdog's period, and the gap between two of its calls that means the process
+#: was not running (then the command time-out and the re-send start again)
+TIMER_PERIOD_S = 0.02
+TIMER_STARVED_S = 0.25
+
+
 class PlantSimNode(Node):
     def __init__(self, **kwargs):
         super().__init__('plant_sim_node', automatically_declare_parameters_from_overrides=True, **kwargs)
@@ -91,7 +97,9 @@ class PlantSimNode(Node):
             self.pub_timing = self.create_publisher(DiagnosticArray, '/plant/timing', qos.LATCHED)
             self._rt_timer = None
             self._rt_cmd = None
-        self.timer = self.create_timer(0.02, self._on_timer)
+        self._last_timer = None
+        self.starved = 0
+        self.timer = self.create_timer(TIMER_PERIOD_S, self._on_timer)
         self.get_logger().info(self.core.trim_summary() + f' ({self.clock_mode} clock)')
 
     @property
@@ -157,7 +165,15 @@ class PlantSimNode(Node):
             return
         if self.clock_mode == 'realtime':
             return
-        waited = time.monotonic() - self.last_pub_wall
+        now = time.monotonic()
+        gap, self._last_timer = now - (self._last_timer or now), now
+        if gap > TIMER_STARVED_S:
+            # this timer came late: the process was not running (no CPU, suspended), and the
+            # command may be waiting in its queue: not a dead inner loop, the wait starts again
+            self.last_pub_wall = now
+            self.starved += 1
+            return
+        waited = now - self.last_pub_wall
         if self._got_cmd and self.command_timeout_s > 0 and waited > self.command_timeout_s \
                 and self.pending_cmd is None:
             self.command_timeouts += 1
