@@ -96,7 +96,10 @@ class Runner:
 
     def __init__(self, out_root, n, resume=False, fly=True, fallback=None):
         self.out_root, self.n, self.fly = out_root, n, fly
-        self.cache = finished_runs(out_root, src_tree()) if (resume or not fly) else {}
+        # flying goes on only from flights of this src/; a report (--partial) takes every
+        # finished flight (the cross-check against the headless reference says if one differs)
+        self.cache = (finished_runs(out_root, src_tree()) if resume and fly else
+                      finished_runs(out_root) if not fly else {})
         self.fallback = fallback or {}
         self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
         self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
@@ -296,10 +299,14 @@ def _check_text(check):
     if not diffs:
         return [f'Cross-check: each of the {n} flights through the graph gives the same max and RMS '
                 '|Δy| and |Δz| as the same flight headless, to the last bit.', '']
-    worst = ', '.join(f"{d[0]['plan']} {d[0]['controller']} {d[0]['wind_kt']:g} kt {d[1]} "
-                      f"{d[2]:.6g} vs {d[3]:.6g}" for d in diffs[:5])
-    return [f'Cross-check: of {n} flights through the graph, {len({json.dumps(d[0]) for d in diffs})} '
-            f'differ from the same flight headless: {worst}.', '']
+    def name(sp):
+        lat = sp['lateral'] or {}
+        return (f"{sp['plan']} {sp['controller']}" + (f" period {lat['period_s']:g} s" if 'period_s' in lat else '')
+                + f" {sp['wind_kt']:g} kt {sp['turbulence']}")
+    worst = '; '.join(f"{name(d[0])} {d[1]} {d[2]:.9g} vs {d[3]:.9g}" for d in diffs[:6])
+    k = len({json.dumps(d[0], sort_keys=True) for d in diffs})
+    return [f'Cross-check: of {n} flights through the graph, {k} '
+            f'{"differs" if k == 1 else "differ"} from the same flight headless: {worst}.', '']
 
 
 def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0,
