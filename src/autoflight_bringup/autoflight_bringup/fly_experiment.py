@@ -298,7 +298,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         overrides.setdefault(node, {}).update(p)
     params = config.write_overrides(os.path.join(out_dir, 'params.yaml'), overrides,
                                     [n for n in NODES if n != 'plant_sim_node'])
-    log = FlightLog(log_rate_hz, on_row=on_row)
+    log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max)
     latest = {}
     error = None
     headless = nodes == 'none'
@@ -322,7 +322,6 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     extra_nodes = []
     if record:
         extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context))
-    log.t_max = t_max
     done = lambda: log.ended  # noqa: E731
     hl = None
     try:
@@ -374,7 +373,7 @@ class FlightLog:
     FULL = ('t_s', 'dev_lat_m', 'dev_vert_m', 'segment', 'segment_kind', 'phi_deg', 'nz',
             'airspeed_kt', 'chi_ref_deg', 'traj_active', 'mode')
 
-    def __init__(self, log_rate_hz=20.0, on_row=None):
+    def __init__(self, log_rate_hz=20.0, on_row=None, t_max=math.inf):
         self.on_row = on_row                   # called with every full-rate row (e.g. Monte Carlo)
         self.full = {k: [] for k in self.FULL}
         self.rows = []
@@ -385,7 +384,7 @@ class FlightLog:
         self._last = None
         self.missing = {}                      # optional topic -> samples it was missing from
         self._mode = None
-        self.t_max = math.inf                  # the flight ends here (--max-sim-s), at the plan's
+        self.t_max = t_max                     # the flight ends here (--max-sim-s), at the plan's
         self.ended = False                     # completion or at a failure: later samples (a
                                                # graph stops a few stamps late) are not the flight
 
@@ -548,8 +547,7 @@ def report(bag_dir, out_dir):
                 per_stamp.setdefault(st, {})[topic_keys[topic]] = m.ros_msg
     if info is None:
         raise ValueError(f'{bag_dir}: not a bag of `autoflight fly` (no {RUN_INFO_TOPIC})')
-    log = FlightLog(info.get('log_rate_hz', 20.0))
-    log.t_max = float(info.get('max_sim_s') or math.inf)
+    log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf))
     need = set(LOG_TOPICS) - set(OPTIONAL_TOPICS)
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.time import Time
 from std_msgs.msg import Header
 
-from autoflight_common.lockstep import StampSync
+from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.time import stamp_to_ns
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -275,15 +275,15 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
         next_check = 0.0
         pending_kills = sorted(kills, key=lambda k: k[1])
         restarts = []
-        prev = time.monotonic()
+        loop_gap = CheckGap(1.0)
+        loop_gap.late(time.monotonic())
         while True:
             executor.spin_once(timeout_sec=0.02)
             now = time.monotonic()
-            if now - prev > 1.0:
-                # this process was not running (suspended, starved of CPU): not a stall
-                sup.last_sample_wall += now - prev
-                t0 += now - prev
-            prev = now
+            gap = loop_gap.late(now)
+            if gap:     # this process was not running (suspended, starved of CPU): not a stall
+                sup.last_sample_wall += gap
+                t0 += gap
             sup.check_timeouts()
             t_sim = (sup.sync.last_done_ns or 0) * 1e-9
             while pending_kills and t_sim >= pending_kills[0][1] - 1e-9:

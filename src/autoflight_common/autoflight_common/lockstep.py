@@ -12,6 +12,26 @@ its cached output instead of integrating twice.
 """
 
 
+class CheckGap:
+    """Tells a periodic check that comes late: :meth:`late` returns the time since the previous
+    call when it is more than ``max_gap_s`` (the caller's process was not running: starved of
+    CPU or suspended, so what it waits for may be in its queue), else 0.0.  A wall-clock
+    time-out restarts its wait then, instead of declaring a fault."""
+
+    def __init__(self, max_gap_s):
+        self.max_gap_s = max_gap_s
+        self.last = None
+        self.count = 0                   # late calls so far
+
+    def late(self, now, max_gap_s=None):
+        gap = 0.0 if self.last is None else now - self.last
+        self.last = now
+        if gap > (self.max_gap_s if max_gap_s is None else max_gap_s):
+            self.count += 1
+            return gap
+        return 0.0
+
+
 class StampSync:
     """Join named inputs on equal stamps.
 
@@ -45,8 +65,7 @@ class StampSync:
         self.last_done_ns = None
         self.max_pending = int(max_pending)
         self.wait_since = None           # wall time since the oldest stamp waits on optionals
-        self.last_check = None           # wall time of the last expire_due
-        self.starved = 0                 # waits restarted because the checks came too late
+        self._checks = CheckGap(None)    # the expire_due calls
 
     def _needed(self):
         return len(self.names) - len(self.absent)
@@ -116,13 +135,11 @@ class StampSync:
         """When the wait has lasted ``timeout_s``: :meth:`expire`; returns (completed dict,
         the inputs declared absent) or None.  Checks more than ``max_gap_s`` (default
         ``timeout_s / 2``) apart restart the wait (the caller was not running)."""
-        gap = None if self.last_check is None else now - self.last_check
-        self.last_check = now
+        late = self._checks.late(now, timeout_s / 2 if max_gap_s is None else max_gap_s)
         if self.wait_since is None:
             return None
-        if gap is not None and gap > (timeout_s / 2 if max_gap_s is None else max_gap_s):
+        if late:
             self.wait_since = now
-            self.starved += 1
             return None
         if now - self.wait_since < timeout_s:
             return None
@@ -131,6 +148,11 @@ class StampSync:
         self.wait_since = None
         self.note_wait(now)              # the next stamp may be waiting already
         return None if done is None else (done, missing)
+
+    @property
+    def starved(self):
+        """Checks that came too late (each restarted a wait, if one was running)."""
+        return self._checks.count
 
     def reset(self):
         self._pending.clear()

@@ -21,7 +21,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState, NavSatFix
 
 from autoflight_common.geodesy import LocalFrame
-from autoflight_common.lockstep import Decimator
+from autoflight_common.lockstep import CheckGap, Decimator
 from autoflight_common.params import ConfigError, get, num
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (NED_FRAME, actuators_to_msg, air_data_to_msg,
@@ -97,8 +97,7 @@ class PlantSimNode(Node):
             self.pub_timing = self.create_publisher(DiagnosticArray, '/plant/timing', qos.LATCHED)
             self._rt_timer = None
             self._rt_cmd = None
-        self._last_timer = None
-        self.starved = 0
+        self._timer_gap = CheckGap(TIMER_STARVED_S)
         self.timer = self.create_timer(TIMER_PERIOD_S, self._on_timer)
         self.get_logger().info(self.core.trim_summary() + f' ({self.clock_mode} clock)')
 
@@ -166,12 +165,10 @@ class PlantSimNode(Node):
         if self.clock_mode == 'realtime':
             return
         now = time.monotonic()
-        gap, self._last_timer = now - (self._last_timer or now), now
-        if gap > TIMER_STARVED_S:
-            # this timer came late: the process was not running (no CPU, suspended), and the
-            # command may be waiting in its queue: not a dead inner loop, the wait starts again
+        if self._timer_gap.late(now):
+            # the process was not running: the command may be waiting in its queue, not a dead
+            # inner loop; the wait starts again
             self.last_pub_wall = now
-            self.starved += 1
             return
         waited = now - self.last_pub_wall
         if self._got_cmd and self.command_timeout_s > 0 and waited > self.command_timeout_s \
