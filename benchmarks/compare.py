@@ -67,6 +67,29 @@ def src_tree():
         return None
 
 
+def src_trees(run_dirs):
+    """{src/ tree hash or None (not recorded): number of the runs in ``run_dirs``}."""
+    out = {}
+    for d in run_dirs:
+        try:
+            with open(os.path.join(d, 'compare_job.json')) as f:
+                tree = json.load(f).get('src_tree')
+        except (OSError, ValueError):
+            tree = None
+        out[tree] = out.get(tree, 0) + 1
+    return out
+
+
+def _trees_text(trees):
+    if not trees or len(trees) < 2:
+        return ''
+    parts = [f'{n} with {t[:10]}' if t else f'{n} unrecorded'
+             for t, n in sorted(trees.items(), key=lambda kv: -kv[1])]
+    return ('The flights come from more than one version of the code (`--resume-any-src`; '
+            'git\'s hash of src/ per flight: ' + ', '.join(parts) + '); the cross-check below '
+            'compares each with the same flight headless. ')
+
+
 def _skey(sp):
     return json.dumps(sp, sort_keys=True)
 
@@ -90,16 +113,18 @@ def finished_runs(out_root, tree=None):
 class Runner:
     """Flies jobs {key: spec} on ``n`` worker processes, each distinct spec once (longest plan
     first).  ``resume``: a finished run under ``out_root`` with the same spec is reused.
+    ``resume='any'`` also reuses runs flown with another src/.
     ``fly=False`` flies nothing: a spec without a finished run is taken from ``fallback``
     ({spec key with nodes 'none': (dir, result)}, a headless compare) and its keys are listed in
     ``from_fallback``.  ``dirs[key]`` is the run directory that holds a key's timeseries.csv."""
 
     def __init__(self, out_root, n, resume=False, fly=True, fallback=None):
         self.out_root, self.n, self.fly = out_root, n, fly
-        # flying goes on only from flights of this src/; a report (--partial) takes every
-        # finished flight (the cross-check against the headless reference says if one differs)
-        self.cache = (finished_runs(out_root, src_tree()) if resume and fly else
-                      finished_runs(out_root) if not fly else {})
+        # flying goes on only from flights of this src/ (resume='any': of any src/); a report
+        # (--partial) takes every finished flight (the cross-check against the headless
+        # reference says if one differs)
+        self.cache = (finished_runs(out_root) if not fly or resume == 'any' else
+                      finished_runs(out_root, src_tree()) if resume else {})
         self.fallback = fallback or {}
         self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
         self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
@@ -174,6 +199,10 @@ def main(argv=None):
     ap.add_argument('--resume', action='store_true',
                     help='reuse the finished runs in --out that have the same spec '
                          '(an interrupted `make compare` goes on where it stopped)')
+    ap.add_argument('--resume-any-src', action='store_true',
+                    help='as --resume, and also reuse the finished runs flown with another src/ '
+                         '(the section lists the src/ trees its flights were flown with; '
+                         'use --headless-ref to check each flight)')
     ap.add_argument('--headless-ref', metavar='DIR',
                     help='the --out of a `--nodes none` compare: every flight is checked against '
                          'the same flight flown headless (the section says which agree)')
@@ -187,7 +216,8 @@ def main(argv=None):
         ap.error(f'--headless-ref {args.headless_ref}: no such directory')
     ref = finished_runs(args.headless_ref, src_tree()) if args.headless_ref else {}
     t0 = time.monotonic()
-    runner = Runner(args.out, args.jobs, args.resume, fly=not args.partial, fallback=ref)
+    resume = 'any' if args.resume_any_src else args.resume
+    runner = Runner(args.out, args.jobs, resume, fly=not args.partial, fallback=ref)
     # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
     sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
     tune_jobs, tune_cfg = {}, {}
@@ -217,9 +247,10 @@ def main(argv=None):
                          [c[0] for c in ctrls])
     flights = [runner.by_spec[sk][1] for sk in runner.own]
     check = cross_check(runner, ref) if ref else None
+    trees = src_trees(runner.by_spec[sk][0] for sk in runner.own)
     write_doc(args.doc, res, tune, best, ctrls, args.nodes, wall, figs,
               flights=flights, reused=runner.reused, marked=runner.from_fallback, check=check,
-              total=len(runner.by_spec))
+              total=len(runner.by_spec), trees=trees)
     print(f'wrote {args.doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
     return 0
 
@@ -310,11 +341,11 @@ def _check_text(check):
 
 
 def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0,
-              marked=(), check=None, total=None):
+              marked=(), check=None, total=None, trees=None):
     names = [c[0] for c in ctrls]
     mark = lambda k: ' †' if k in marked else ''  # noqa: E731
     lines = ['', '## Comparison', '',
-             _how_flown(nodes, wall, flights, reused, total or len(flights)) +
+             _how_flown(nodes, wall, flights, reused, total or len(flights)) + _trees_text(trees) +
              'Wind from 180°; light turbulence with seed 1. Every controller drives the same command '
              'transformation and inner loop; l1 and npfg replace only the lateral law (the vertical '
              'channel is the NDI\'s). Published defaults: L1 period 17 s, damping 0.75; NPFG period 10 s, '

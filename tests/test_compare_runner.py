@@ -59,9 +59,17 @@ def test_each_distinct_flight_is_flown_once_and_resumed(tmp_path, fake):
         json.dump(dict(d, src_tree='0' * 40), f)
     with open(os.path.join(r.dirs['tune_l1_17'], 'compare_job.json'), 'w') as f:
         f.write('{not json')
+    anysrc = compare.Runner(str(tmp_path), 1, resume='any')   # --resume-any-src
+    anysrc.run(_jobs('single'))
+    assert anysrc.flown == 1 and anysrc.reused == 2
+    trees = compare.src_trees(anysrc.by_spec[sk][0] for sk in anysrc.own)
+    assert trees == {'0' * 40: 1, compare.src_tree(): 2}
+    assert '1 with 0000000000' in compare._trees_text(trees)
+    with open(rec, 'w') as f:
+        json.dump(dict(d, src_tree='0' * 40), f)
     third = compare.Runner(str(tmp_path), 1, resume=True)
     third.run(_jobs('single'))
-    assert third.flown == 2 and third.reused == 1
+    assert third.flown == 1 and third.reused == 2
 
 
 def test_partial_takes_the_headless_reference_and_cross_checks(tmp_path, fake):
