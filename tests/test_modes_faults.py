@@ -144,3 +144,54 @@ def test_no_nan_reaches_an_actuator_and_the_bag_loses_nothing(faulted):
     for topic, n in m['stamps_received'].items():
         assert len(stamps.get(topic, ())) >= n, topic  # every stamp the supervisor saw is in the bag
     assert n_mode == len(m['mode_history'])
+
+
+def test_the_first_mode_command_is_re_sent_with_the_first_state(tmp_path, rclpy_context):
+    """Until the first stamp is acknowledged the plant re-sends its first state; every output
+    of the first step goes out again, the first stamp's mode command too (a subscriber that
+    matched late, e.g. the recorder, must not miss it)."""
+    import time
+    from autoflight_bringup import config
+    from autoflight_bringup.graph import Graph, make_executor_for
+    from autoflight_common.ros import qos
+    from autoflight_common.ros.time import stamp_to_ns
+    from sensor_msgs.msg import JointState
+    files = [str(f) for f in config.aircraft_files('da42')]
+    over = config.write_overrides(str(tmp_path / 'params.yaml'), {
+        'plant_sim_node': {'resend_timeout_s': 0.2, 'wait_for_acks': ['']}},
+        ['system_automation_node'])
+    ex = make_executor_for(rclpy_context)
+    g = Graph(['plant_sim_node', 'system_automation_node'], files + [over], mode='single')
+    got = []
+    listener = rclpy_node = None
+    try:
+        import rclpy
+        rclpy_node = rclpy.create_node('mode_cmd_listener', context=rclpy_context)
+        listener = rclpy_node.create_subscription(
+            JointState, '/autoflight/mode_cmd', lambda m: got.append(stamp_to_ns(m.header.stamp)),
+            qos.STREAM)
+        rclpy_node.create_publisher(JointState, '/actuator_cmd', qos.STREAM)  # never publishes
+        # the trajectory chain's answers to each (re-sent) state, as its nodes give them
+        from geometry_msgs.msg import Vector3Stamped
+        from nav_msgs.msg import Odometry
+        pub_u = rclpy_node.create_publisher(Vector3Stamped, '/traj_ctrl/u_ol_nrm_K', qos.STREAM)
+        pub_traj = rclpy_node.create_publisher(JointState, '/traj_gen/trajectory', qos.STREAM)
+
+        def answer(odom):
+            pub_u.publish(Vector3Stamped(header=odom.header))
+            pub_traj.publish(JointState(header=odom.header))
+        rclpy_node.create_subscription(Odometry, '/plant/odom', answer, qos.STREAM)
+        ex.add_node(rclpy_node)
+        g.start(executor=ex, context=rclpy_context)
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and got.count(10_000_000) < 3:
+            ex.spin_once(timeout_sec=0.05)   # no actuator command: the plant re-sends stamp 0
+    finally:
+        g.stop()
+        if rclpy_node is not None:
+            rclpy_node.destroy_node()
+        ex.shutdown()
+    assert got.count(10_000_000) >= 3, got
+    first_step = got.index(10_000_000)
+    assert got[first_step + 1:].count(0) >= 2, got    # re-sent after the first step, with it
+    assert set(got) == {0, 10_000_000}

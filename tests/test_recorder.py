@@ -347,3 +347,88 @@ def test_record_main_rejects_bad_input(tmp_path):
     (tmp_path / 'full' / 'x').write_text('')
     assert record_main(['--out', str(tmp_path / 'full')]) == 2
     assert record_main([]) == 2
+
+
+def test_header_stamp_of_a_serialized_message():
+    """The start-up gate reads stamps from the raw CDR, in either byte order."""
+    import struct
+    from rclpy.serialization import serialize_message
+    from autoflight_bringup.recorder_node import header_stamp_ns
+    for mt in (Odometry, Imu, JointState, Vector3Stamped):
+        m = make_msg(mt, 1234)
+        m.header.frame_id = 'map'
+        assert header_stamp_ns(serialize_message(m)) == 12_340_000_000
+    big_endian = b'\x00\x00\x00\x00' + struct.pack('>iI', 7, 5) + b'\x00' * 8
+    assert header_stamp_ns(big_endian) == 7_000_000_005
+
+
+def test_watched_stamps_are_the_recorded_ones(tmp_path, rclpy_context, pub_node):
+    """watch_stamps(): the stamps in the bag, per topic, for the fly runner's start-up gate."""
+    rec = InProcessRecorder(tmp_path / 'watched', topics=['/plant/odom', '/plant/air_data'])
+    try:
+        rec.node.watch_stamps(['/plant/odom', 'plant/air_data'])
+        pubs = {t: pub_node.create_publisher(GRAPH_TOPICS[t][0], t, qos.STREAM)
+                for t in ('/plant/odom', '/plant/air_data')}
+        wait_matched(pubs.values())
+        for i in range(30):
+            for t, p in pubs.items():
+                if t == '/plant/odom' or i % 2 == 0:
+                    p.publish(make_msg(GRAPH_TOPICS[t][0], i))
+        rec.wait_counts({'/plant/odom': 30, '/plant/air_data': 15})
+        w = rec.node.watched
+        assert w['/plant/odom'] == {i * 10_000_000 for i in range(30)}
+        assert w['/plant/air_data'] == {i * 10_000_000 for i in range(0, 30, 2)}
+        rec.node.unwatch_stamps()
+        pubs['/plant/odom'].publish(make_msg(Odometry, 99))
+        rec.wait_counts({'/plant/odom': 31})
+        assert rec.node.watched is None
+    finally:
+        rec.stop()
+
+
+def test_the_fly_start_up_gate_waits_for_every_stamp_the_supervisor_saw(tmp_path, rclpy_context,
+                                                                        pub_node):
+    """A publisher can reach the supervisor before it has matched the recorder: the gate stays
+    shut (the plant re-sends the first stamp) until the bag has every stamp the supervisor has."""
+    from autoflight_bringup import fly_experiment as fx
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    rec = fx._recorder(str(tmp_path / 'bag'), {'plan': 'test'}, ctx)
+    ex = _executor(ctx)
+    ex.add_node(rec)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.05)
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    try:
+        topics = {t: mt for mt, t in fx.LOG_TOPICS.values()}
+        topics.update({'/clock': Clock, '/autothrust/cmd': JointState})
+        pubs = {t: pub_node.create_publisher(mt, t, qos.STREAM if t != '/clock' else qos.CLOCK)
+                for t, mt in topics.items()}
+        wait_matched(pubs.values())
+        late = '/autoflight/mode_cmd'          # e.g. its first message went out before the match
+        for t, p in pubs.items():
+            if t != late:
+                p.publish(make_msg(topics[t], 0))
+        seen = {t: {0} for _, t in fx.LOG_TOPICS.values()}
+        n = len(topics) - 1
+        deadline = time.monotonic() + 10.0
+        while sum(rec.counts().get(t, 0) for t in topics) < n and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert not rec.ready(seen)                       # mode_cmd's stamp 0 is not in the bag
+        pubs[late].publish(make_msg(JointState, 0))       # the re-sent first stamp
+        deadline = time.monotonic() + 10.0
+        while rec.counts().get(late, 0) < 1 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert rec.ready(seen) and rec.watched is None   # open, and it stays open
+        assert rec.ready({late: {10_000_000}})
+    finally:
+        stop.set()
+        th.join(timeout=5.0)
+        ex.remove_node(rec)
+        rec.destroy_node()
+        ex.shutdown()
+        rclpy.try_shutdown(context=ctx)

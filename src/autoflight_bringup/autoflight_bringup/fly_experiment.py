@@ -508,13 +508,21 @@ def _recorder(bag_dir, info, context):
     must = [t for _, t in LOG_TOPICS.values()] + ['/clock', '/autothrust/cmd', RUN_INFO_TOPIC]
 
     state = {'ready': False}
+    rec.watch_stamps([t for _, t in LOG_TOPICS.values()])
 
-    def ready():
-        # a start-up gate: once every topic is recorded it stays open (a node that dies
-        # later must not stop the graph; the bag keeps what the others publish)
+    def ready(seen):
+        # a start-up gate: every topic has a publisher and every stamp the supervisor has seen
+        # (``seen``: {topic: stamps}) is in the bag. A publisher can reach the supervisor
+        # before it has matched the recorder; the first stamps are re-sent until acknowledged.
+        # Once open it stays open (a node that dies later must not stop the graph; the bag
+        # keeps what the others publish).
         if not state['ready']:
             subs = rec.subscriptions_by_topic
-            state['ready'] = all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
+            state['ready'] = (
+                all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
+                and all(seen.get(t, set()) <= got for t, got in rec.watched.items()))
+            if state['ready']:
+                rec.unwatch_stamps()
         return state['ready']
     rec.ready = ready
     return rec

@@ -66,6 +66,7 @@ class Supervisor(Node):
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
         self.input_timeout_s = input_timeout_s
         self.stamps = {}                        # the distinct stamps received per topic key
+        self._topic_of = {key: topic for key, (_, topic) in topics.items()}
         self.stopped = False
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
@@ -114,6 +115,10 @@ class Supervisor(Node):
 
     def matched(self):
         return all(s.get_publisher_count() > 0 for s in self._subs)
+
+    def stamps_by_topic(self):
+        """{topic: the distinct stamps received on it}."""
+        return {self._topic_of[k]: v for k, v in self.stamps.items()}
 
 
 def child_env(extra=None):
@@ -269,7 +274,8 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
             extras.append(node)
             executor.add_node(node)
         if extras:
-            sup.ack_gate = lambda: all(n.ready() for n in extras if hasattr(n, 'ready'))
+            sup.ack_gate = lambda: all(n.ready(sup.stamps_by_topic()) for n in extras
+                                       if hasattr(n, 'ready'))
         graph.start(executor=executor, context=context)
         started = False
         next_check = 0.0

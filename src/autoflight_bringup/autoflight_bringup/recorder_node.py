@@ -28,6 +28,7 @@
 import argparse
 import importlib
 import signal
+import struct
 import sys
 import threading
 import time
@@ -52,6 +53,13 @@ def import_message(type_name):
         return getattr(importlib.import_module(f'{package}.{ns}'), name)
     except (ImportError, AttributeError) as e:
         raise bag.BagError(f'message type {type_name} is not importable: {e}') from None
+
+
+def header_stamp_ns(data):
+    """The header stamp [ns] of a serialized message that begins with a std_msgs/Header (CDR:
+    a 4-byte encapsulation, then int32 sec and uint32 nanosec in its byte order)."""
+    sec, nsec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
+    return sec * 1_000_000_000 + nsec
 
 
 def _policy_name(p):
@@ -120,6 +128,8 @@ class RecorderNode(Node):
         self._channels = {}
         self._skipped = set()
         self._closed = False
+        #: {topic: header stamps [ns] recorded} while watch_stamps() is on, else None
+        self.watched = None
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # timers must run without /clock too
         self._discovery_timer = self.create_timer(discovery_period_s, self.discover, clock=wall)
         self._metadata_timer = self.create_timer(metadata_period_s, self._write_metadata,
@@ -163,17 +173,24 @@ class RecorderNode(Node):
         cid = self.writer.add_topic(topic, type_name, [qos_from_rclpy(q) for q in profiles],
                                     type_description_hash=type_hash)
         holder = []
-        sub = self.create_subscription(msg_type, topic, self._make_callback(cid, msg_type, holder),
+        sub = self.create_subscription(msg_type, topic,
+                                       self._make_callback(cid, msg_type, holder, topic),
                                        adapted_qos(profiles, self.queue_depth), raw=True)
         holder.append(sub)
         self.subscriptions_by_topic[topic] = sub
         self._channels[topic] = (cid, msg_type)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
-    def _make_callback(self, cid, msg_type, holder):
-        write = self.writer.write
+    def _make_callback(self, cid, msg_type, holder, topic):
+        writer_write = self.writer.write
         now = self.get_clock().now if self.use_sim_time_log else None
         wall = time.time_ns
+
+        def write(cid, t, data, pub_t):
+            writer_write(cid, t, data, pub_t)
+            watched = self.watched
+            if watched is not None and topic in watched:
+                watched[topic].add(header_stamp_ns(data))
 
         # One argument only: the EventsExecutor of these wheels fails on (msg, info) callbacks.
         def on_message(data):
@@ -192,6 +209,15 @@ class RecorderNode(Node):
                     t = now().nanoseconds if now is not None else wall()
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
         return on_message
+
+    def watch_stamps(self, topics):
+        """Keep the header stamps of the messages recorded on ``topics`` (types that begin
+        with a std_msgs/Header) in ``watched`` until unwatch_stamps(): a start-up gate can
+        check that every stamp another subscriber saw is in the bag."""
+        self.watched = {_full_name(t): set() for t in topics}
+
+    def unwatch_stamps(self):
+        self.watched = None
 
     # -- bag -------------------------------------------------------------------------------
     @property
@@ -214,6 +240,8 @@ class RecorderNode(Node):
                     if self.use_sim_time_log:
                         t = self.get_clock().now().nanoseconds
                     self.writer.write(cid, t, got[0], got[1].get('source_timestamp') or t)
+                    if self.watched is not None and sub.topic_name in self.watched:
+                        self.watched[sub.topic_name].add(header_stamp_ns(got[0]))
         except Exception:  # noqa: BLE001 - the context may be gone; keep what was written
             return
 

@@ -49,6 +49,7 @@ _LEVEL = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': Dia
 class SystemAutomationNode(LockstepNode):
     def __init__(self, **kwargs):
         self._next_diag_ns = 0
+        self._initial = None                # the first stamp's mode command
         super().__init__('system_automation_node', TRIGGERS, optional=('traj', 'u'), **kwargs)
         self.pub_cmd = self.create_publisher(JointState, MODE_CMD_TOPIC, qos.STREAM)
         self.pub_mode = self.create_publisher(String, MODE_TOPIC, MODE_QOS)
@@ -61,8 +62,8 @@ class SystemAutomationNode(LockstepNode):
     def _on_first_odom(self, msg):
         if self.core.started:
             return
-        ns = stamp_to_ns(msg.header.stamp)
-        self.pub_cmd.publish(mode_cmd_to_msg(self.core.initial_command(), ns))
+        self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_to_ns(msg.header.stamp))
+        self.pub_cmd.publish(self._initial)
 
     def configure(self, params):
         if getattr(self, 'core', None) is None:
@@ -88,6 +89,13 @@ class SystemAutomationNode(LockstepNode):
 
     def on_step(self, stamp_ns, m):
         t = stamp_ns * 1e-9
+        if self._first_sub is not None:
+            # the first stamp's command is re-sent with this step's outputs while the plant
+            # re-sends the first state (a late subscriber, e.g. the recorder, gets it too)
+            if self._initial is None:       # the step's trigger came before _on_first_odom
+                self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_ns)
+                self.pub_cmd.publish(self._initial)
+            self.repeat_with_step(self.pub_cmd, self._initial)
         state = msgs_to_state(m['odom'], m['imu'])
         air = msg_to_air_data(m['air'])
         traj = u = active = None

@@ -99,6 +99,11 @@ class LockstepNode(Node):
         if msg is not None:
             self._cache.append((publisher, msg))
 
+    def repeat_with_step(self, publisher, msg):
+        """Publish ``msg`` again with this step's outputs when its inputs are re-sent (a
+        message of this step published by other means than emit)."""
+        self._cache.append((publisher, msg))
+
     def _on_msg(self, key, msg):
         done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
