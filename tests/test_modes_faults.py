@@ -195,3 +195,25 @@ def test_the_first_mode_command_is_re_sent_with_the_first_state(tmp_path, rclpy_
     first_step = got.index(10_000_000)
     assert got[first_step + 1:].count(0) >= 2, got    # re-sent after the first step, with it
     assert set(got) == {0, 10_000_000}
+
+
+def test_a_killed_inner_loop_holds_the_actuators_and_the_flight_goes_on(tmp_path):
+    """kill:inner_loop_node in a turn: after command_timeout_s the plant holds the last command
+    and steps on (re-sending its state does not restart that wait); the restarted inner loop
+    takes over again and the aircraft returns to the path."""
+    out = tmp_path / 'kill_il'
+    res = run_fly(FAULT_PLAN, str(out), wind_kt=15.0, wind_from_deg=250.0, nodes='single',
+                  max_sim_s=75.0, inject=['kill:inner_loop_node@52+3'])
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m.get('failure') is None and res.get('failure') is None, m.get('failure')
+    assert [(e['event'], e['node'], e['t_s']) for e in m['fault_events']] == [
+        ('killed', 'inner_loop_node', 52.0), ('restarted', 'inner_loop_node', 55.0)]
+    rows = _rows(out / 'timeseries.csv')
+    assert float(rows[-1]['t_s']) >= 74.9                 # flown to the end: no stall
+    held = [r for r in rows if 52.5 <= float(r['t_s']) < 55.0]
+    assert len(held) >= 45
+    for k in ('elevator_deg', 'aileron_deg', 'rudder_deg', 'throttle'):
+        assert len({r[k] for r in held}) == 1, k          # the actuators hold the last command
+    assert abs(float(held[0]['phi_deg'])) > 15.0         # in the turn
+    back = [r for r in rows if float(r['t_s']) >= 68.0]
+    assert max(abs(float(r['dev_lat_m'])) for r in back) <= 3.0

@@ -49,9 +49,12 @@ class PlantSimNode(Node):
         self.plant = self.core.plant
         self.trim = self.core.trim
         self.resend_timeout_s = num(p, 'resend_timeout_s', 0.5)
-        # lockstep: once commands have come, a command missing this long (wall time: the
-        # inner loop died) is a fault: the actuators hold the last command and the plant steps on
+        # lockstep: once commands have come, a command missing this long after its state was
+        # first published (wall time: the inner loop died) is a fault: the actuators hold the
+        # last command and the plant steps on without waiting for one until commands come back
         self.command_timeout_s = num(p, 'command_timeout_s', 2.0)
+        self._cmd_absent = False
+        self._stamp_pub = (None, 0.0)         # (stamp, wall time it was first published)
         self.faults = FaultFilter(FaultSchedule.from_param(get(p, 'faults', '') or '', 'plant_sim_node'))
         self._got_cmd = False
         self._dropped = False
@@ -136,6 +139,8 @@ class PlantSimNode(Node):
                 self._pub(self.pub_wind, vector3(ns, NED_FRAME, wind_ned), t)
                 self._publish_fix(st, state)
             self.last_pub_wall = t_pub
+            if self._stamp_pub[0] != ns:
+                self._stamp_pub = (ns, t_pub)
             self._dropped = not any(sent)
             if not self._dropped or self.finished or self.clock_mode == 'realtime':
                 return
@@ -169,16 +174,18 @@ class PlantSimNode(Node):
             # the process was not running: the command may be waiting in its queue, not a dead
             # inner loop; the wait starts again
             self.last_pub_wall = now
+            self._stamp_pub = (self._stamp_pub[0], now)
             return
         waited = now - self.last_pub_wall
-        if self._got_cmd and self.command_timeout_s > 0 and waited > self.command_timeout_s \
-                and self.pending_cmd is None:
+        waited_cmd = now - self._stamp_pub[1]     # re-sends do not restart the command's wait
+        if self._got_cmd and not self._cmd_absent and self.command_timeout_s > 0 \
+                and waited_cmd > self.command_timeout_s and self.pending_cmd is None:
             self.command_timeouts += 1
-            self.get_logger().warning(f'no /actuator_cmd for {waited:.1f} s at t={self.stamp_ns * 1e-9:.2f} s: '
-                                      'holding the last command and stepping on')
-            self.pending_cmd, self.acks = None, {}
-            self.core.step(None)
-            self._publish_state()
+            self._cmd_absent = True
+            self.get_logger().warning(
+                f'no /actuator_cmd for {waited_cmd:.1f} s at t={self.stamp_ns * 1e-9:.2f} s: '
+                'holding the last command and stepping on until commands come back')
+            self._try_step()
         elif waited > self.resend_timeout_s:
             self._publish_state()          # the command for this stamp did not come: re-send
 
@@ -192,6 +199,9 @@ class PlantSimNode(Node):
             return                           # stale or duplicate command
         self.pending_cmd = msg
         self._got_cmd = True
+        if self._cmd_absent:
+            self._cmd_absent = False
+            self.get_logger().info(f'/actuator_cmd back at t={self.stamp_ns * 1e-9:.2f} s')
         self._try_step()
 
     def _on_ack(self, topic, msg):
@@ -200,14 +210,18 @@ class PlantSimNode(Node):
             self._try_step()
 
     def _try_step(self):
-        if self.pending_cmd is None or not all(self.acks.get(w) for w in self.ack_topics):
+        """Step on when the command (while commands are absent: none) and every ack of the
+        current stamp are in."""
+        if (self.pending_cmd is None and not self._cmd_absent) \
+                or not all(self.acks.get(w) for w in self.ack_topics):
             return
         msg, self.pending_cmd, self.acks = self.pending_cmd, None, {}
-        try:
-            cmd = msg_to_actuators(msg)
-        except ValueError as e:
-            self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
-            cmd = None
+        cmd = None                             # None: the actuators hold the last command
+        if msg is not None:
+            try:
+                cmd = msg_to_actuators(msg)
+            except ValueError as e:
+                self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
         self.core.step(cmd)
         self._publish_state()
 
