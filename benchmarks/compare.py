@@ -13,6 +13,7 @@ import argparse
 import glob
 import concurrent.futures as cf
 import json
+import multiprocessing
 import os
 import sys
 import time
@@ -39,9 +40,22 @@ def spec(plan, controller, wind, turb, lat_cfg, nodes):
             'lateral': lat_cfg or None, 'nodes': nodes, 'seed': 1, 'wind_from_deg': 180.0}
 
 
-def fly(job):
-    run_dir, sp, domain = job
+#: ROS domain of the first worker process; each worker takes the next one for all its flights
+#: (Fast DDS aborts on a domain above 232, ROS 2 advises 0..101)
+DOMAIN_BASE = 70
+MAX_JOBS = 30
+
+
+def _worker_init(counter):
+    with counter.get_lock():
+        domain = DOMAIN_BASE + counter.value
+        counter.value += 1
     os.environ['ROS_DOMAIN_ID'] = str(domain)
+
+
+def fly(job):
+    """Fly one spec in a worker process (its ROS domain is the worker's: _worker_init)."""
+    run_dir, sp = job
     from autoflight_bringup.fly_experiment import run_fly
     ctrl, lat = sp['controller'], sp['lateral']
     extra = {'traj_ctrl_node': {ctrl: dict(lat, bank_max_deg=35.0)}} if lat else None
@@ -128,7 +142,8 @@ class Runner:
         self.fallback = fallback or {}
         self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
         self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
-        self._domain = iter(range(200, 10_000))
+        if not 1 <= n <= MAX_JOBS:
+            raise SystemExit(f'compare: error: --jobs must be 1..{MAX_JOBS}, got {n}')
 
     def run(self, jobs):
         todo = {}
@@ -150,8 +165,10 @@ class Runner:
                 todo[sk] = (os.path.join(self.out_root, key), sp)
         order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES[j[1]['plan']])
         if order:
-            with cf.ProcessPoolExecutor(max_workers=self.n) as ex:
-                futs = {ex.submit(fly, (d, sp, next(self._domain))): _skey(sp) for d, sp in order}
+            counter = multiprocessing.Value('i', 0)
+            with cf.ProcessPoolExecutor(max_workers=self.n, initializer=_worker_init,
+                                        initargs=(counter,)) as ex:
+                futs = {ex.submit(fly, (d, sp)): _skey(sp) for d, sp in order}
                 for fut in cf.as_completed(futs):
                     run_dir, r = fut.result()
                     self.by_spec[futs[fut]] = (run_dir, r)

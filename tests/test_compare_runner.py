@@ -14,8 +14,10 @@ import compare  # noqa: E402
 def _fake_fly(job):
     """Writes what compare.fly writes, with a result made from the spec (a different number
     per spec, 'nodes' left out so a graph and a headless flight agree)."""
-    run_dir, sp, _ = job
+    run_dir, sp = job
     os.makedirs(run_dir, exist_ok=True)
+    with open(os.path.join(run_dir, 'domain'), 'w') as f:
+        f.write(os.environ['ROS_DOMAIN_ID'])
     v = (len(json.dumps(dict(sp, nodes=None), sort_keys=True)) % 97) / 10.0
     res = {'completed': True, 'failure': None, 'realtime_factor': 3.0, 'sim_time_s': 60.0,
            'wall_time_s': 20.0, 'envelope': {},
@@ -99,3 +101,14 @@ def test_partial_takes_the_headless_reference_and_cross_checks(tmp_path, fake):
     # nothing to take a missing flight from: a clear error
     with pytest.raises(SystemExit, match='neither a finished run'):
         compare.Runner(str(tmp_path / 'empty'), 1, fly=False, fallback={}).run(_jobs('single'))
+
+
+def test_each_worker_has_its_own_valid_ros_domain(tmp_path, fake):
+    """Fast DDS aborts the process on a domain above 232: the domain is the worker's, not the
+    job's (a long compare once ran out of them)."""
+    r = compare.Runner(str(tmp_path), 2)
+    r.run(_jobs('single'))
+    domains = {open(os.path.join(d, 'domain')).read() for d in set(r.dirs.values())}
+    assert domains and all(compare.DOMAIN_BASE <= int(x) < compare.DOMAIN_BASE + 2 for x in domains)
+    with pytest.raises(SystemExit):
+        compare.Runner(str(tmp_path), compare.MAX_JOBS + 1)
