@@ -173,24 +173,30 @@ class RecorderNode(Node):
         cid = self.writer.add_topic(topic, type_name, [qos_from_rclpy(q) for q in profiles],
                                     type_description_hash=type_hash)
         holder = []
+        write = self._writer_for(cid, topic)
         sub = self.create_subscription(msg_type, topic,
-                                       self._make_callback(cid, msg_type, holder, topic),
+                                       self._make_callback(cid, msg_type, holder, write),
                                        adapted_qos(profiles, self.queue_depth), raw=True)
         holder.append(sub)
         self.subscriptions_by_topic[topic] = sub
-        self._channels[topic] = (cid, msg_type)
+        self._channels[topic] = (cid, msg_type, write)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
-    def _make_callback(self, cid, msg_type, holder, topic):
+    def _writer_for(self, cid, topic):
+        """write(cid, log time, data, publish time): into the bag, and its stamp into
+        ``watched`` while watch_stamps() is on."""
         writer_write = self.writer.write
-        now = self.get_clock().now if self.use_sim_time_log else None
-        wall = time.time_ns
 
         def write(cid, t, data, pub_t):
             writer_write(cid, t, data, pub_t)
             watched = self.watched
             if watched is not None and topic in watched:
                 watched[topic].add(header_stamp_ns(data))
+        return write
+
+    def _make_callback(self, cid, msg_type, holder, write):
+        now = self.get_clock().now if self.use_sim_time_log else None
+        wall = time.time_ns
 
         # One argument only: the EventsExecutor of these wheels fails on (msg, info) callbacks.
         def on_message(data):
@@ -228,7 +234,7 @@ class RecorderNode(Node):
         """{topic: messages written so far}."""
         return self.writer.counts()
 
-    def _drain(self, sub, cid, msg_type):
+    def _drain(self, sub, cid, msg_type, write):
         """Write every message still queued on a subscription (at close, even after shutdown)."""
         try:
             with sub.handle:
@@ -239,9 +245,7 @@ class RecorderNode(Node):
                     t = time.time_ns()
                     if self.use_sim_time_log:
                         t = self.get_clock().now().nanoseconds
-                    self.writer.write(cid, t, got[0], got[1].get('source_timestamp') or t)
-                    if self.watched is not None and sub.topic_name in self.watched:
-                        self.watched[sub.topic_name].add(header_stamp_ns(got[0]))
+                    write(cid, t, got[0], got[1].get('source_timestamp') or t)
         except Exception:  # noqa: BLE001 - the context may be gone; keep what was written
             return
 
