@@ -62,7 +62,10 @@ class SystemAutomationNode(LockstepNode):
     def _on_first_odom(self, msg):
         if self.core.started:
             return
-        self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_to_ns(msg.header.stamp))
+        self._send_initial(stamp_to_ns(msg.header.stamp))
+
+    def _send_initial(self, stamp_ns):
+        self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_ns)
         self.pub_cmd.publish(self._initial)
 
     def configure(self, params):
@@ -93,8 +96,7 @@ class SystemAutomationNode(LockstepNode):
             # the first stamp's command is re-sent with this step's outputs while the plant
             # re-sends the first state (a late subscriber, e.g. the recorder, gets it too)
             if self._initial is None:       # the step's trigger came before _on_first_odom
-                self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_ns)
-                self.pub_cmd.publish(self._initial)
+                self._send_initial(stamp_ns)
             self.repeat_with_step(self.pub_cmd, self._initial)
         state = msgs_to_state(m['odom'], m['imu'])
         air = msg_to_air_data(m['air'])
