@@ -43,12 +43,17 @@ def _executor(context):
 
 
 class InProcessRecorder:
-    """A RecorderNode with its own context, spun by an EventsExecutor in a thread."""
+    """A RecorderNode with its own context, spun by an EventsExecutor in a thread.
 
-    def __init__(self, out_dir, topics=None, **kwargs):
+    node_factory(context) makes the node instead (e.g. fly's own recorder)."""
+
+    def __init__(self, out_dir, topics=None, node_factory=None, **kwargs):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        self.node = RecorderNode(topics, str(out_dir), context=self.context, **kwargs)
+        if node_factory is not None:
+            self.node = node_factory(self.context)
+        else:
+            self.node = RecorderNode(topics, str(out_dir), context=self.context, **kwargs)
         self.executor = _executor(self.context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()
@@ -391,18 +396,9 @@ def test_the_fly_start_up_gate_waits_for_every_stamp_the_supervisor_saw(tmp_path
     """A publisher can reach the supervisor before it has matched the recorder: the gate stays
     shut (the plant re-sends the first stamp) until the bag has every stamp the supervisor has."""
     from autoflight_bringup import fly_experiment as fx
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    rec = fx._recorder(str(tmp_path / 'bag'), {'plan': 'test'}, ctx)
-    ex = _executor(ctx)
-    ex.add_node(rec)
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ex.spin_once(timeout_sec=0.05)
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
+    harness = InProcessRecorder(None, node_factory=lambda ctx: fx._recorder(
+        str(tmp_path / 'bag'), {'plan': 'test'}, ctx))
+    rec = harness.node
     try:
         topics = {t: mt for mt, t in fx.LOG_TOPICS.values()}
         topics.update({'/clock': Clock, '/autothrust/cmd': JointState})
@@ -426,9 +422,4 @@ def test_the_fly_start_up_gate_waits_for_every_stamp_the_supervisor_saw(tmp_path
         assert rec.ready(seen) and rec.watched is None   # open, and it stays open
         assert rec.ready({late: {10_000_000}})
     finally:
-        stop.set()
-        th.join(timeout=5.0)
-        ex.remove_node(rec)
-        rec.destroy_node()
-        ex.shutdown()
-        rclpy.try_shutdown(context=ctx)
+        harness.stop()
