@@ -367,11 +367,15 @@ def test_header_stamp_of_a_serialized_message():
     assert header_stamp_ns(big_endian) == 7_000_000_005
 
 
-def test_watched_stamps_are_the_recorded_ones(tmp_path, rclpy_context, pub_node):
-    """watch_stamps(): the stamps in the bag, per topic, for the fly runner's start-up gate."""
-    rec = InProcessRecorder(tmp_path / 'watched', topics=['/plant/odom', '/plant/air_data'])
+def test_tracked_stamps_are_the_newest_recorded(tmp_path, rclpy_context, pub_node):
+    """track_stamps(): the newest header stamp in the bag per topic, and on_written after each
+    message written, for the fly runner's ack gate."""
+    rec = InProcessRecorder(tmp_path / 'tracked', topics=['/plant/odom', '/plant/air_data'])
+    written = []
     try:
-        rec.node.watch_stamps(['/plant/odom', 'plant/air_data'])
+        rec.node.track_stamps(['/plant/odom', 'plant/air_data'])
+        assert rec.node.newest_stamp == {'/plant/odom': None, '/plant/air_data': None}
+        rec.node.on_written = lambda: written.append(1)
         pubs = {t: pub_node.create_publisher(GRAPH_TOPICS[t][0], t, qos.STREAM)
                 for t in ('/plant/odom', '/plant/air_data')}
         wait_matched(pubs.values())
@@ -379,22 +383,19 @@ def test_watched_stamps_are_the_recorded_ones(tmp_path, rclpy_context, pub_node)
             for t, p in pubs.items():
                 if t == '/plant/odom' or i % 2 == 0:
                     p.publish(make_msg(GRAPH_TOPICS[t][0], i))
-        rec.wait_counts({'/plant/odom': 30, '/plant/air_data': 15})
-        w = rec.node.watched
-        assert w['/plant/odom'] == {i * 10_000_000 for i in range(30)}
-        assert w['/plant/air_data'] == {i * 10_000_000 for i in range(0, 30, 2)}
-        rec.node.unwatch_stamps()
-        pubs['/plant/odom'].publish(make_msg(Odometry, 99))
-        rec.wait_counts({'/plant/odom': 31})
-        assert rec.node.watched is None
+        pubs['/plant/odom'].publish(make_msg(Odometry, 3))      # a late re-send of stamp 3
+        rec.wait_counts({'/plant/odom': 31, '/plant/air_data': 15})
+        assert rec.node.newest_stamp == {'/plant/odom': 290_000_000,
+                                         '/plant/air_data': 280_000_000}
+        assert len(written) == 46
     finally:
         rec.stop()
 
 
-def test_the_fly_start_up_gate_waits_for_every_stamp_the_supervisor_saw(tmp_path, rclpy_context,
-                                                                        pub_node):
-    """A publisher can reach the supervisor before it has matched the recorder: the gate stays
-    shut (the plant re-sends the first stamp) until the bag has every stamp the supervisor has."""
+def test_the_fly_ack_gate_waits_until_the_bag_has_the_stamp(tmp_path, rclpy_context, pub_node):
+    """A publisher can reach the supervisor before it has matched the recorder (at start-up, or
+    a node restarted after a kill): the gate stays shut for a stamp (the plant re-sends it)
+    until the bag has that stamp on every topic the supervisor has it on."""
     from autoflight_bringup import fly_experiment as fx
     harness = InProcessRecorder(None, node_factory=lambda ctx: fx._recorder(
         str(tmp_path / 'bag'), {'plan': 'test'}, ctx))
@@ -402,24 +403,75 @@ def test_the_fly_start_up_gate_waits_for_every_stamp_the_supervisor_saw(tmp_path
     try:
         topics = {t: mt for mt, t in fx.LOG_TOPICS.values()}
         topics.update({'/clock': Clock, '/autothrust/cmd': JointState})
-        pubs = {t: pub_node.create_publisher(mt, t, qos.STREAM if t != '/clock' else qos.CLOCK)
-                for t, mt in topics.items()}
+        logged = [t for _, t in fx.LOG_TOPICS.values()]
+
+        def publish_and_wait(stamp, skip=()):
+            before = rec.counts()
+            for t, p in pubs.items():
+                if t not in skip:
+                    p.publish(make_msg(topics[t], stamp))
+            deadline = time.monotonic() + 10.0
+            while time.monotonic() < deadline and any(
+                    rec.counts().get(t, 0) <= before.get(t, 0) for t in pubs if t not in skip):
+                time.sleep(0.02)
+
+        pubs = {}
+        assert not rec.ready(0, logged)                  # no publishers, nothing recorded
+        pubs.update({t: pub_node.create_publisher(mt, t, qos.STREAM if t != '/clock' else qos.CLOCK)
+                     for t, mt in topics.items()})
         wait_matched(pubs.values())
         late = '/autoflight/mode_cmd'          # e.g. its first message went out before the match
-        for t, p in pubs.items():
-            if t != late:
-                p.publish(make_msg(topics[t], 0))
-        seen = {t: {0} for _, t in fx.LOG_TOPICS.values()}
-        n = len(topics) - 1
-        deadline = time.monotonic() + 10.0
-        while sum(rec.counts().get(t, 0) for t in topics) < n and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert not rec.ready(seen)                       # mode_cmd's stamp 0 is not in the bag
-        pubs[late].publish(make_msg(JointState, 0))       # the re-sent first stamp
-        deadline = time.monotonic() + 10.0
-        while rec.counts().get(late, 0) < 1 and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert rec.ready(seen) and rec.watched is None   # open, and it stays open
-        assert rec.ready({late: {10_000_000}})
+        publish_and_wait(0, skip=[late])
+        assert not rec.ready(0, logged)                  # mode_cmd's stamp 0 is not in the bag
+        assert rec.ready(0, [t for t in logged if t != late])
+        publish_and_wait(0, skip=[t for t in pubs if t != late])     # the re-sent first stamp
+        assert rec.ready(0, logged)
+        # later: a restarted node's first answer reached only the supervisor
+        publish_and_wait(10, skip=['/traj_ctrl/u_ol_nrm_K'])
+        assert not rec.ready(100_000_000, logged)
+        assert rec.ready(100_000_000, [t for t in logged if t != '/traj_ctrl/u_ol_nrm_K'])
+        publish_and_wait(10, skip=[t for t in pubs if t != '/traj_ctrl/u_ol_nrm_K'])
+        assert rec.ready(100_000_000, logged)
+        assert rec.ready(50_000_000, logged)             # an older (re-sent) stamp
     finally:
         harness.stop()
+
+
+def test_the_supervisor_withholds_its_ack_until_the_gate_opens(rclpy_context):
+    """Supervisor: a complete sample the gate refuses is acknowledged when retry_ack() finds the
+    gate open (the recorder calls it after each message written), once."""
+    from std_msgs.msg import Header
+    from autoflight_bringup.graph import ACK_TOPIC, Supervisor
+    sup = Supervisor({'odom': (Odometry, '/plant/odom')}, lambda *a: None, context=rclpy_context)
+    acks, allowed, asked = [], set(), []
+    try:
+        sub = sup.create_subscription(Header, ACK_TOPIC, acks.append, qos.STREAM)
+
+        def gate(st, tps):
+            asked.append((st, tuple(tps)))
+            return st in allowed
+        sup.ack_gate = gate
+        ex = _executor(rclpy_context)
+        ex.add_node(sup)
+        sup._on_msg('odom', make_msg(Odometry, 2))
+        assert asked == [(20_000_000, ('/plant/odom',))]
+        sup.retry_ack()
+        for _ in range(10):
+            ex.spin_once(timeout_sec=0.02)
+        assert acks == []
+        allowed.add(20_000_000)
+        sup.retry_ack()
+        sup.retry_ack()                                  # nothing pending any more
+        deadline = time.monotonic() + 5.0
+        while not acks and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        assert [a.stamp.nanosec for a in acks] == [20_000_000]
+        assert len(asked) == 3
+        sup.stopped = True
+        sup._on_msg('odom', make_msg(Odometry, 3))       # the run is over: no ack, not asked
+        assert len(asked) == 3
+        sup.destroy_subscription(sub)
+        ex.remove_node(sup)
+        ex.shutdown()
+    finally:
+        sup.destroy_node()

@@ -507,23 +507,26 @@ def _recorder(bag_dir, info, context):
     rec._run_info_pub = pub
     must = [t for _, t in LOG_TOPICS.values()] + ['/clock', '/autothrust/cmd', RUN_INFO_TOPIC]
 
-    state = {'ready': False}
-    rec.watch_stamps([t for _, t in LOG_TOPICS.values()])
+    rec.track_stamps([t for _, t in LOG_TOPICS.values()])
+    newest = rec.newest_stamp
+    state = {'matched': False}
 
-    def ready(seen):
-        # a start-up gate: every topic has a publisher and every stamp the supervisor has seen
-        # (``seen``: {topic: stamps}) is in the bag. A publisher can reach the supervisor
-        # before it has matched the recorder; the first stamps are re-sent until acknowledged.
-        # Once open it stays open (a node that dies later must not stop the graph; the bag
-        # keeps what the others publish).
-        if not state['ready']:
+    def ready(stamp_ns, topics):
+        # the supervisor's ack gate: every topic has a publisher (start-up: all nodes are up),
+        # and the bag already has stamp ``stamp_ns`` on each of ``topics`` (where the supervisor
+        # has it). A publisher can reach the supervisor before it has matched the recorder (at
+        # start-up, and for a node restarted after a kill): the plant re-sends the stamp and its
+        # nodes their answers until the recorder has them; nothing the supervisor saw is lost.
+        if not state['matched']:
             subs = rec.subscriptions_by_topic
-            state['ready'] = (
-                all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
-                and all(seen.get(t, set()) <= got for t, got in rec.watched.items()))
-            if state['ready']:
-                rec.unwatch_stamps()
-        return state['ready']
+            state['matched'] = all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
+            if not state['matched']:
+                return False
+        for t in topics:
+            got = newest.get(t)
+            if got is None or got < stamp_ns:
+                return False
+        return True
     rec.ready = ready
     return rec
 

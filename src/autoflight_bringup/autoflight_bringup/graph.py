@@ -72,7 +72,9 @@ class Supervisor(Node):
         self.last_sample_wall = time.monotonic()
         self.samples = 0
         self.pub_ack = self.create_publisher(Header, ACK_TOPIC, LOG_QOS)
+        #: ack_gate(stamp_ns, topics): may the stamp (received on ``topics``) be acknowledged?
         self.ack_gate = None
+        self._pending_ack = None
         self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS)
                       for key, (t, topic) in topics.items()]
         #: latest message of each latched topic (planned path, status), not joined by stamp
@@ -101,10 +103,27 @@ class Supervisor(Node):
             self.on_sample(self.sync.last_done_ns, done)
             self.sync.note_wait(time.monotonic())
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
-        # Until every extra node (the recorder) is ready, no ack: the plant re-sends the stamp.
+        # While the gate (the recorder) does not have the stamp yet, the ack waits for it
+        # (retry_ack); a stamp that never reaches it is re-sent by the plant.
         if self.stopped:
             return                              # the run is over: the plant steps no more
-        if self.ack_gate is None or self.ack_gate():
+        if self.ack_gate is None:
+            self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
+            return
+        st = stamp_to_ns(stamp)
+        self._pending_ack = (st, stamp, [self._topic_of[k] for k, got in self.stamps.items()
+                                         if st in got])
+        self.retry_ack()
+
+    def retry_ack(self):
+        """Publish the withheld ack once the gate lets it through (called again by the gate's
+        node, e.g. after the recorder has written a message)."""
+        pending = self._pending_ack
+        if pending is None or self.stopped:
+            return
+        st, stamp, topics = pending
+        if self.ack_gate(st, topics):
+            self._pending_ack = None
             self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
 
     def check_timeouts(self):
@@ -115,10 +134,6 @@ class Supervisor(Node):
 
     def matched(self):
         return all(s.get_publisher_count() > 0 for s in self._subs)
-
-    def stamps_by_topic(self):
-        """{topic: the distinct stamps received on it}."""
-        return {self._topic_of[k]: v for k, v in self.stamps.items()}
 
 
 def child_env(extra=None):
@@ -274,8 +289,11 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
             extras.append(node)
             executor.add_node(node)
         if extras:
-            sup.ack_gate = lambda: all(n.ready(sup.stamps_by_topic()) for n in extras
-                                       if hasattr(n, 'ready'))
+            gates = [n for n in extras if hasattr(n, 'ready')]
+            sup.ack_gate = lambda st, topics: all(n.ready(st, topics) for n in gates)
+            for n in gates:
+                if hasattr(n, 'on_written'):
+                    n.on_written = sup.retry_ack
         graph.start(executor=executor, context=context)
         started = False
         next_check = 0.0
@@ -331,6 +349,8 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
                 raise GraphError(f'the lockstep stalled: no sample for {stall_timeout_s:.0f} s')
         return sup.samples, time.monotonic() - t0
     finally:
+        if sup is not None:
+            sup.stopped = True                        # no ack from the recorder's last drain
         if on_finish is not None and sup is not None:
             on_finish(sup)
         graph.stop(executor)

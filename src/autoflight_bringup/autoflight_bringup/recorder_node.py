@@ -128,8 +128,11 @@ class RecorderNode(Node):
         self._channels = {}
         self._skipped = set()
         self._closed = False
-        #: {topic: header stamps [ns] recorded} while watch_stamps() is on, else None
-        self.watched = None
+        #: {topic: newest header stamp [ns] recorded (None: none yet)} of the topics given to
+        #: track_stamps(); empty: no stamp is read
+        self.newest_stamp = {}
+        #: called after each message written (e.g. a lockstep supervisor's withheld ack)
+        self.on_written = None
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # timers must run without /clock too
         self._discovery_timer = self.create_timer(discovery_period_s, self.discover, clock=wall)
         self._metadata_timer = self.create_timer(metadata_period_s, self._write_metadata,
@@ -183,15 +186,19 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
     def _writer_for(self, cid, topic):
-        """write(cid, log time, data, publish time): into the bag, and its stamp into
-        ``watched`` while watch_stamps() is on."""
+        """write(cid, log time, data, publish time): into the bag; the newest header stamp of
+        a tracked topic (track_stamps()); then ``on_written()``."""
         writer_write = self.writer.write
+        newest = self.newest_stamp
 
         def write(cid, t, data, pub_t):
             writer_write(cid, t, data, pub_t)
-            watched = self.watched
-            if watched is not None and topic in watched:
-                watched[topic].add(header_stamp_ns(data))
+            if topic in newest:
+                st = header_stamp_ns(data)
+                if newest[topic] is None or st > newest[topic]:
+                    newest[topic] = st
+            if self.on_written is not None:
+                self.on_written()
         return write
 
     def _make_callback(self, cid, msg_type, holder, write):
@@ -216,14 +223,12 @@ class RecorderNode(Node):
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
         return on_message
 
-    def watch_stamps(self, topics):
-        """Keep the header stamps of the messages recorded on ``topics`` (types that begin
-        with a std_msgs/Header) in ``watched`` until unwatch_stamps(): a start-up gate can
-        check that every stamp another subscriber saw is in the bag."""
-        self.watched = {_full_name(t): set() for t in topics}
-
-    def unwatch_stamps(self):
-        self.watched = None
+    def track_stamps(self, topics):
+        """Keep the newest header stamp recorded on each of ``topics`` (types that begin with a
+        std_msgs/Header) in ``newest_stamp``: a lockstep supervisor can hold its ack of a stamp
+        until the bag has it on every topic (nothing it saw is missing from the bag)."""
+        for t in topics:
+            self.newest_stamp.setdefault(_full_name(t), None)
 
     # -- bag -------------------------------------------------------------------------------
     @property

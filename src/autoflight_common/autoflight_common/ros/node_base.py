@@ -105,6 +105,8 @@ class LockstepNode(Node):
         self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
+        if key not in self._sync.names:
+            return          # a dropped trigger's message, taken before its subscription went
         done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
             self._sync.note_wait(time.monotonic())
