@@ -8,6 +8,9 @@ Writes docs/results.md#comparison (appended section) and docs/figures/compare_*.
 
 `--nodes single` (default) flies every case through the node graph; `--nodes none` runs the same
 per-step code headless (bit-identical results, tests/test_headless.py) in a fraction of the time.
+`--plan [NAME=]PATH` and `--wind KT[@FROM_DEG][:TURBULENCE]` (repeatable) replace the plans and
+winds (the section then goes to OUT/comparison.md); `--tuned-periods L1_S,NPFG_S` skips the
+tuning pass.
 """
 import argparse
 import glob
@@ -24,7 +27,10 @@ PLANS = {
     'spiral': os.path.join(ROOT, 'src', 'autoflight_bringup', 'plans', 'spiral.yaml'),
     'turn150': os.path.join(ROOT, 'benchmarks', 'plans', 'sharp.yaml'),
 }
-WINDS = [('0kt', 0.0, 'none'), ('20kt', 20.0, 'none'), ('40kt', 40.0, 'none'), ('20kt_light', 20.0, 'light')]
+#: (label, speed [kt], turbulence, from [deg])
+WINDS = [('0kt', 0.0, 'none', 180.0), ('20kt', 20.0, 'none', 180.0), ('40kt', 40.0, 'none', 180.0),
+         ('20kt_light', 20.0, 'light', 180.0)]
+TURBULENCE = ('none', 'light', 'moderate', 'severe')
 L1_PERIODS = (8.0, 10.0, 12.0, 14.0, 17.0, 20.0)   # 8 s brackets the optimum (6 s: RMS 116 m)
 NPFG_PERIODS = (6.0, 8.0, 10.0, 12.0, 15.0)
 
@@ -34,10 +40,72 @@ L1_DEFAULT_PERIOD_S, NPFG_DEFAULT_PERIOD_S = 17.0, 10.0   # docs/baselines.md
 PLAN_MINUTES = {'spiral': 23.0, 'triangle': 11.5, 'turn150': 7.5}
 
 
-def spec(plan, controller, wind, turb, lat_cfg, nodes):
-    """What determines a flight (and nothing else): equal specs are flown once."""
-    return {'plan': plan, 'controller': controller, 'wind_kt': wind, 'turbulence': turb,
-            'lateral': lat_cfg or None, 'nodes': nodes, 'seed': 1, 'wind_from_deg': 180.0}
+def spec(plan, controller, wind, turb, lat_cfg, nodes, wind_from_deg=180.0, seed=1,
+         plan_file=None):
+    """What determines a flight (and nothing else): equal specs are flown once.  ``plan_file``
+    for a plan that is not one of PLANS (``--plan``)."""
+    sp = {'plan': plan, 'controller': controller, 'wind_kt': wind, 'turbulence': turb,
+          'lateral': lat_cfg or None, 'nodes': nodes, 'seed': seed, 'wind_from_deg': wind_from_deg}
+    if plan_file is not None and PLANS.get(plan) != plan_file:
+        sp['plan_file'] = plan_file
+    return sp
+
+
+def wind_label(kt, turb, from_deg):
+    """'20kt', '20kt_light', '35kt_from270_moderate' (from 180° is not named)."""
+    return (f'{kt:g}kt' + ('' if from_deg == 180.0 else f'_from{from_deg:g}')
+            + ('' if turb == 'none' else f'_{turb}'))
+
+
+def parse_wind(text):
+    """``--wind KT[@FROM_DEG][:TURBULENCE]`` -> (label, kt, turbulence, from_deg)."""
+    t = text.strip()
+    turb = 'none'
+    if ':' in t:
+        t, turb = t.split(':', 1)
+    frm = '180'
+    if '@' in t:
+        t, frm = t.split('@', 1)
+    try:
+        kt, from_deg = float(t), float(frm)
+    except ValueError:
+        raise ValueError(f'--wind {text!r}: expected KT[@FROM_DEG][:TURBULENCE], e.g. 20, '
+                         '35@270 or 20@180:light') from None
+    if not (0.0 <= kt <= 80.0):
+        raise ValueError(f'--wind {text!r}: the speed must be within 0..80 kt')
+    if not (0.0 <= from_deg <= 360.0):
+        raise ValueError(f'--wind {text!r}: the direction must be within 0..360 deg')
+    if turb not in TURBULENCE:
+        raise ValueError(f'--wind {text!r}: the turbulence must be one of {", ".join(TURBULENCE)}')
+    return wind_label(kt, turb, from_deg), kt, turb, from_deg
+
+
+def parse_plan(text):
+    """``--plan [NAME=]PATH`` -> (name, absolute path); NAME defaults to the file's stem."""
+    name, path = text.split('=', 1) if '=' in text else (None, text)
+    path = os.path.abspath(os.path.expanduser(path))
+    name = name or os.path.splitext(os.path.basename(path))[0]
+    if not name or not all(c.isalnum() or c in '-_' for c in name):
+        raise ValueError(f'--plan {text!r}: the name {name!r} must be letters, digits, - and _ '
+                         '(it names run directories and figures)')
+    if not os.path.isfile(path):
+        raise ValueError(f'--plan {text!r}: no such file {path}')
+    return name, path
+
+
+def check_cases(plans, winds, seed):
+    """Every plan loads and suits every wind (as `autoflight fly` checks it), before a flight
+    starts: {plan name: flight-time bound [min]} (the longest is flown first)."""
+    from autoflight_bringup.fly_experiment import estimate_duration_s, validate
+    minutes = {}
+    for name, path in plans.items():
+        for (w, kt, turb, frm) in winds:
+            try:
+                plan, _ = validate(path, 'ndi', kt, frm, turb, seed, 'none', None, 'da42', 20.0)
+            except (ValueError, OSError) as e:
+                raise ValueError(f'plan {name} ({path}), wind {w}: {e}') from None
+        minutes[name] = estimate_duration_s(plan) / 60.0
+    return minutes
 
 
 #: ROS domain of the first worker process; each worker takes the next one for all its flights
@@ -59,7 +127,7 @@ def fly(job):
     from autoflight_bringup.fly_experiment import run_fly
     ctrl, lat = sp['controller'], sp['lateral']
     extra = {'traj_ctrl_node': {ctrl: dict(lat, bank_max_deg=35.0)}} if lat else None
-    res = run_fly(PLANS[sp['plan']], run_dir, controller=ctrl, wind_kt=sp['wind_kt'],
+    res = run_fly(sp.get('plan_file') or PLANS[sp['plan']], run_dir, controller=ctrl, wind_kt=sp['wind_kt'],
                   wind_from_deg=sp['wind_from_deg'], turbulence=sp['turbulence'], seed=sp['seed'],
                   nodes=sp['nodes'], record=False, extra_overrides=extra)
     out = {k: res.get(k) for k in ('completed', 'failure', 'lateral_deviation_m',
@@ -163,7 +231,7 @@ class Runner:
                 self.by_spec[sk] = ref
             else:
                 todo[sk] = (os.path.join(self.out_root, key), sp)
-        order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES[j[1]['plan']])
+        order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES.get(j[1]['plan'], 10.0))
         if order:
             counter = multiprocessing.Value('i', 0)
             with cf.ProcessPoolExecutor(max_workers=self.n, initializer=_worker_init,
@@ -212,7 +280,19 @@ def main(argv=None):
     ap.add_argument('--nodes', default='single', choices=['single', 'processes', 'none'])
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--out', default=os.path.join(ROOT, 'out', 'compare'))
-    ap.add_argument('--doc', default=os.path.join(ROOT, 'docs', 'results.md'))
+    ap.add_argument('--doc', default=None,
+                    help='the markdown file whose "## Comparison" section is (re)written '
+                         '(default docs/results.md; with --plan or --wind OUT/comparison.md)')
+    ap.add_argument('--plan', action='append', metavar='[NAME=]PATH', default=None,
+                    help='fly this plan instead of the triangle, spiral and turn150 (repeatable; '
+                         'NAME defaults to the file name)')
+    ap.add_argument('--wind', action='append', metavar='KT[@FROM_DEG][:TURBULENCE]', default=None,
+                    help='fly this wind instead of 0, 20, 40 kt and 20 kt light from 180 deg '
+                         '(repeatable), e.g. --wind 35@270 --wind 20@90:moderate')
+    ap.add_argument('--seed', type=int, default=1, help='turbulence seed of the cases (default 1)')
+    ap.add_argument('--tuned-periods', metavar='L1_S,NPFG_S', default=None,
+                    help='take these periods for l1_tuned and npfg_tuned instead of flying the '
+                         'tuning pass (e.g. 10,12: the pass of docs/results.md#comparison)')
     ap.add_argument('--resume', action='store_true',
                     help='reuse the finished runs in --out that have the same spec '
                          '(an interrupted `make compare` goes on where it stopped)')
@@ -231,45 +311,91 @@ def main(argv=None):
         ap.error('--partial needs --headless-ref (where the cases not flown yet come from)')
     if args.headless_ref and not os.path.isdir(args.headless_ref):
         ap.error(f'--headless-ref {args.headless_ref}: no such directory')
+    if args.seed < 0:
+        ap.error(f'--seed must be non-negative, got {args.seed}')
+    try:
+        plans = dict(parse_plan(t) for t in args.plan) if args.plan else dict(PLANS)
+        if args.plan and len(plans) < len(args.plan):
+            raise ValueError('--plan: two plans have the same name (give NAME=PATH)')
+        winds = [parse_wind(t) for t in args.wind] if args.wind else list(WINDS)
+        if len({w[0] for w in winds}) < len(winds):
+            raise ValueError('--wind: a wind is given twice')
+        periods = None
+        if args.tuned_periods:
+            try:
+                periods = [float(v) for v in args.tuned_periods.split(',')]
+            except ValueError:
+                periods = []
+            if len(periods) != 2 or not all(2.0 <= v <= 60.0 for v in periods):
+                raise ValueError(f'--tuned-periods {args.tuned_periods!r}: expected two periods '
+                                 'L1_S,NPFG_S within 2..60 s, e.g. 10,12')
+        PLAN_MINUTES.update(check_cases(plans, winds, args.seed))
+    except ValueError as e:
+        ap.error(str(e))
+    custom = bool(args.plan or args.wind)
+    doc = args.doc or (os.path.join(args.out, 'comparison.md') if custom else
+                       os.path.join(ROOT, 'docs', 'results.md'))
     ref = finished_runs(args.headless_ref, src_tree()) if args.headless_ref else {}
     t0 = time.monotonic()
     resume = 'any' if args.resume_any_src else args.resume
     runner = Runner(args.out, args.jobs, resume, fly=not args.partial, fallback=ref)
-    # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
-    sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
-    tune_jobs, tune_cfg = {}, {}
-    for law, (p0, periods) in sweep.items():
-        for p in periods:
-            cfg = None if p == p0 else {'period_s': p}
-            tune_jobs[f'tune_{law}_{p:g}'] = spec('triangle', law, 20.0, 'none', cfg, args.nodes)
-            tune_cfg[(law, p)] = cfg
-    tune = runner.run(tune_jobs)
-    best = {}
-    for law, (_, periods) in sweep.items():
-        ok = [(tune[f'tune_{law}_{p:g}']['lateral_deviation_m']['rms'], p) for p in periods
-              if tune[f'tune_{law}_{p:g}']['completed']]
-        best[law] = min(ok)[1]
+    tune_cfg = {}
+    if periods:
+        # 1. the tuned periods as given (--tuned-periods): no tuning pass
+        tune, best = {}, {'l1': periods[0], 'npfg': periods[1]}
+        for law, p0 in (('l1', L1_DEFAULT_PERIOD_S), ('npfg', NPFG_DEFAULT_PERIOD_S)):
+            tune_cfg[(law, best[law])] = None if best[law] == p0 else {'period_s': best[law]}
+    else:
+        # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
+        sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
+        tune_jobs = {}
+        for law, (p0, periods_s) in sweep.items():
+            for p in periods_s:
+                cfg = None if p == p0 else {'period_s': p}
+                tune_jobs[f'tune_{law}_{p:g}'] = spec('triangle', law, 20.0, 'none', cfg, args.nodes)
+                tune_cfg[(law, p)] = cfg
+        tune = runner.run(tune_jobs)
+        best = {}
+        for law, (_, periods_s) in sweep.items():
+            ok = [(tune[f'tune_{law}_{p:g}']['lateral_deviation_m']['rms'], p) for p in periods_s
+                  if tune[f'tune_{law}_{p:g}']['completed']]
+            if not ok:
+                raise SystemExit(f'compare: error: no {law} flight of the tuning pass completed')
+            best[law] = min(ok)[1]
     # 2. every case (the tuning pass's flights are not flown again)
     ctrls = [('ndi', 'ndi', None), ('ndi_i', 'ndi_i', None), ('pd', 'pd', None), ('l1', 'l1', None),
              ('npfg', 'npfg', None), ('l1_tuned', 'l1', tune_cfg[('l1', best['l1'])]),
              ('npfg_tuned', 'npfg', tune_cfg[('npfg', best['npfg'])])]
-    jobs = {f'{plan}_{w}_{name}': spec(plan, ctrl, wkt, turb, cfg, args.nodes)
-            for plan in PLANS for (w, wkt, turb) in WINDS for (name, ctrl, cfg) in ctrls}
+    jobs = {f'{plan}_{w}_{name}': spec(plan, ctrl, wkt, turb, cfg, args.nodes, frm,
+                                       args.seed if turb != 'none' else 1, plans[plan])
+            for plan in plans for (w, wkt, turb, frm) in winds for (name, ctrl, cfg) in ctrls}
     res = runner.run(jobs)
     wall = time.monotonic() - t0
     with open(os.path.join(args.out, 'compare.json'), 'w') as f:
         json.dump({'tuning': tune, 'best': best, 'runs': res, 'dirs': runner.dirs},
                   f, indent=1, default=float)
-    figs = plot_overlays(runner.dirs, os.path.join(os.path.dirname(args.doc), 'figures'),
-                         [c[0] for c in ctrls])
+    os.makedirs(os.path.dirname(os.path.abspath(doc)), exist_ok=True)
+    figs = plot_overlays(runner.dirs, os.path.join(os.path.dirname(os.path.abspath(doc)), 'figures'),
+                         [c[0] for c in ctrls], plans, winds)
     flights = [runner.by_spec[sk][1] for sk in runner.own]
     check = cross_check(runner, ref) if ref else None
     trees = src_trees(runner.by_spec[sk][0] for sk in runner.own)
-    write_doc(args.doc, res, tune, best, ctrls, args.nodes, wall, figs,
+    write_doc(doc, res, tune, best, ctrls, args.nodes, wall, figs,
               flights=flights, reused=runner.reused, marked=runner.from_fallback, check=check,
-              total=len(runner.by_spec), trees=trees)
-    print(f'wrote {args.doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
+              total=len(runner.by_spec), trees=trees, plans=plans, winds=winds, seed=args.seed,
+              tuned_given=bool(periods), options=_options_text(args))
+    print(f'wrote {doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
     return 0
+
+
+def _options_text(args):
+    """The options that chose the cases, as given (for the section's first line)."""
+    out = [f' --plan {p}' for p in args.plan or ()] + [f' --wind {w}' for w in args.wind or ()]
+    if args.seed != 1:
+        out.append(f' --seed {args.seed}')
+    if args.tuned_periods:
+        out.append(f' --tuned-periods {args.tuned_periods}')
+    return ''.join(out)
 
 
 def _read_csv(path):
@@ -279,15 +405,15 @@ def _read_csv(path):
     return rows
 
 
-def plot_overlays(dirs, figdir, names):
+def plot_overlays(dirs, figdir, names, plans=None, winds=None):
     """One figure per plan and wind: the flown paths over each other and Δy(t) of every
     controller (from the runs' timeseries.csv); returns {(plan, wind): file name}."""
     from autoflight_bringup import outputs
     plt = outputs.pyplot()
     os.makedirs(figdir, exist_ok=True)
     figs = {}
-    for plan in PLANS:
-        for (w, _, _) in WINDS:
+    for plan in plans or PLANS:
+        for (w, *_rest) in winds or WINDS:
             fig, ax = plt.subplots(1, 2, figsize=(14, 5.5), gridspec_kw={'width_ratios': [1, 1.6]})
             ymax = 1.0
             for i, n in enumerate(names):
@@ -310,8 +436,9 @@ def plot_overlays(dirs, figdir, names):
             ax[1].set_ylabel('Δy [m] (right +; pd clipped)')
             for a in ax:
                 a.grid(True)
-            ax[1].legend(ncol=4, fontsize=8)
-            fig.suptitle(f'{plan}, wind {w} from 180°')
+            if ax[1].get_lines():
+                ax[1].legend(ncol=4, fontsize=8)
+            fig.suptitle(f'{plan}, wind {w}' + (' from 180°' if '_from' not in w else ''))
             fig.tight_layout()
             name = f'compare_{plan}_{w}.png'
             fig.savefig(os.path.join(figdir, name), dpi=80)
@@ -320,7 +447,7 @@ def plot_overlays(dirs, figdir, names):
     return figs
 
 
-def _how_flown(nodes, wall, flights, reused, total):
+def _how_flown(nodes, wall, flights, reused, total, options=''):
     sim = sum(r.get('sim_time_s') or 0.0 for r in flights)
     fly_wall = sum(r.get('wall_time_s') or 0.0 for r in flights)
     where = ('through the node graph, all nodes in one process' if nodes == 'single' else
@@ -328,7 +455,7 @@ def _how_flown(nodes, wall, flights, reused, total):
              'headless (the nodes\' per-step code without ROS; bit-identical to the graph, '
              'tests/test_headless.py)')
     n = len(flights)
-    text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}`): '
+    text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}{options}`): '
             + (f'{n} flights' if n == total else f'{n} of the {total} flights') +
             f' {where}, {sim / 3600:.1f} h of simulated flight in '
             f'{fly_wall / 3600:.1f} h of wall time summed over them')
@@ -357,27 +484,50 @@ def _check_text(check):
             f'{"differs" if k == 1 else "differ"} from the same flight headless: {worst}.', '']
 
 
+def _winds_text(winds, seed):
+    frm = {w[3] for w in winds}
+    text = (f'Wind from {frm.pop():g}°' if len(frm) == 1 else
+            'Wind from the direction in each case\'s name (from 180° where none is named)')
+    turb = sorted({w[2] for w in winds} - {'none'})
+    if turb:
+        text += f'; {" and ".join(turb)} turbulence with seed {seed}'
+    return text + '. '
+
+
+def _tuning_text(best, tuned_given):
+    if tuned_given:
+        return (f'Tuned periods as given (`--tuned-periods`, no tuning pass in this invocation): '
+                f'L1 period {best["l1"]:g} s, NPFG period {best["npfg"]:g} s.')
+    return ('Tuning pass (triangle, 20 kt, sweep of the period, smallest RMS |Δy|): '
+            f'L1 period {best["l1"]:g} s, NPFG period {best["npfg"]:g} s.')
+
+
 def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), reused=0,
-              marked=(), check=None, total=None, trees=None):
+              marked=(), check=None, total=None, trees=None, plans=None, winds=None, seed=1,
+              tuned_given=False, options=''):
+    plans = plans or PLANS
+    winds = winds or WINDS
     names = [c[0] for c in ctrls]
     mark = lambda k: ' †' if k in marked else ''  # noqa: E731
     lines = ['', '## Comparison', '',
-             _how_flown(nodes, wall, flights, reused, total or len(flights)) + _trees_text(trees) +
-             'Wind from 180°; light turbulence with seed 1. Every controller drives the same command '
+             _how_flown(nodes, wall, flights, reused, total or len(flights), options) +
+             _trees_text(trees) +
+             _winds_text(winds, seed) + 'Every controller drives the same command '
              'transformation and inner loop; l1 and npfg replace only the lateral law (the vertical '
              'channel is the NDI\'s). Published defaults: L1 period 17 s, damping 0.75; NPFG period 10 s, '
-             f'damping 0.7. Tuning pass (triangle, 20 kt, sweep of the period, smallest RMS |Δy|): '
-             f'L1 period {best["l1"]:g} s, NPFG period {best["npfg"]:g} s.', '',
-             '| tuning run | max \\|Δy\\| [m] | RMS Δy [m] |', '|---|---|---|']
+             'damping 0.7. ' + _tuning_text(best, tuned_given), '']
+    if tune:
+        lines += ['| tuning run | max \\|Δy\\| [m] | RMS Δy [m] |', '|---|---|---|']
     for k, r in tune.items():
         law, p = k.split('_')[1], float(k.split('_')[2])
         dflt = ' (default)' if p == {'l1': L1_DEFAULT_PERIOD_S, 'npfg': NPFG_DEFAULT_PERIOD_S}[law] else ''
         lines.append(f"| {k}{dflt}{mark(k)} | {r['lateral_deviation_m']['max_abs']:.2f} | "
                      f"{r['lateral_deviation_m']['rms']:.2f} |")
-    lines += ['', '### max \\|Δy\\| / RMS Δy [m], and the ratio RMS(ndi) / RMS(controller)', '',
+    lines += ([''] if tune else []) + [
+              '### max \\|Δy\\| / RMS Δy [m], and the ratio RMS(ndi) / RMS(controller)', '',
               '| case | ' + ' | '.join(names) + ' |', '|---|' + '---|' * len(names)]
-    for plan in PLANS:
-        for (w, _, _) in WINDS:
+    for plan in plans:
+        for (w, *_rest) in winds:
             base = res[f'{plan}_{w}_ndi']['lateral_deviation_m']['rms']
             cells = []
             for n in names:
@@ -388,8 +538,8 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
                              f"{flag}{mark(f'{plan}_{w}_{n}')}")
             lines.append(f'| {plan} {w} | ' + ' | '.join(cells) + ' |')
     goal = []
-    for plan in PLANS:
-        for (w, _, _) in WINDS:
+    for plan in plans:
+        for (w, *_rest) in winds:
             nd = res[f'{plan}_{w}_ndi']['lateral_deviation_m']['rms']
             goal.append(nd <= res[f'{plan}_{w}_l1_tuned']['lateral_deviation_m']['rms'] / 3.0
                         and nd <= res[f'{plan}_{w}_npfg_tuned']['lateral_deviation_m']['rms'] / 2.0)
@@ -401,8 +551,10 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
         for (plan, w), name in figs.items():
             lines.append(f'- {plan}, {w}: ![](figures/{name})')
         lines.append('')
-    with open(path) as f:
-        text = f.read()
+    text = '# Controller comparison\n'
+    if os.path.exists(path):
+        with open(path) as f:
+            text = f.read()
     if '\n## Comparison\n' in text:
         text = text[:text.index('\n## Comparison\n')]
     with open(path, 'w') as f:

@@ -112,3 +112,90 @@ def test_each_worker_has_its_own_valid_ros_domain(tmp_path, fake):
     assert domains and all(compare.DOMAIN_BASE <= int(x) < compare.DOMAIN_BASE + 2 for x in domains)
     with pytest.raises(SystemExit):
         compare.Runner(str(tmp_path), compare.MAX_JOBS + 1)
+
+
+@pytest.mark.parametrize('text, exp', [
+    ('20', ('20kt', 20.0, 'none', 180.0)),
+    ('0', ('0kt', 0.0, 'none', 180.0)),
+    ('35@270', ('35kt_from270', 35.0, 'none', 270.0)),
+    ('20@180:light', ('20kt_light', 20.0, 'light', 180.0)),
+    ('12.5@45:moderate', ('12.5kt_from45_moderate', 12.5, 'moderate', 45.0)),
+])
+def test_parse_wind(text, exp):
+    assert compare.parse_wind(text) == exp
+    assert compare.wind_label(exp[1], exp[2], exp[3]) == exp[0]
+
+
+def test_the_default_winds_keep_their_labels():
+    assert [compare.wind_label(kt, t, f) for _, kt, t, f in compare.WINDS] == [
+        w[0] for w in compare.WINDS]
+
+
+@pytest.mark.parametrize('text, msg', [
+    ('fast', 'expected KT'), ('20@west', 'expected KT'), ('90', '0..80 kt'),
+    ('20@400', '0..360 deg'), ('20:gusty', 'one of none, light'), ('nan', '0..80 kt')])
+def test_parse_wind_errors(text, msg):
+    with pytest.raises(ValueError, match=msg):
+        compare.parse_wind(text)
+
+
+def test_parse_plan(tmp_path):
+    p = tmp_path / 'my_plan.yaml'
+    p.write_text('x')
+    assert compare.parse_plan(str(p)) == ('my_plan', str(p))
+    assert compare.parse_plan(f'hills={p}') == ('hills', str(p))
+    with pytest.raises(ValueError, match='no such file'):
+        compare.parse_plan(str(tmp_path / 'nope.yaml'))
+    with pytest.raises(ValueError, match='letters, digits'):
+        compare.parse_plan(f'a b={p}')
+
+
+@pytest.mark.parametrize('argv, msg', [
+    (['--wind', '20', '--wind', '20@180'], 'a wind is given twice'),
+    (['--wind', 'strong'], "--wind 'strong'"),
+    (['--tuned-periods', '10'], '--tuned-periods'),
+    (['--tuned-periods', '10,x'], '--tuned-periods'),
+    (['--seed', '-1'], '--seed must be non-negative'),
+])
+def test_bad_case_options_are_named(argv, msg, capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        compare.main(argv + ['--out', str(tmp_path)])
+    assert e.value.code == 2
+    assert msg in capsys.readouterr().err
+    assert not os.listdir(tmp_path)                       # nothing flown
+
+
+def test_a_malformed_plan_is_named_before_any_flight(capsys, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('name: bad\nairspeed_kt: 95\nwaypoints:\n  - {north_m: 0, east_m: 0}\n')
+    out = tmp_path / 'out'
+    with pytest.raises(SystemExit) as e:
+        compare.main(['--plan', str(bad), '--out', str(out), '--tuned-periods', '10,12'])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and 'plan bad' in err and 'bad.yaml' in err
+    assert 'Traceback' not in err and not out.exists()
+
+
+def test_custom_plans_and_winds_write_their_own_section(tmp_path, fake, monkeypatch):
+    """--plan/--wind: the cases are the product of the given plans and winds (each flown once,
+    with its plan file, wind direction and seed), written to OUT/comparison.md, not docs/."""
+    plan = os.path.join(ROOT, 'tests', 'plans', 'short_turn_climb.yaml')
+    out = tmp_path / 'out'
+    assert compare.main(['--plan', plan, '--wind', '25@270:light', '--wind', '10',
+                         '--seed', '4', '--tuned-periods', '10,12', '--out', str(out),
+                         '--nodes', 'none', '--jobs', '1']) == 0
+    doc = (out / 'comparison.md').read_text()
+    assert '--plan ' + plan in doc and '--wind 25@270:light --wind 10' in doc
+    assert '| short_turn_climb 25kt_from270_light |' in doc and '| short_turn_climb 10kt |' in doc
+    assert 'light turbulence with seed 4' in doc and 'tuning run' not in doc
+    assert 'L1 period 10 s, NPFG period 12 s' in doc
+    specs = [json.load(open(f))['spec'] for f in
+             sorted(out.glob('*/compare_job.json'))]
+    assert len(specs) == 14                               # 7 controllers x 2 winds, no tuning
+    assert {s['plan_file'] for s in specs} == {plan}
+    assert {(s['wind_kt'], s['wind_from_deg'], s['seed']) for s in specs} == {
+        (25.0, 270.0, 4), (10.0, 180.0, 1)}
+    tuned = [s['lateral'] for s in specs if s['controller'] == 'l1' and s['lateral']]
+    assert tuned and all(t['period_s'] == 10.0 for t in tuned)
+    assert not [s for s in specs if s['controller'] == 'npfg' and s['lateral'] and
+                s['lateral'].get('period_s') != 12.0]
