@@ -93,8 +93,9 @@ traj_ctrl_node:
     # printed): the time constant of the designed roll-angle response (spiral pole at -1 rad/s).
     ndi: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0, dob_y_tau_s: 0.5, dob_y_model_s: [1.0, 0.16]}   # dob: docs/ndi.md 5b; M(s): spiral pole -1, this aircraft's roll mode (docs/plants.md)
     pd: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0}
-    l1: {bank_max_deg: 30.0}      # ArduPilot defaults otherwise: period 17 s, damping 0.75 (docs/baselines.md)
-    npfg: {bank_max_deg: 30.0}    # PX4 defaults otherwise: period 10 s, damping 0.7
+    # l1/npfg: the published defaults (docs/baselines.md), declared so they can be tuned at run time
+    l1: {period_s: 17.0, damping: 0.75, xtrack_i_gain: 0.02, bank_max_deg: 30.0}   # ArduPilot
+    npfg: {period_s: 10.0, damping: 0.7, roll_time_constant_s: 1.0, bank_max_deg: 30.0}   # PX4; roll tc: the designed roll pole
     ndi_i: {omega_y: 0.23, omega_z: 0.45, dchi_max_deg: 60.0, bank_max_deg: 30.0, nz_min: 0.0, nz_max: 2.0, lead_y_s: 1.0}
 
 system_automation_node:

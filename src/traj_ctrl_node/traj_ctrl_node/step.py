@@ -49,7 +49,10 @@ class TrajCtrlStep:
         variant = str(params.get('variant', 'ndi'))
         try:
             cfg = params.get(variant, {}) if isinstance(params.get(variant), dict) else {}
-            core = make_controller(variant, cfg)
+            if getattr(self, '_core_key', None) == (variant, cfg):
+                core = self.core     # same controller settings: keep its state (filters, integrators)
+            else:
+                core = make_controller(variant, cfg)
             gamma_min = float(params.get('gamma_min_deg', -10.0)) * DEG_TO_RAD
             gamma_max = float(params.get('gamma_max_deg', 10.0)) * DEG_TO_RAD
             if not gamma_min < gamma_max:
@@ -57,6 +60,7 @@ class TrajCtrlStep:
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
         self.core, self.variant, self.gamma_min, self.gamma_max = core, variant, gamma_min, gamma_max
+        self._core_key = (variant, dict(cfg))
 
     @property
     def needs_air(self):
