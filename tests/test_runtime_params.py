@@ -60,3 +60,26 @@ def test_a_change_of_another_parameter_keeps_the_controller_state(rclpy_context)
         assert r[0].successful and node.core.core is not core
     finally:
         node.destroy_node()
+
+
+@pytest.mark.parametrize('node_name, module, cls, name, good, bad, reason', [
+    ('cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode', 'limits.bank_max_rad',
+     0.5, -1.0, 'bank_max_rad'),
+    ('cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode', 'limits.nz_max',
+     2.2, float('nan'), 'nz_max'),
+    ('inner_loop_node', 'inner_loop_node.node', 'InnerLoopNode', 'limits.aileron_max',
+     0.3, -0.3, 'aileron_max'),
+])
+def test_limits_of_other_nodes_at_run_time(rclpy_context, node_name, module, cls, name, good,
+                                           bad, reason):
+    import importlib
+    node_cls = getattr(importlib.import_module(module), cls)
+    node = node_cls(context=rclpy_context, parameter_overrides=_overrides(node_name))
+    try:
+        r = node.set_parameters([Parameter(name, value=good)])
+        assert r[0].successful, r[0].reason
+        r = node.set_parameters([Parameter(name, value=bad)])
+        assert not r[0].successful and reason in r[0].reason
+        assert node.get_parameter(name).value == good
+    finally:
+        node.destroy_node()
