@@ -30,7 +30,6 @@ PLANS = {
 #: (label, speed [kt], turbulence, from [deg])
 WINDS = [('0kt', 0.0, 'none', 180.0), ('20kt', 20.0, 'none', 180.0), ('40kt', 40.0, 'none', 180.0),
          ('20kt_light', 20.0, 'light', 180.0)]
-TURBULENCE = ('none', 'light', 'moderate', 'severe')
 L1_PERIODS = (8.0, 10.0, 12.0, 14.0, 17.0, 20.0)   # 8 s brackets the optimum (6 s: RMS 116 m)
 NPFG_PERIODS = (6.0, 8.0, 10.0, 12.0, 15.0)
 
@@ -58,7 +57,9 @@ def wind_label(kt, turb, from_deg):
 
 
 def parse_wind(text):
-    """``--wind KT[@FROM_DEG][:TURBULENCE]`` -> (label, kt, turbulence, from_deg)."""
+    """``--wind KT[@FROM_DEG][:TURBULENCE]`` -> (label, kt, turbulence, from_deg), within the
+    bounds `autoflight fly` has."""
+    from autoflight_bringup.fly_experiment import MAX_WIND_KT, TURBULENCE
     t = text.strip()
     turb = 'none'
     if ':' in t:
@@ -71,8 +72,8 @@ def parse_wind(text):
     except ValueError:
         raise ValueError(f'--wind {text!r}: expected KT[@FROM_DEG][:TURBULENCE], e.g. 20, '
                          '35@270 or 20@180:light') from None
-    if not (0.0 <= kt <= 80.0):
-        raise ValueError(f'--wind {text!r}: the speed must be within 0..80 kt')
+    if not (0.0 <= kt <= MAX_WIND_KT):
+        raise ValueError(f'--wind {text!r}: the speed must be within 0..{MAX_WIND_KT:g} kt')
     if not (0.0 <= from_deg <= 360.0):
         raise ValueError(f'--wind {text!r}: the direction must be within 0..360 deg')
     if turb not in TURBULENCE:

@@ -5,6 +5,8 @@ import pytest
 from rclpy.parameter import Parameter
 
 from autoflight_bringup import config
+from autoflight_bringup.graph import NODES
+from autoflight_common.params import flatten
 
 pytestmark = pytest.mark.graph
 
@@ -12,16 +14,7 @@ pytestmark = pytest.mark.graph
 def _overrides(node_name, **extra):
     params = config.load_node_params(config.aircraft_files('da42'), node_name)
     params.update(extra)
-    out = []
-
-    def flat(prefix, d):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                flat(f'{prefix}{k}.', v)
-            else:
-                out.append(Parameter(prefix + k, value=v))
-    flat('', params)
-    return out
+    return [Parameter(k, value=v) for k, v in flatten(params).items()]
 
 
 @pytest.mark.parametrize('variant, period', [('l1', 12.0), ('npfg', 15.0)])
@@ -62,17 +55,14 @@ def test_a_change_of_another_parameter_keeps_the_controller_state(rclpy_context)
         node.destroy_node()
 
 
-@pytest.mark.parametrize('node_name, module, cls, name, good, bad, reason', [
-    ('cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode', 'limits.bank_max_rad',
-     0.5, -1.0, 'bank_max_rad'),
-    ('cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode', 'limits.nz_max',
-     2.2, float('nan'), 'nz_max'),
-    ('inner_loop_node', 'inner_loop_node.node', 'InnerLoopNode', 'limits.aileron_max',
-     0.3, -0.3, 'aileron_max'),
+@pytest.mark.parametrize('node_name, name, good, bad, reason', [
+    ('cmd_transform_node', 'limits.bank_max_rad', 0.5, -1.0, 'bank_max_rad'),
+    ('cmd_transform_node', 'limits.nz_max', 2.2, float('nan'), 'nz_max'),
+    ('inner_loop_node', 'limits.aileron_max', 0.3, -0.3, 'aileron_max'),
 ])
-def test_limits_of_other_nodes_at_run_time(rclpy_context, node_name, module, cls, name, good,
-                                           bad, reason):
+def test_limits_of_other_nodes_at_run_time(rclpy_context, node_name, name, good, bad, reason):
     import importlib
+    module, cls = NODES[node_name]
     node_cls = getattr(importlib.import_module(module), cls)
     node = node_cls(context=rclpy_context, parameter_overrides=_overrides(node_name))
     try:

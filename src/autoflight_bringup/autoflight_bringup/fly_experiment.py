@@ -59,6 +59,7 @@ LATCHED = {'path': (Path, '/traj_gen/path'), 'status': (DiagnosticArray, '/traj_
 CLOCKS = ('lockstep', 'realtime')
 CONTROLLERS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
 TURBULENCE = ('none', 'light', 'moderate', 'severe')
+MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
 
 def fly_sample(m, last=None):
@@ -165,8 +166,8 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
                     ('--log-rate-hz', log_rate_hz)):
         if v is not None and not math.isfinite(v):
             raise ValueError(f'{name} must be a finite number, got {v}')
-    if not 0.0 <= wind_kt <= 80.0:
-        raise ValueError(f'--wind-kt must be within 0..80 kt, got {wind_kt:g}')
+    if not 0.0 <= wind_kt <= MAX_WIND_KT:
+        raise ValueError(f'--wind-kt must be within 0..{MAX_WIND_KT:g} kt, got {wind_kt:g}')
     if not 0.0 <= wind_from_deg <= 360.0:
         raise ValueError(f'--wind-from-deg must be within 0..360 deg, got {wind_from_deg:g}')
     if turbulence not in TURBULENCE:

@@ -43,13 +43,14 @@ class TrajCtrlStep:
         self._t_prev = None
         self._suspended = False
         self.rejected = 0
+        self._core_key = None        # (variant, its settings) the running core was made with
         self.configure(params)
 
     def configure(self, params):
         variant = str(params.get('variant', 'ndi'))
         try:
             cfg = params.get(variant, {}) if isinstance(params.get(variant), dict) else {}
-            if getattr(self, '_core_key', None) == (variant, cfg):
+            if self._core_key == (variant, cfg):
                 core = self.core     # same controller settings: keep its state (filters, integrators)
             else:
                 core = make_controller(variant, cfg)
