@@ -30,6 +30,7 @@ def build_parser():
     s.add_argument('--plant', default=None, help='da42 (native 6-DOF) | jsbsim:c172p | jsbsim:c310 '
                                                  '(selects the configuration of that plant)')
     s.add_argument('--out', required=True, help='results directory')
+    s.add_argument('--quiet', action='store_true', help='no progress line on stderr')
 
     f = sub.add_parser('fly', help='fly a flight plan through the node graph')
     f.add_argument('plan', help='flight plan YAML')
@@ -55,6 +56,9 @@ def build_parser():
     f.add_argument('--clock', default='lockstep',
                    help='lockstep (default: as fast as possible, deterministic) | realtime (the plant '
                         'steps on the wall clock and never waits; metrics report latency and deadline misses)')
+    f.add_argument('--quiet', action='store_true',
+                   help='no progress on stderr (on a terminal one line rewritten in place, '
+                        'otherwise a line every 10 s)')
 
     rp = sub.add_parser('report', help='rebuild metrics.json, timeseries.csv and plots from a bag of a fly run')
     rp.add_argument('bag')
@@ -92,12 +96,16 @@ def main(argv=None):
             print(f'autoflight: error: --plant: expected da42 or jsbsim:<aircraft>, got {plant!r}',
                   file=sys.stderr)
             return 2
+    progress = None
+    if args.command in ('step', 'fly'):
+        from .progress import Progress
+        progress = Progress(label=args.command, quiet=args.quiet)
     try:
         if args.command == 'step':
             from .step_experiment import run_step
             res = run_step(args.axis, args.amplitude, args.airspeed_kt, alt_m=args.alt_m,
                            duration_s=args.duration, nodes=args.nodes, out_dir=args.out,
-                           aircraft=args.aircraft)
+                           aircraft=args.aircraft, progress=progress)
             st = res['step']
             print(f"{args.axis} step {args.amplitude:g}: rise(90%) {st['rise_time_90_s']:.2f} s, "
                   f"overshoot {st['overshoot_pct']:.1f} %, settling {st['settling_time_s']:.2f} s, "
@@ -115,7 +123,7 @@ def main(argv=None):
                           seed=args.seed, nodes=args.nodes, max_sim_s=args.max_sim_s,
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
-                          airspeed_kt=args.airspeed_kt)
+                          airspeed_kt=args.airspeed_kt, progress=progress)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "
@@ -134,12 +142,18 @@ def main(argv=None):
                 return 1
         return 0
     except KeyboardInterrupt:
+        if progress is not None:
+            progress.close()
         print('autoflight: interrupted', file=sys.stderr)
         return 130
     except (ValueError, FileNotFoundError) as e:
+        if progress is not None:
+            progress.close()
         print(f'autoflight: error: {e}', file=sys.stderr)
         return 2
     except Exception as e:  # noqa: BLE001
+        if progress is not None:
+            progress.close()
         from .graph import GraphError
         if isinstance(e, GraphError):
             print(f'autoflight: failure in flight: {e}', file=sys.stderr)

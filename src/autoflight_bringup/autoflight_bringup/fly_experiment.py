@@ -241,9 +241,10 @@ def parse_injections(specs, nodes):
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=(), airspeed_kt=None):
+            inject=(), airspeed_kt=None, progress=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
-    ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs."""
+    ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
+    ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
@@ -256,6 +257,10 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     if clock == 'realtime' and nodes == 'none':
         raise ValueError('--clock realtime needs a node graph (--nodes processes or single)')
     t_max = float(max_sim_s) if max_sim_s else estimate_duration_s(plan)
+    if progress is not None:
+        progress.start(t_max)
+        on_row = progress.on_row if on_row is None else (
+            lambda r, _f=on_row, _p=progress.on_row: (_f(r), _p(r)))
     start = plan.initial_state()
     heading = float(start['heading_rad'])
     on_leg = plan.start is None or plan.start.get('heading_rad') is None
@@ -351,6 +356,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         error = str(e)
         samples = len(log.full['t_s'])
     wall = time.monotonic() - wall0
+    if progress is not None:
+        progress.close()                   # the flight is over (the results follow)
     res = dict(info, sim_time_s=log.t, wall_time_s=wall,
                realtime_factor=log.t / wall if wall > 0 else math.nan, samples=samples)
     if record:
@@ -502,7 +509,9 @@ def _recorder(bag_dir, info, context):
     from std_msgs.msg import String
     from autoflight_common.ros import qos
     from .recorder_node import RecorderNode
-    rec = RecorderNode(topics=None, out_dir=bag_dir, context=context, include_hidden=False)
+    # one line ("recording into OUT/bag"), not one per topic: the topics are in the bag
+    rec = RecorderNode(topics=None, out_dir=bag_dir, context=context, include_hidden=False,
+                       log_topics=False)
     pub = rec.create_publisher(String, RUN_INFO_TOPIC, qos.LATCHED)
     pub.publish(String(data=json.dumps(info)))
     rec._run_info_pub = pub

@@ -99,14 +99,15 @@ def _is_hidden(topic):
 class RecorderNode(Node):
     """Records topics into a rosbag2 MCAP bag directory ``out_dir`` (must not exist or be empty).
 
-    ``topics``: names to record (None: all). Call :meth:`close` (or ``destroy_node``) from the
-    executor's thread or after it has stopped spinning; it drains the queues, finishes the MCAP
-    file and writes the final metadata.yaml.
+    ``topics``: names to record (None: all); ``log_topics``: log each topic subscribed at INFO
+    (else at DEBUG: ``autoflight fly`` says where it records, in one line). Call :meth:`close`
+    (or ``destroy_node``) from the executor's thread or after it has stopped spinning; it drains
+    the queues, finishes the MCAP file and writes the final metadata.yaml.
     """
 
     def __init__(self, topics=None, out_dir='rosbag2', use_sim_time_log=False, *,
                  node_name=DEFAULT_NODE_NAME, discovery_period_s=0.25, metadata_period_s=2.0,
-                 queue_depth=5000, include_hidden=False, **kwargs):
+                 queue_depth=5000, include_hidden=False, log_topics=True, **kwargs):
         if use_sim_time_log:
             overrides = list(kwargs.pop('parameter_overrides', None) or [])
             overrides = [p for p in overrides if p.name != 'use_sim_time']
@@ -122,6 +123,7 @@ class RecorderNode(Node):
         self.use_sim_time_log = bool(use_sim_time_log)
         self.wanted = None if not topics else {_full_name(t) for t in topics}
         self.include_hidden = include_hidden
+        self.log_topics = bool(log_topics)   # one INFO line per topic (else DEBUG)
         self.queue_depth = int(queue_depth)
         self.out_dir = self.writer.out_dir
         self.subscriptions_by_topic = {}
@@ -183,7 +185,8 @@ class RecorderNode(Node):
         holder.append(sub)
         self.subscriptions_by_topic[topic] = sub
         self._channels[topic] = (cid, msg_type, write)
-        self.get_logger().info(f'recording {topic} [{type_name}]')
+        log = self.get_logger()
+        (log.info if self.log_topics else log.debug)(f'recording {topic} [{type_name}]')
 
     def _writer_for(self, cid, topic):
         """write(cid, log time, data, publish time): into the bag; the newest header stamp of

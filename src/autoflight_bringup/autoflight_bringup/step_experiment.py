@@ -60,9 +60,10 @@ def sample_row(stamp_ns, d):
 
 def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes='processes',
              out_dir='out/step', aircraft='da42', t_step_s=2.0, settle_after_s=None, log=print,
-             on_row=None):
+             on_row=None, progress=None):
     """An inner-loop step; ``nodes='none'`` runs the headless loop (no ROS graph).
-    ``on_row`` is called with every row."""
+    ``on_row`` is called with every row; ``progress`` a :class:`progress.Progress`, told the
+    run's duration and fed every sample."""
     if axis not in ('roll', 'nz'):
         raise ValueError(f'--axis must be roll or nz, got {axis!r}')
     for name, v in (('--amplitude', amplitude), ('--airspeed-kt', airspeed_kt), ('--alt-m', alt_m)):
@@ -93,13 +94,19 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
                                     [n for n in NODES if n != 'plant_sim_node'])
     rows = []
     t_last = [0.0]
+    if progress is not None:
+        progress.start(t_end)
+    phase = f'{axis} step {amplitude:g}'
 
     def on_data(stamp_ns, d):
         r = sample_row(stamp_ns, d)
         rows.append(r)
         if on_row is not None:
             on_row(r)
-        t_last[0] = stamp_ns * 1e-9
+        t = t_last[0] = stamp_ns * 1e-9
+        if progress is not None:
+            progress.update(t, None, phase if t_step_s <= t < t_back else
+                            ('trim' if t < t_step_s else 'stepped back'))
 
     done = lambda: t_last[0] >= t_end - 1e-6  # noqa: E731
     wall0 = time.monotonic()
@@ -113,6 +120,8 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
                                      lambda stamp_ns, m: on_data(stamp_ns, step_sample(m)),
                                      done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'))
     wall = time.monotonic() - wall0
+    if progress is not None:
+        progress.close()
     res = summarize_step(rows, axis, amplitude, t_step_s, t_back, airspeed_kt)
     res.update({'aircraft': aircraft, 'nodes': nodes, 'alt_m': alt_m, 'sim_time_s': t_last[0],
                 'wall_time_s': wall, 'realtime_factor': t_last[0] / wall if wall > 0 else math.nan,

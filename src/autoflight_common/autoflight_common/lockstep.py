@@ -149,6 +149,14 @@ class StampSync:
         self.note_wait(now)              # the next stamp may be waiting already
         return None if done is None else (done, missing)
 
+    def oldest_pending(self):
+        """(stamp, the names that have arrived for it) of the oldest incomplete stamp, or None
+        (e.g. for a node that says what it waits for)."""
+        if not self._pending:
+            return None
+        st = min(self._pending)
+        return st, [n for n in self.names if n in self._pending[st]]
+
     @property
     def starved(self):
         """Checks that came too late (each restarted a wait, if one was running)."""

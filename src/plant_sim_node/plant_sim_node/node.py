@@ -26,7 +26,7 @@ from autoflight_common.params import ConfigError, get, num
 from autoflight_common.ros import qos
 from autoflight_common.ros.msgs import (NED_FRAME, actuators_to_msg, air_data_to_msg,
                                         msg_to_actuators, state_to_msgs, vector3)
-from autoflight_common.ros.node_base import nested_params, run_node
+from autoflight_common.ros.node_base import WAIT_LOG_S, nested_params, run_node
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
 from autoflight_common.faults import FaultSchedule
@@ -60,6 +60,12 @@ class PlantSimNode(Node):
         self._dropped = False
         self.command_timeouts = 0
         self.min_state_subscribers = int(num(p, 'min_state_subscribers', 1))
+        # not started, or waiting for one stamp's command/acks, this long (wall time): say
+        # once what is missing (0: never)
+        self.wait_log_s = num(p, 'wait_log_s', WAIT_LOG_S)
+        self._t_created = time.monotonic()
+        self._start_logged = False
+        self._wait_logged_ns = None
         self.origin = LocalFrame(*self.core.origin_deg, 0.0)
         self.started = False
         self.last_pub_wall = 0.0
@@ -166,6 +172,12 @@ class PlantSimNode(Node):
                 self._publish_state()
                 if self.clock_mode == 'realtime':
                     self._rt_timer = self.create_timer(self.core.dt, self._on_realtime_tick)
+            elif not self._start_logged and self.wait_log_s > 0 \
+                    and time.monotonic() - self._t_created >= self.wait_log_s:
+                self._start_logged = True
+                self.get_logger().warning(
+                    f'not started after {time.monotonic() - self._t_created:.0f} s: waiting for '
+                    + '; '.join(self.start_missing()))
             return
         if self.clock_mode == 'realtime':
             return
@@ -188,6 +200,44 @@ class PlantSimNode(Node):
             self._try_step()
         elif waited > self.resend_timeout_s:
             self._publish_state()          # the command for this stamp did not come: re-send
+        if 0 < self.wait_log_s <= now - self._stamp_pub[1] \
+                and self._wait_logged_ns != self.stamp_ns:
+            missing = self.step_missing()          # once per stamp
+            if missing:
+                self._wait_logged_ns = self.stamp_ns
+                self.get_logger().warning(
+                    f'waiting {now - self._stamp_pub[1]:.0f} s at t={self.stamp_ns * 1e-9:.2f} s '
+                    f'(the state is re-sent every {self.resend_timeout_s:g} s) for '
+                    + '; '.join(missing))
+
+    def _publisher_text(self, topic):
+        n = self.count_publishers(topic)
+        return f'{topic}: ' + ('no publisher' if n == 0 else f'{n} publisher{"s" if n > 1 else ""}')
+
+    def start_missing(self):
+        """What the start condition lacks: state subscribers, the /actuator_cmd publisher,
+        the ack publishers."""
+        out = []
+        n = self.pub_odom.get_subscription_count()
+        if n < self.min_state_subscribers:
+            out.append(f'a subscriber of /plant/odom ({n} of min_state_subscribers '
+                       f'{self.min_state_subscribers})')
+        if self.count_publishers('/actuator_cmd') < 1:
+            out.append('a publisher of /actuator_cmd (the inner loop: no publisher)')
+        for w in self.ack_topics:
+            if self.count_publishers(w) < 1:
+                out.append(f'a publisher of the ack {w} (wait_for_acks: no publisher)')
+        return out
+
+    def step_missing(self):
+        """What the current stamp's step waits for: the command, the acks."""
+        out = []
+        if self.pending_cmd is None and not self._cmd_absent:
+            out.append(f'the command ({self._publisher_text("/actuator_cmd")})')
+        for w in self.ack_topics:
+            if not self.acks.get(w):
+                out.append(f'the ack ({self._publisher_text(w)})')
+        return out
 
     def _on_cmd(self, msg):
         if self.clock_mode == 'realtime':

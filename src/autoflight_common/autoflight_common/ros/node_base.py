@@ -34,6 +34,9 @@ def nested_params(node, skip=('use_sim_time',)):
 #: an optional trigger input that has not arrived this long (wall time) after the others of
 #: its stamp is declared absent (its publisher died or went silent); docs/modes.md#faults
 INPUT_TIMEOUT_S = 0.5
+#: a node that has waited this long (wall time) for the inputs of one stamp says, once, which
+#: inputs it waits for and whether they have a publisher at all (parameter ``wait_log_s``, 0: never)
+WAIT_LOG_S = 5.0
 
 
 class LockstepNode(Node):
@@ -50,6 +53,7 @@ class LockstepNode(Node):
         super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
         self.params = nested_params(self)
         self.input_timeout_s = float(self.params.pop('input_timeout_s', INPUT_TIMEOUT_S))
+        self.wait_log_s = float(self.params.pop('wait_log_s', WAIT_LOG_S))
         self.faults = FaultFilter(FaultSchedule.from_param(self.params.pop('faults', ''),
                                                            self.get_name()))
         self.configure(self.params)          # raises ConfigError/ValueError on bad parameters
@@ -68,6 +72,11 @@ class LockstepNode(Node):
             self._trigger_keys.append(key)
             self._subs.append(self.create_subscription(
                 msg_type, topic, partial(self._on_msg, key), qos.STREAM))
+        self._wait = (None, time.monotonic(), False)   # (stamp waited for, since, logged)
+        if self.wait_log_s > 0:
+            self._wait_timer = self.create_timer(
+                min(1.0, self.wait_log_s / 2), self._on_wait_check,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
     # -- to be implemented by the node module -------------------------------------------
@@ -130,6 +139,43 @@ class LockstepNode(Node):
         self.get_logger().warning(f'input(s) {missing} absent for {self.input_timeout_s:g} s: '
                                   'going on without them until they return')
         self._run_step(done)
+
+    def _on_wait_check(self, now=None):
+        """Log once per wait (the stamp waited for, or the first input) when it has lasted
+        ``wait_log_s``: the inputs there and those missing, with their publisher counts."""
+        msg = self.wait_message(time.monotonic() if now is None else now)
+        if msg:
+            self.get_logger().warning(msg)
+
+    def wait_message(self, now):
+        """The wait report due at wall time ``now`` (then marked as said), or None."""
+        pend = self._sync.oldest_pending()
+        if pend is None and self._sync.last_done_ns is not None:
+            self._wait = (None, now, False)      # idle between stamps: nothing is waited for
+            return None
+        stamp, have = pend if pend is not None else (None, [])
+        if stamp != self._wait[0]:
+            self._wait = (stamp, now, False)     # a new wait
+        _, since, logged = self._wait
+        if logged or now - since < self.wait_log_s:
+            return None
+        self._wait = (stamp, since, True)
+        topics = {k: sub for k, sub in zip(self._trigger_keys, self._subs)}
+        missing = []
+        for k in self._sync.names:
+            if k in have or k in self._sync.absent:
+                continue
+            sub = topics.get(k)
+            if sub is None:
+                missing.append(k)
+                continue
+            n = sub.get_publisher_count()
+            missing.append(f'{k} ({sub.topic_name}: '
+                           + ('no publisher)' if n == 0 else f'{n} publisher{"s" if n > 1 else ""})'))
+        what = 'the first input' if stamp is None else f'stamp t={stamp * 1e-9:.2f} s'
+        return (f'waiting {now - since:.0f} s for {what}: '
+                + (f'have {", ".join(have)}; ' if have else 'nothing yet; ')
+                + f'missing {", ".join(missing)}')
 
     def _on_set_parameters(self, params):
         updates = {p.name: p.value for p in params if p.name != 'use_sim_time'}
