@@ -6,6 +6,12 @@ this process and spins them with one EventsExecutor.  (``--nodes none`` starts n
 experiments run ``headless.py`` instead.)  Either way the calling process hosts a
 :class:`Supervisor` node that joins the topics an experiment logs by stamp, and every child is
 stopped on exit, error or Ctrl-C (SIGINT, then SIGTERM, then SIGKILL), leaving nothing behind.
+A child also dies with this process however it ends, SIGKILL too (``AUTOFLIGHT_PARENT_PID``:
+the node arms a parent-death signal, autoflight_common.ros.node_base.die_with_parent).
+
+Each run of :func:`run_graph` has a ROS domain of its own (``domain.py``: a free one locked for
+the run, or ``ROS_DOMAIN_ID`` when the user set it, refused when another run holds it), so two
+runs on one machine never exchange a message.
 """
 import importlib
 import os
@@ -21,6 +27,7 @@ from rclpy.time import Time
 from std_msgs.msg import Header
 
 from autoflight_common.lockstep import CheckGap, StampSync
+from autoflight_common.ros.node_base import PARENT_PID_ENV
 from autoflight_common.ros.time import stamp_to_ns
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -55,6 +62,7 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 from .errors import GraphError  # noqa: E402,F401 - re-exported (ROS-free, for headless.py)
+from . import domain as domains  # noqa: E402
 
 
 class Supervisor(Node):
@@ -146,7 +154,12 @@ def child_env(extra=None):
 
 
 class Graph:
-    def __init__(self, node_names, params_files, mode='processes', log_dir=None):
+    """The nodes of one run.  ``domain``: the ROS domain of the node processes (None: this
+    process's environment's); ``keep_fds``: descriptors they inherit (the domain's lock, so it
+    stays taken while any of them lives)."""
+
+    def __init__(self, node_names, params_files, mode='processes', log_dir=None, domain=None,
+                 keep_fds=()):
         if mode not in GRAPH_MODES:
             raise ValueError(f'--nodes must be one of {GRAPH_MODES} to start a graph, got {mode!r}')
         unknown = [n for n in node_names if n not in NODES]
@@ -156,6 +169,8 @@ class Graph:
         self.params_files = [str(p) for p in params_files]
         self.mode = mode
         self.log_dir = log_dir
+        self.domain = domain
+        self.keep_fds = tuple(keep_fds)
         self.procs = {}
         self.nodes = {}
         self._logs = []
@@ -180,10 +195,15 @@ class Graph:
                 os.makedirs(self.log_dir, exist_ok=True)
                 out = open(os.path.join(self.log_dir, f'{name}.log'), 'a')
                 self._logs.append(out)
+            # its own session (Ctrl-C reaches this process only, which stops the nodes in
+            # order), but it dies with this process: PARENT_PID_ENV (node_base.die_with_parent)
+            extra = {PARENT_PID_ENV: str(os.getpid())}
+            if self.domain is not None:
+                extra['ROS_DOMAIN_ID'] = str(self.domain)
             self.procs[name] = subprocess.Popen(
                 [sys.executable, '-m', module] + self.ros_args(name),
                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                env=child_env(), start_new_session=True)
+                env=child_env(extra), start_new_session=True, pass_fds=self.keep_fds)
         else:
             module, cls = NODES[name]
             node_cls = getattr(importlib.import_module(module), cls)
@@ -270,13 +290,29 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
     full (``sup.collected``).  ``kills``: [(node, t_s, t_restart_s or None)] stop a node at
     sim time t_s and start it again at t_restart_s (fault injection); ``on_event(dict)`` is
     told of each.  Raises GraphError when a node dies unexpectedly or the lockstep stalls,
-    KeyboardInterrupt propagates after everything is stopped.
+    KeyboardInterrupt propagates after everything is stopped.  The run has a ROS domain of its
+    own (printed on stderr): ``ROS_DOMAIN_ID`` when set, else a free one of domain.DOMAINS;
+    domain.DomainError (a ValueError: exit 2) when it is another autoflight run's.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # as for the children
+    lock = domains.acquire_for_run()
+    try:
+        print(f'autoflight: ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to look at this '
+              'graph)', file=sys.stderr, flush=True)
+        return _run_graph(lock.domain, lock.fd, node_names, params_files, topics, on_sample,
+                          done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
+                          on_finish, extra_nodes, optional, collect, kills, on_event)
+    finally:
+        lock.release()
+
+
+def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, done, mode,
+               log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
+               optional, collect, kills, on_event):
     context = rclpy.Context()
-    rclpy.init(args=args or [], context=context)
+    rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
-    graph = Graph(node_names, params_files, mode, log_dir)
+    graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=(lock_fd,))
     sup = None
     extras = []
     t0 = time.monotonic()

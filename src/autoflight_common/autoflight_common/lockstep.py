@@ -37,7 +37,11 @@ class StampSync:
 
     ``put(name, stamp_ns, value)`` returns ``None`` while the stamp is incomplete,
     ``'repeat'`` for a stamp at or before the last completed one, or the dict
-    ``{name: value}`` of the newly completed stamp.
+    ``{name: value}`` of the newly completed stamp.  An input stamped *before* the last
+    completed stamp (no re-send is that old) is ignored and counted in :attr:`stale`
+    (:attr:`first_stale` says which, :attr:`unreported_stale` too until the caller sets it to
+    None, having reported it): it belongs to another run, e.g. a second graph on the same ROS
+    domain.
 
     Optional inputs (``optional``) are waited for like the others, until one of them is
     declared *absent* by :meth:`expire` (the node's wall-clock time-out: its publisher died or
@@ -66,6 +70,10 @@ class StampSync:
         self.max_pending = int(max_pending)
         self.wait_since = None           # wall time since the oldest stamp waits on optionals
         self._checks = CheckGap(None)    # the expire_due calls
+        self.lapsed = set()              # optional inputs declared absent at least once
+        self.stale = 0                   # inputs stamped before the last completed stamp
+        self.first_stale = None          # (name, stamp_ns, last_done_ns) of the first of them
+        self.unreported_stale = None     # first_stale until the caller has said so (once)
 
     def _needed(self):
         return len(self.names) - len(self.absent)
@@ -84,6 +92,13 @@ class StampSync:
         else:
             back = False
         if self.last_done_ns is not None and stamp_ns <= self.last_done_ns:
+            if stamp_ns < self.last_done_ns and name not in self.lapsed:
+                # older than a re-send can be (in one run each publisher's re-sends of the
+                # last stamp come before its next stamp): not this run's, e.g. another graph
+                # (an optional input once declared absent may just be late)
+                self.stale += 1
+                if self.first_stale is None:
+                    self.first_stale = self.unreported_stale = (name, stamp_ns, self.last_done_ns)
             return 'repeat' if stamp_ns == self.last_done_ns and not back else None
         slot = self._pending.setdefault(stamp_ns, {})
         slot[name] = value
@@ -123,6 +138,7 @@ class StampSync:
         if not expirable or len(expirable) < len(missing):
             return None
         self.absent.update(expirable)
+        self.lapsed.update(expirable)
         return self._finish(st)
 
     def note_wait(self, now):

@@ -57,6 +57,8 @@ class PlantSimNode(Node):
         self._stamp_pub = (None, 0.0)         # (stamp, wall time it was first published)
         self.faults = FaultFilter(FaultSchedule.from_param(get(p, 'faults', '') or '', 'plant_sim_node'))
         self._got_cmd = False
+        self._last_cmd_ns = None              # stamp of the last command taken
+        self._foreign_cmd = False             # a command of another run was seen (said once)
         self._dropped = False
         self.command_timeouts = 0
         self.min_state_subscribers = int(num(p, 'min_state_subscribers', 1))
@@ -245,8 +247,20 @@ class PlantSimNode(Node):
                 self._rt_cmd = msg
                 self.timing.answered(time.monotonic() - self.last_pub_wall)
             return
-        if not self.started or self.finished or stamp_to_ns(msg.header.stamp) != self.stamp_ns:
+        st = stamp_to_ns(msg.header.stamp)
+        if not self.started or self.finished or st != self.stamp_ns:
+            if self.started and not self.finished and not self._foreign_cmd and (
+                    st > self.stamp_ns or (self._last_cmd_ns is not None and st < self._last_cmd_ns)):
+                # a command for a state not yet published, or older than the last one taken (its
+                # re-sends are not): not this run's.  Said once, ignored like any other
+                self._foreign_cmd = True
+                n = self.count_publishers('/actuator_cmd')
+                self.get_logger().warning(
+                    f'/actuator_cmd has stamp t={st * 1e-9:.2f} s, not of this run at '
+                    f't={self.stamp_ns * 1e-9:.2f} s: another graph on this ROS domain? (ignored; '
+                    f'{n} publisher{"" if n == 1 else "s"} of /actuator_cmd)')
             return                           # stale or duplicate command
+        self._last_cmd_ns = st
         self.pending_cmd = msg
         self._got_cmd = True
         if self._cmd_absent:

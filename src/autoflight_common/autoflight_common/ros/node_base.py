@@ -4,6 +4,8 @@ A node module subclasses :class:`LockstepNode`, names its trigger inputs, and
 implements ``configure(params)`` (validate a nested parameter dict through its
 ROS-free core) and ``on_step(stamp_ns, msgs)`` (convert, call the core, emit).
 """
+import os
+import signal
 import sys
 import time
 import traceback
@@ -29,6 +31,18 @@ def nested_params(node, skip=('use_sim_time',)):
     names = node.list_parameters([], 0).names
     return nest({name: node.get_parameter(name).value for name in names
                  if name not in skip and not name.startswith('qos_overrides.')}, skip)
+
+
+def warn_stale(node, sync, sub):
+    """Log, once, the first input of ``sync`` stamped before its last completed stamp (taken
+    on subscription ``sub``): it is not this run's, e.g. another graph on the ROS domain."""
+    key, st, last = sync.unreported_stale
+    sync.unreported_stale = None
+    n = sub.get_publisher_count()
+    node.get_logger().warning(
+        f'input {key} on {sub.topic_name} has stamp t={st * 1e-9:.2f} s older than this run\'s '
+        f't={last * 1e-9:.2f} s: another graph on this ROS domain? (ignored; {n} publisher'
+        f'{"" if n == 1 else "s"} of {sub.topic_name})')
 
 
 #: an optional trigger input that has not arrived this long (wall time) after the others of
@@ -118,6 +132,8 @@ class LockstepNode(Node):
             return          # a dropped trigger's message, taken before its subscription went
         done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
         if done is None:
+            if self._sync.unreported_stale is not None:     # once: an input of another run
+                warn_stale(self, self._sync, self._subs[self._trigger_keys.index(key)])
             self._sync.note_wait(time.monotonic())
             return
         if done == 'repeat':                 # a re-sent input: answer with the same outputs
@@ -206,8 +222,38 @@ def make_executor():
         return SingleThreadedExecutor()
 
 
+#: set by the runner that starts a node process (autoflight_bringup.graph) to its own pid: the
+#: node then dies with it (SIGTERM, a clean shutdown), however the runner ends
+PARENT_PID_ENV = 'AUTOFLIGHT_PARENT_PID'
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(env=None):
+    """When ``$AUTOFLIGHT_PARENT_PID`` names this process's parent: ask Linux for SIGTERM when
+    the parent dies (prctl PR_SET_PDEATHSIG), then check the parent is still the one that
+    started us (it may have died before the prctl).  Returns False when it has died already
+    (the node must not start), else True (also where the signal is not available)."""
+    want = (os.environ if env is None else env).get(PARENT_PID_ENV, '')
+    if not want.strip().isdigit():
+        return True
+    if sys.platform.startswith('linux'):
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0) != 0:
+                print(f'warning: prctl(PR_SET_PDEATHSIG): {os.strerror(ctypes.get_errno())}',
+                      file=sys.stderr)
+        except (OSError, AttributeError) as e:
+            print(f'warning: no parent-death signal: {e}', file=sys.stderr)
+    return os.getppid() == int(want)
+
+
 def run_node(node_factory, args=None, name='node'):
-    """main() of a node executable: clear one-line errors, clean shutdown on SIGINT/SIGTERM."""
+    """main() of a node executable: clear one-line errors, clean shutdown on SIGINT/SIGTERM
+    (and on the death of the runner that started it, see :func:`die_with_parent`)."""
+    if not die_with_parent():
+        print(f'{name}: the process that started it has exited: not starting', file=sys.stderr)
+        return 1
     rclpy.init(args=args if args is not None else sys.argv)
     node = None
     code = 0
