@@ -23,9 +23,11 @@ class _Bumpless(LockstepNode):
 
 
 def _msg(t, stamp_ns):
+    """A message as a lockstep node takes it: serialized."""
+    from rclpy.serialization import serialize_message
     m = t()
     m.header.stamp = ns_to_stamp(stamp_ns)
-    return m
+    return serialize_message(m)
 
 
 def test_a_dropped_trigger_message_still_queued_is_ignored(rclpy_context):

@@ -440,6 +440,7 @@ def test_the_fly_ack_gate_waits_until_the_bag_has_the_stamp(tmp_path, rclpy_cont
 def test_the_supervisor_withholds_its_ack_until_the_gate_opens(rclpy_context):
     """Supervisor: a complete sample the gate refuses is acknowledged when retry_ack() finds the
     gate open (the recorder calls it after each message written), once."""
+    from rclpy.serialization import serialize_message
     from std_msgs.msg import Header
     from autoflight_bringup.graph import ACK_TOPIC, Supervisor
     sup = Supervisor({'odom': (Odometry, '/plant/odom')}, lambda *a: None, context=rclpy_context)
@@ -453,7 +454,7 @@ def test_the_supervisor_withholds_its_ack_until_the_gate_opens(rclpy_context):
         sup.ack_gate = gate
         ex = _executor(rclpy_context)
         ex.add_node(sup)
-        sup._on_msg('odom', make_msg(Odometry, 2))
+        sup._on_msg('odom', serialize_message(make_msg(Odometry, 2)))  # as taken: serialized
         assert asked == [(20_000_000, ('/plant/odom',))]
         sup.retry_ack()
         for _ in range(10):
@@ -468,7 +469,7 @@ def test_the_supervisor_withholds_its_ack_until_the_gate_opens(rclpy_context):
         assert [a.stamp.nanosec for a in acks] == [20_000_000]
         assert len(asked) == 3
         sup.stopped = True
-        sup._on_msg('odom', make_msg(Odometry, 3))       # the run is over: no ack, not asked
+        sup._on_msg('odom', serialize_message(make_msg(Odometry, 3)))       # the run is over: no ack, not asked
         assert len(asked) == 3
         sup.destroy_subscription(sub)
         ex.remove_node(sup)

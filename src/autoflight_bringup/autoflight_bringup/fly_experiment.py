@@ -15,12 +15,7 @@ from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
-from autoflight_common import faults as faultmod, frames
-from autoflight_common.ros.msgs import (msg_wind_ned, msg_to_actuators, msg_to_air_data,
-                                        msg_to_autothrust_cmd, msg_to_inner_loop_cmd,
-                                        msg_to_inner_loop_selection,
-                                        msg_to_mode_cmd, msg_to_trajectory, msgs_to_state,
-                                        vector3_values)
+from autoflight_common import codec, faults as faultmod, frames
 from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -63,23 +58,30 @@ MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
 
 def fly_sample(m, last=None):
-    """The data-model sample of one stamp from the supervisor's messages (LOG_TOPICS); an
-    optional topic missing from ``m`` (a dead node) takes its value from ``last`` (the
-    previous sample), or NaN."""
+    """The data-model sample of one stamp from the serialized messages of LOG_TOPICS (the
+    supervisor's, or a bag's); an optional topic missing from ``m`` (a dead node) takes its
+    value from ``last`` (the previous sample), or NaN."""
     last = last or {}
-    d = {'state': msgs_to_state(m['odom'], m['imu']), 'air': msg_to_air_data(m['air']),
-         'wind_ned': msg_wind_ned(m['air']), 'act': msg_to_actuators(m['act'])}
+    air, wind = codec.cdr_to_air_data(m['air'])
+    d = {'state': codec.cdr_to_state(m['odom'], m['imu']), 'air': air, 'wind_ned': wind,
+         'act': codec.cdr_to_actuators(m['act'])}
     traj = None                      # the trajectory counts as flown when this stamp says so
     if 'traj' in m:
         try:
-            traj = msg_to_trajectory(m['traj'])
+            traj = codec.cdr_to_trajectory(m['traj'])
         except ValueError:
             pass
     d['traj'] = traj[0] if traj is not None else last.get('traj')
     d['traj_active'] = traj is not None and traj[1]['active']
-    conv = {'il': msg_to_inner_loop_cmd, 'u': vector3_values, 'cmd': msg_to_actuators,
-            'mode': msg_to_mode_cmd, 'u_ap': vector3_values,
-            'thr': msg_to_autothrust_cmd}
+    conv = {'u': codec.cdr_to_vector3, 'cmd': codec.cdr_to_actuators,
+            'mode': codec.cdr_to_mode_cmd, 'u_ap': codec.cdr_to_vector3,
+            'thr': codec.cdr_to_autothrust_cmd}
+    d['il'], d['il_sel'] = last.get('il'), last.get('il_sel')
+    if 'il' in m:
+        try:
+            d['il'], d['il_sel'] = codec.cdr_to_inner_loop_cmd(m['il'])
+        except ValueError:
+            pass
     for k, f in conv.items():
         d[k] = last.get(k)
         if k in m:
@@ -87,13 +89,7 @@ def fly_sample(m, last=None):
                 d[k] = f(m[k])
             except ValueError:
                 pass
-    d['il_sel'] = last.get('il_sel')
-    if 'il' in m:
-        try:
-            d['il_sel'] = msg_to_inner_loop_selection(m['il'])
-        except ValueError:
-            pass
-    d['missing'] = [k for k in ('traj',) + tuple(conv) if k not in m]
+    d['missing'] = [k for k in ('traj', 'il') + tuple(conv) if k not in m]
     return d
 
 
@@ -543,10 +539,10 @@ def _recorder(bag_dir, info, context):
 
 def report(bag_dir, out_dir):
     """``autoflight report``: rebuild metrics.json, timeseries.csv and plots from a bag alone."""
-    from mcap_ros2.reader import read_ros2_messages
-    from autoflight_common.lockstep import StampSync
-    from autoflight_common.ros.time import stamp_to_ns
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
     from . import bag as bagmod
+    from .recorder_node import import_message
     meta = bagmod.read_metadata(bag_dir)            # raises BagError (a ValueError) when unreadable
     files = bagmod.mcap_files(bag_dir, meta)
     info, latest = None, {}
@@ -554,18 +550,26 @@ def report(bag_dir, out_dir):
     latched_keys = {topic: key for key, (_, topic) in LATCHED.items()}
     per_stamp = {}
     mode_msgs = []
+    types = {}
+
+    def typed(schema, data):                # the few non-lockstep messages
+        if schema.name not in types:
+            types[schema.name] = import_message(schema.name)
+        return deserialize_message(data, types[schema.name])
+
     for f in files:
-        for m in read_ros2_messages(str(f)):
-            topic = m.channel.topic
-            if topic == RUN_INFO_TOPIC:
-                info = json.loads(m.ros_msg.data)
-            elif topic == MODE_TOPIC:
-                mode_msgs.append(m.ros_msg)
-            elif topic in latched_keys:
-                latest[latched_keys[topic]] = m.ros_msg
-            elif topic in topic_keys:
-                st = stamp_to_ns(m.ros_msg.header.stamp)
-                per_stamp.setdefault(st, {})[topic_keys[topic]] = m.ros_msg
+        with open(f, 'rb') as fh:
+            # the lockstep topics stay serialized: fly_sample decodes them (as the supervisor)
+            for schema, channel, m in make_reader(fh).iter_messages():
+                topic = channel.topic
+                if topic == RUN_INFO_TOPIC:
+                    info = json.loads(typed(schema, m.data).data)
+                elif topic == MODE_TOPIC:
+                    mode_msgs.append(typed(schema, m.data))
+                elif topic in latched_keys:
+                    latest[latched_keys[topic]] = typed(schema, m.data)
+                elif topic in topic_keys:
+                    per_stamp.setdefault(codec.decode_stamp(m.data), {})[topic_keys[topic]] = m.data
     if info is None:
         raise ValueError(f'{bag_dir}: not a bag of `autoflight fly` (no {RUN_INFO_TOPIC})')
     log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf))

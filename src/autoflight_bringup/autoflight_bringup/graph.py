@@ -23,12 +23,11 @@ from functools import partial
 
 import rclpy
 from rclpy.node import Node
-from rclpy.time import Time
 from std_msgs.msg import Header
 
+from autoflight_common.cdr import decode_stamp, encode_header
 from autoflight_common.lockstep import CheckGap, StampSync
-from autoflight_common.ros.node_base import PARENT_PID_ENV
-from autoflight_common.ros.time import stamp_to_ns
+from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: node name -> (module, class)
@@ -83,7 +82,9 @@ class Supervisor(Node):
         #: ack_gate(stamp_ns, topics): may the stamp (received on ``topics``) be acknowledged?
         self.ack_gate = None
         self._pending_ack = None
-        self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS)
+        # serialized: a sample is decoded once it is complete (autoflight_common.codec)
+        self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
+                                               raw=True)
                       for key, (t, topic) in topics.items()]
         #: latest message of each latched topic (planned path, status), not joined by stamp
         self.latest = {}
@@ -96,15 +97,20 @@ class Supervisor(Node):
             self.create_subscription(t, topic, self.collected[key].append, qos_)
 
     def _on_msg(self, key, msg):
-        st = stamp_to_ns(msg.header.stamp)
-        self.stamps.setdefault(key, set()).add(st)
+        st = decode_stamp(msg)
+        last = self.sync.last_done_ns
+        if last is None or st > last:
+            # a stamp of a sample to come; one that arrives after its sample was completed
+            # without it (an optional topic expired: a restarted node's first answer) is in no
+            # sample, and may reach no other subscriber that has not matched its writer yet
+            self.stamps.setdefault(key, set()).add(st)
         done = self.sync.put(key, st, msg)
         if done is None:
             self.sync.note_wait(time.monotonic())
             return
-        self._done(done, msg.header.stamp)
+        self._done(done, st)
 
-    def _done(self, done, stamp):
+    def _done(self, done, st):
         if isinstance(done, dict):
             self.samples += 1
             self.last_sample_wall = time.monotonic()
@@ -116,11 +122,10 @@ class Supervisor(Node):
         if self.stopped:
             return                              # the run is over: the plant steps no more
         if self.ack_gate is None:
-            self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
+            self.pub_ack.publish(encode_header(st, 'supervisor'))
             return
-        st = stamp_to_ns(stamp)
-        self._pending_ack = (st, stamp, [self._topic_of[k] for k, got in self.stamps.items()
-                                         if st in got])
+        self._pending_ack = (st, [self._topic_of[k] for k, got in self.stamps.items()
+                                  if st in got])
         self.retry_ack()
 
     def retry_ack(self):
@@ -129,16 +134,16 @@ class Supervisor(Node):
         pending = self._pending_ack
         if pending is None or self.stopped:
             return
-        st, stamp, topics = pending
+        st, topics = pending
         if self.ack_gate(st, topics):
             self._pending_ack = None
-            self.pub_ack.publish(Header(stamp=stamp, frame_id='supervisor'))
+            self.pub_ack.publish(encode_header(st, 'supervisor'))
 
     def check_timeouts(self):
         """Complete a sample without the optional topics that stayed away (a dead node)."""
         res = self.sync.expire_due(time.monotonic(), self.input_timeout_s)
         if res is not None:
-            self._done(res[0], Time(nanoseconds=self.sync.last_done_ns).to_msg())
+            self._done(res[0], self.sync.last_done_ns)
 
     def matched(self):
         return all(s.get_publisher_count() > 0 for s in self._subs)
@@ -330,15 +335,32 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
             for n in gates:
                 if hasattr(n, 'on_written'):
                     n.on_written = sup.retry_ack
+        spinner = Spinner(executor, sup, 0.02)
+        pending_kills = sorted(kills, key=lambda k: k[1])
+        restarts = []
+        if pending_kills:
+            # a kill or restart happens at its stamp exactly: the sample of that stamp is not
+            # acknowledged (the lockstep plant waits) until this loop has done it
+            base_gate = sup.ack_gate
+
+            def next_event_ns():
+                ts = [k[1] for k in pending_kills] + [r[0] for r in restarts]
+                return int(round(min(ts) * 1e9)) if ts else None
+
+            def event_gate(st, topics):
+                ne = next_event_ns()
+                if ne is not None and st >= ne - 1000:
+                    spinner.wake()
+                    return False
+                return base_gate is None or base_gate(st, topics)
+            sup.ack_gate = event_gate
         graph.start(executor=executor, context=context)
         started = False
         next_check = 0.0
-        pending_kills = sorted(kills, key=lambda k: k[1])
-        restarts = []
         loop_gap = CheckGap(1.0)
         loop_gap.late(time.monotonic())
         while True:
-            executor.spin_once(timeout_sec=0.02)
+            spinner.spin()                    # ~20 ms of callbacks (in C++), then the checks
             now = time.monotonic()
             gap = loop_gap.late(now)
             if gap:     # this process was not running (suspended, starved of CPU): not a stall
@@ -359,6 +381,8 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
                 graph.start_node(name)
                 if on_event:
                     on_event({'t_s': t_sim, 'event': 'restarted', 'node': name})
+            if kills:
+                sup.retry_ack()                 # the held stamp goes on (after its events)
             if now < next_check:
                 continue
             next_check = now + 0.05

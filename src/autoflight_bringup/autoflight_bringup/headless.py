@@ -10,8 +10,9 @@ chained in the lockstep order of one stamp:
                      (system automation after traj_ctrl: its mode command, and the
                       autopilot's gamma limits, apply at k+1, as in the graph)
 
-Every value passed between two steps makes the round trip the topic would give it
-(``autoflight_common.wire``: e.g. the velocity goes to body axes and back), so the results are
+Every value passed between two steps makes the round trip the topic would give it: it is
+encoded into the bytes the node would publish and decoded as its consumers decode them
+(``autoflight_common.codec``, the same functions the nodes call), so the results are
 bit-identical to the lockstep graph's.  Each stamp's data-model sample is handed to
 ``on_data(stamp_ns, sample)`` (keys ``state, air, wind_ned, act, thr, traj, traj_extra, u, il,
 cmd``), the callback the experiments' supervisor path also ends in.
@@ -22,8 +23,7 @@ import time
 
 import numpy as np
 
-from autoflight_common import wire
-from autoflight_common.modes import MODE_CMD_NAMES, mode_cmd_from_dict, mode_cmd_values
+from autoflight_common import codec
 from autoflight_common.params import load_params_files
 
 from .errors import GraphError
@@ -88,17 +88,16 @@ class HeadlessGraph:
         self.loop_cpu_s = 0.0
 
     def sample(self):
-        """Compute every node's outputs for the plant's current stamp; returns (stamp_ns, sample)."""
+        """Compute every node's outputs for the plant's current stamp; returns (stamp_ns, sample).
+        Every value a node reads is what the topic's bytes give (``codec``: encoded, decoded)."""
         pl = self.plant
         ns = pl.stamp_ns
-        t = ns * 1e-9                                    # what stamp_to_ns(...) * 1e-9 gives
+        K = codec.KINEMATIC_FRAME
         state, air, wind_ned, act = pl.outputs()
         # the plant's topics, as every consumer reads them
-        s = wire.wire_to_state(t, *wire.state_to_wire(state))
-        air_d = wire.named_dict(*wire.air_data_to_wire(air, wind_ned))
-        a = wire.wire_to_air_data(t, air_d)
-        w = wire.wire_wind_ned(air_d)
-        act_r = wire.wire_to_actuators(wire.named_dict(*wire.actuators_to_wire(act)))
+        s = codec.cdr_to_state(*codec.state_to_cdr(state, ns))
+        a, w = codec.cdr_to_air_data(codec.air_data_to_cdr(air, ns, wind_ned))
+        act_r = codec.cdr_to_actuators(codec.actuators_to_cdr(act, ns))
 
         ap = self.autopilot
         ap_act = None
@@ -110,13 +109,13 @@ class HeadlessGraph:
         if modes:
             mc = self.mode_cmd
             th, cas, u_ap, gl_next = ap.step_modes(s, a, ap_act, mc)
-            thr = wire.wire_to_autothrust_cmd(wire.named_dict(*wire.autothrust_cmd_to_wire(th, cas)))
-            u_ap = wire.wire_to_vector3(wire.vector3_to_wire(u_ap))
+            thr = codec.cdr_to_autothrust_cmd(codec.autothrust_cmd_to_cdr(th, cas, ns))
+            u_ap = codec.cdr_to_vector3(codec.vector3_to_cdr(ns, K, u_ap))
         else:
-            thr = wire.wire_to_autothrust_cmd(wire.named_dict(*wire.autothrust_cmd_to_wire(
-                *ap.step(s, a, ap_act))))
+            thr = codec.cdr_to_autothrust_cmd(codec.autothrust_cmd_to_cdr(*ap.step(s, a, ap_act), ns))
 
         td_r = extra = u_r = None
+        sel = None
         if self.kind == 'fly':
             tg = self.traj_gen
             td, fs = tg.step(ns, s, a, w, mc)
@@ -125,39 +124,34 @@ class HeadlessGraph:
                     [[float(c) for c in p] for p in tg.path_points(ds_m=25.0)]).reshape(-1, 3)
             if tg.status_changed:
                 self.latest['planned'] = json.loads(tg.planned_json())
-            td_r, extra = wire.wire_to_trajectory(t, wire.named_dict(
-                *wire.trajectory_to_wire(td, fs, tg.active)))
+            td_r, extra = codec.cdr_to_trajectory(codec.trajectory_to_cdr(td, ns, fs, tg.active))
             gl = None
             if modes:
-                gl = tuple(wire.wire_to_vector3(wire.vector3_to_wire(
-                    (*self.gamma_limits, float('nan'))))[:2])
+                gl = tuple(codec.cdr_to_vector3(codec.vector3_to_cdr(
+                    ns, K, (*self.gamma_limits, float('nan'))))[:2])
             u = self.traj_ctrl.step(ns, s, a, w, td_r, extra, gl)
-            u_r = wire.wire_to_vector3(wire.vector3_to_wire(u))
+            u_r = codec.cdr_to_vector3(codec.vector3_to_cdr(ns, K, u))
             u_sel = self.cmd_transform.select(mc, u_r, u_ap) if modes else u_r
             il_cmd = self.cmd_transform.step(s, u_sel)
-            il_wire = wire.inner_loop_cmd_to_wire(
-                *il_cmd, u_sel, self.cmd_transform.source if modes else 'traj_ctrl')
+            il_r, sel = codec.cdr_to_inner_loop_cmd(codec.inner_loop_cmd_to_cdr(
+                *il_cmd, ns, u_sel, self.cmd_transform.source if modes else 'traj_ctrl'))
             if modes:
                 # system automation on this stamp's data: the mode command of the next stamp
-                nxt = self.sysauto.step(t, s, a, td_r, u_r, extra['active'])
-                self.mode_cmd = mode_cmd_from_dict(wire.named_dict(
-                    *wire.named_vector(MODE_CMD_NAMES, mode_cmd_values(nxt))))
+                nxt = self.sysauto.step(ns * 1e-9, s, a, td_r, u_r, extra['active'])
+                self.mode_cmd = codec.cdr_to_mode_cmd(codec.mode_cmd_to_cdr(nxt, ns + pl.dt_ns))
                 self.gamma_limits = gl_next
         else:
             il_cmd = self.step_command.step(ns, s)
-            il_wire = wire.inner_loop_cmd_to_wire(*il_cmd)
-        il_d = wire.named_dict(*il_wire)
-        il_r = wire.wire_to_inner_loop_cmd(il_d)
+            il_r, sel = codec.cdr_to_inner_loop_cmd(codec.inner_loop_cmd_to_cdr(*il_cmd, ns))
 
         il = self.inner_loop
         out = il.step(s, a, act_r if self._il_act else None, il_r[0], il_r[1], thr[0])
         if not il.needs_reset:
             self._il_act = False
-        cmd_r = wire.wire_to_actuators(wire.named_dict(*wire.actuators_to_wire(out)))
+        cmd_r = codec.cdr_to_actuators(codec.actuators_to_cdr(out, ns))
         return ns, {'state': s, 'air': a, 'wind_ned': w, 'act': act_r, 'thr': thr, 'traj': td_r,
                     'traj_extra': extra, 'u': u_r, 'il': il_r, 'cmd': cmd_r, 'mode': mc,
-                    'il_sel': wire.wire_to_inner_loop_selection(il_d),
-                    'u_ap': u_ap}
+                    'il_sel': sel, 'u_ap': u_ap}
 
     def run(self, on_data, done=None):
         """Step in lockstep until the plant's max_sim_s is reached or ``done()`` (checked after

@@ -3,8 +3,8 @@
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 
+from autoflight_common import codec
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import inner_loop_cmd_to_msg, msgs_to_state
 from autoflight_common.ros.node_base import LockstepNode, run_node
 from autoflight_common.wire import INNER_LOOP_CMD_NAMES  # noqa: F401 - re-exported
 from sensor_msgs.msg import JointState
@@ -25,8 +25,8 @@ class StepCommandNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, msgs):
-        phi_cmd, nz_cmd = self.core.step(stamp_ns, msgs_to_state(msgs['odom'], msgs['imu']))
-        self.emit(self.pub, inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns))
+        phi_cmd, nz_cmd = self.core.step(stamp_ns, codec.cdr_to_state(msgs['odom'], msgs['imu']))
+        self.emit(self.pub, codec.inner_loop_cmd_to_cdr(phi_cmd, nz_cmd, stamp_ns))
 
 
 def main(args=None):

@@ -7,8 +7,7 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
-from autoflight_common.ros.msgs import (msg_to_actuators, msg_to_air_data, msg_to_inner_loop_cmd,
-                                        msgs_to_state)
+from autoflight_common import codec
 from autoflight_common.units import MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -29,13 +28,14 @@ LOG_TOPICS = {
 
 
 def step_sample(m):
-    """The data-model sample of one stamp from the supervisor's messages (LOG_TOPICS)."""
+    """The data-model sample of one stamp from the supervisor's serialized messages
+    (LOG_TOPICS)."""
     return {
-        'state': msgs_to_state(m['odom'], m['imu']),
-        'air': msg_to_air_data(m['air']),
-        'act': msg_to_actuators(m['act']),
-        'il': msg_to_inner_loop_cmd(m['il_cmd']),
-        'cmd': msg_to_actuators(m['cmd']),
+        'state': codec.cdr_to_state(m['odom'], m['imu']),
+        'air': codec.cdr_to_air_data(m['air'])[0],
+        'act': codec.cdr_to_actuators(m['act']),
+        'il': codec.cdr_to_inner_loop_cmd(m['il_cmd'])[0],
+        'cmd': codec.cdr_to_actuators(m['cmd']),
     }
 
 

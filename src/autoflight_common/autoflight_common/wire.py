@@ -1,9 +1,9 @@
-"""The arithmetic of the message conversions, ROS-free (``ros/msgs.py`` only fills messages).
+"""The arithmetic of the message conversions, ROS-free (``codec.py`` turns it into bytes).
 
 Messages carry float64, so the only differences between what a core computes and what the
 next core receives through a topic are the conversions done here (e.g. the kinematic velocity
 travels in body axes, ``v_B = T_BO v_NED``, and comes back as ``T_BO^T v_B``).  The node graph
-(through ``autoflight_common.ros.msgs``) and the headless loop
+(through ``autoflight_common.codec``) and the headless loop
 (``autoflight_bringup.headless``) both apply these functions, so both see identical floats.
 
 Wire forms (plain Python values, what the message fields hold):

@@ -15,9 +15,9 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
 from autoflight_common.modes import ModeCommand
+from autoflight_common import codec
+from autoflight_common.codec import KINEMATIC_FRAME
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (KINEMATIC_FRAME, autothrust_cmd_to_msg, msg_to_actuators,
-                                        msg_to_air_data, msg_to_mode_cmd, msgs_to_state, vector3)
 from autoflight_common.ros.node_base import (AUTOPILOT_U_TOPIC, GAMMA_LIMITS_TOPIC, MODE_CMD_TOPIC,
                                              LockstepNode, run_node, uses_modes)
 
@@ -54,30 +54,30 @@ class AutopilotNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, m):
-        air = msg_to_air_data(m['air'])
+        air = codec.cdr_to_air_data(m['air'])[0]
         act = None
         if self.core.needs_reset and 'act' in m:
-            act = msg_to_actuators(m['act'])
+            act = codec.cdr_to_actuators(m['act'])
             self.drop_trigger('act')        # only needed for the bumpless start
-        state = msgs_to_state(m['odom'], m['imu'])
+        state = codec.cdr_to_state(m['odom'], m['imu'])
         if not self.core.modes:
             th, cas_cmd = self.core.step(state, air, act)
-            self.emit(self.pub, autothrust_cmd_to_msg(th, cas_cmd, stamp_ns))
+            self.emit(self.pub, codec.autothrust_cmd_to_cdr(th, cas_cmd, stamp_ns))
             return
         if 'mode' in m:
             try:
-                self._mode_cmd = msg_to_mode_cmd(m['mode'])
+                self._mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
             except ValueError as e:
                 self.get_logger().error(f'{e}; keeping the last mode command')
         if self._first:                     # the trajectory controller's limits for this stamp
-            self.emit(self.pub_gl, vector3(stamp_ns, KINEMATIC_FRAME,
-                                           (*self.core.gamma_limits, float('nan'))))
+            self.emit(self.pub_gl, codec.vector3_to_cdr(stamp_ns, KINEMATIC_FRAME,
+                                                        (*self.core.gamma_limits, float('nan'))))
             self._first = False
         th, cas_cmd, u, gl = self.core.step_modes(state, air, act, self._mode_cmd)
-        self.emit(self.pub, autothrust_cmd_to_msg(th, cas_cmd, stamp_ns))
-        self.emit(self.pub_u, vector3(stamp_ns, KINEMATIC_FRAME, u))
-        self.emit(self.pub_gl, vector3(stamp_ns + self.core.dt_ns, KINEMATIC_FRAME,
-                                       (gl[0], gl[1], float('nan'))))
+        self.emit(self.pub, codec.autothrust_cmd_to_cdr(th, cas_cmd, stamp_ns))
+        self.emit(self.pub_u, codec.vector3_to_cdr(stamp_ns, KINEMATIC_FRAME, u))
+        self.emit(self.pub_gl, codec.vector3_to_cdr(stamp_ns + self.core.dt_ns, KINEMATIC_FRAME,
+                                                    (gl[0], gl[1], float('nan'))))
 
 
 def main(args=None):

@@ -11,10 +11,9 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from autoflight_common import codec
 from autoflight_common.ros import qos
 from autoflight_common.modes import ModeCommand
-from autoflight_common.ros.msgs import (inner_loop_cmd_to_msg, msg_to_mode_cmd, msg_to_odom_state,
-                                        vector3_values)
 from autoflight_common.ros.node_base import AUTOPILOT_U_TOPIC, MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 from autoflight_common.wire import INNER_LOOP_CMD_NAMES  # noqa: F401 - re-exported
 
@@ -47,18 +46,18 @@ class CmdTransformNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, m):
-        u = vector3_values(m['u']) if 'u' in m else None
+        u = codec.cdr_to_vector3(m['u']) if 'u' in m else None
         source = 'traj_ctrl'
         if 'u_ap' in m:
             if 'mode' in m:
                 try:
-                    self._mode_cmd = msg_to_mode_cmd(m['mode'])
+                    self._mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
                 except ValueError as e:
                     self.get_logger().error(f'{e}; keeping the last mode command')
-            u = self.core.select(self._mode_cmd, u, vector3_values(m['u_ap']))
+            u = self.core.select(self._mode_cmd, u, codec.cdr_to_vector3(m['u_ap']))
             source = self.core.source
-        phi_cmd, nz_cmd = self.core.step(msg_to_odom_state(m['odom']), u)
-        self.emit(self.pub, inner_loop_cmd_to_msg(phi_cmd, nz_cmd, stamp_ns, u, source))
+        phi_cmd, nz_cmd = self.core.step(codec.cdr_to_odom_state(m['odom']), u)
+        self.emit(self.pub, codec.inner_loop_cmd_to_cdr(phi_cmd, nz_cmd, stamp_ns, u, source))
 
 
 def main(args=None):

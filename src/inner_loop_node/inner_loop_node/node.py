@@ -7,9 +7,8 @@ inner-loop command and autothrust command of the same stamp -> /actuator_cmd.
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
+from autoflight_common import codec
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (actuators_to_msg, msg_to_actuators, msg_to_air_data,
-                                        msg_to_autothrust_cmd, msg_to_inner_loop_cmd, msgs_to_state)
 from autoflight_common.ros.node_base import LockstepNode, run_node
 
 from .step import InnerLoopStep
@@ -41,19 +40,19 @@ class InnerLoopNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, m):
-        state = msgs_to_state(m['odom'], m['imu'])
-        air = msg_to_air_data(m['air'])
+        state = codec.cdr_to_state(m['odom'], m['imu'])
+        air = codec.cdr_to_air_data(m['air'])[0]
         if 'cmd' in m:
-            self._last_cmd = msg_to_inner_loop_cmd(m['cmd'])
+            self._last_cmd = codec.cdr_to_inner_loop_cmd(m['cmd'])[0]
         if 'thr' in m:
-            self._last_thr = msg_to_autothrust_cmd(m['thr'])[0]
+            self._last_thr = codec.cdr_to_autothrust_cmd(m['thr'])[0]
         phi_cmd, nz_cmd = self._last_cmd
         throttle = self._last_thr
-        act = msg_to_actuators(m['act']) if 'act' in m else None
+        act = codec.cdr_to_actuators(m['act']) if 'act' in m else None
         out = self.core.step(state, air, act, phi_cmd, nz_cmd, throttle)
         if 'act' in m and not self.core.needs_reset:
             self.drop_trigger('act')        # only needed for the bumpless start
-        self.emit(self.pub, actuators_to_msg(out, stamp_ns))
+        self.emit(self.pub, codec.actuators_to_cdr(out, stamp_ns))
 
 
 def main(args=None):

@@ -24,8 +24,8 @@ from autoflight_common.geodesy import LocalFrame
 from autoflight_common.lockstep import CheckGap, Decimator
 from autoflight_common.params import ConfigError, get, num
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (NED_FRAME, actuators_to_msg, air_data_to_msg,
-                                        msg_to_actuators, state_to_msgs, vector3)
+from autoflight_common import codec
+from autoflight_common.codec import NED_FRAME
 from autoflight_common.ros.node_base import WAIT_LOG_S, nested_params, run_node
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
@@ -86,7 +86,8 @@ class PlantSimNode(Node):
         self.pub_act = self.create_publisher(JointState, '/plant/actuators', qos.STREAM)
         self.pub_fix = self.create_publisher(NavSatFix, '/plant/fix', qos.STREAM)
         self.pub_wind = self.create_publisher(Vector3Stamped, '/plant/wind', qos.STREAM)
-        self.sub_cmd = self.create_subscription(JointState, '/actuator_cmd', self._on_cmd, qos.STREAM)
+        self.sub_cmd = self.create_subscription(JointState, '/actuator_cmd', self._on_cmd, qos.STREAM,
+                                                raw=True)
         # further stamped acknowledgements the plant waits for before it steps (e.g. the
         # autoflight supervisor's /autoflight/ack, so that no sample of a run is lost)
         wait = get(p, 'wait_for_acks', []) or []
@@ -95,7 +96,8 @@ class PlantSimNode(Node):
         self.ack_topics = [w for w in wait if w]
         self.acks = {}
         self.pending_cmd = None
-        self._ack_subs = [self.create_subscription(Header, w, partial(self._on_ack, w), qos.STREAM)
+        self._ack_subs = [self.create_subscription(Header, w, partial(self._on_ack, w), qos.STREAM,
+                                                   raw=True)
                           for w in self.ack_topics]
         self.clock_mode = str(get(p, 'clock', 'lockstep'))
         if self.clock_mode not in ('lockstep', 'realtime'):
@@ -139,12 +141,12 @@ class PlantSimNode(Node):
             if self._clock_due(ns):
                 self.pub_clock.publish(Clock(clock=st))  # the simulation's clock never stops
             state, air, wind_ned, act = self.core.outputs()
-            od, imu = state_to_msgs(state, ns)
+            od, imu = codec.state_to_cdr(state, ns)
             sent = [self._pub(self.pub_odom, od, t), self._pub(self.pub_imu, imu, t),
-                    self._pub(self.pub_air, air_data_to_msg(air, ns, wind_ned), t),
-                    self._pub(self.pub_act, actuators_to_msg(act, ns), t)]
+                    self._pub(self.pub_air, codec.air_data_to_cdr(air, ns, wind_ned), t),
+                    self._pub(self.pub_act, codec.actuators_to_cdr(act, ns), t)]
             if self.core.slow_due():                   # viewers' topics at 10 Hz
-                self._pub(self.pub_wind, vector3(ns, NED_FRAME, wind_ned), t)
+                self._pub(self.pub_wind, codec.vector3_to_cdr(ns, NED_FRAME, wind_ned), t)
                 self._publish_fix(st, state)
             self.last_pub_wall = t_pub
             if self._stamp_pub[0] != ns:
@@ -243,11 +245,11 @@ class PlantSimNode(Node):
 
     def _on_cmd(self, msg):
         if self.clock_mode == 'realtime':
-            if self.started and stamp_to_ns(msg.header.stamp) == self.stamp_ns and self._rt_cmd is None:
+            if self.started and codec.decode_stamp(msg) == self.stamp_ns and self._rt_cmd is None:
                 self._rt_cmd = msg
                 self.timing.answered(time.monotonic() - self.last_pub_wall)
             return
-        st = stamp_to_ns(msg.header.stamp)
+        st = codec.decode_stamp(msg)
         if not self.started or self.finished or st != self.stamp_ns:
             if self.started and not self.finished and not self._foreign_cmd and (
                     st > self.stamp_ns or (self._last_cmd_ns is not None and st < self._last_cmd_ns)):
@@ -269,7 +271,7 @@ class PlantSimNode(Node):
         self._try_step()
 
     def _on_ack(self, topic, msg):
-        if self.started and not self.finished and stamp_to_ns(msg.stamp) == self.stamp_ns:
+        if self.started and not self.finished and codec.decode_stamp(msg) == self.stamp_ns:
             self.acks[topic] = True
             self._try_step()
 
@@ -283,7 +285,7 @@ class PlantSimNode(Node):
         cmd = None                             # None: the actuators hold the last command
         if msg is not None:
             try:
-                cmd = msg_to_actuators(msg)
+                cmd = codec.cdr_to_actuators(msg)
             except ValueError as e:
                 self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
         self.core.step(cmd)
@@ -301,7 +303,7 @@ class PlantSimNode(Node):
             self.timing.missed()              # the answer to the last state did not come in time
         else:
             try:
-                cmd = msg_to_actuators(msg)
+                cmd = codec.cdr_to_actuators(msg)
             except ValueError as e:
                 self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
         self.core.step(cmd)

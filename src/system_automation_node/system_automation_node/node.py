@@ -22,11 +22,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
+from autoflight_common import codec
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (mode_cmd_to_msg, msg_to_air_data, msg_to_trajectory,
-                                        msgs_to_state, vector3_values)
 from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node
-from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
+from autoflight_common.ros.time import ns_to_stamp
 
 from .step import SystemAutomationStep
 
@@ -57,15 +56,15 @@ class SystemAutomationNode(LockstepNode):
         self.create_subscription(String, MODE_REQUEST_TOPIC, self._on_request, qos.STREAM)
         # the first stamp's mode command goes out as soon as the plant's first state does
         self._first_sub = self.create_subscription(Odometry, '/plant/odom', self._on_first_odom,
-                                                   qos.STREAM)
+                                                   qos.STREAM, raw=True)
 
     def _on_first_odom(self, msg):
         if self.core.started:
             return
-        self._send_initial(stamp_to_ns(msg.header.stamp))
+        self._send_initial(codec.decode_stamp(msg))
 
     def _send_initial(self, stamp_ns):
-        self._initial = mode_cmd_to_msg(self.core.initial_command(), stamp_ns)
+        self._initial = codec.mode_cmd_to_cdr(self.core.initial_command(), stamp_ns)
         self.pub_cmd.publish(self._initial)
 
     def configure(self, params):
@@ -98,22 +97,22 @@ class SystemAutomationNode(LockstepNode):
             if self._initial is None:       # the step's trigger came before _on_first_odom
                 self._send_initial(stamp_ns)
             self.repeat_with_step(self.pub_cmd, self._initial)
-        state = msgs_to_state(m['odom'], m['imu'])
-        air = msg_to_air_data(m['air'])
+        state = codec.cdr_to_state(m['odom'], m['imu'])
+        air = codec.cdr_to_air_data(m['air'])[0]
         traj = u = active = None
         if 'traj' in m:
             try:
-                traj, extra = msg_to_trajectory(m['traj'])
+                traj, extra = codec.cdr_to_trajectory(m['traj'])
                 active = extra['active']
             except ValueError as e:
                 traj = e
         if 'u' in m:
-            u = vector3_values(m['u'])
+            u = codec.cdr_to_vector3(m['u'])
         mc = self.core.step(t, state, air, traj, u, active)
         if self._first_sub is not None:     # (not from its own callback)
             self.destroy_subscription(self._first_sub)
             self._first_sub = None
-        self.emit(self.pub_cmd, mode_cmd_to_msg(mc, stamp_ns + self.core.dt_ns))
+        self.emit(self.pub_cmd, codec.mode_cmd_to_cdr(mc, stamp_ns + self.core.dt_ns))
         for tr in self.core.new_transitions:
             self.pub_mode.publish(String(data=json.dumps(tr)))
         for rj in self.core.rejections:

@@ -11,9 +11,9 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
+from autoflight_common import codec
+from autoflight_common.codec import KINEMATIC_FRAME
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (msg_wind_ned, KINEMATIC_FRAME, msg_to_air_data, msg_to_trajectory,
-                                        msgs_to_state, vector3, vector3_values)
 from autoflight_common.ros.node_base import GAMMA_LIMITS_TOPIC, LockstepNode, run_node, uses_modes
 
 from .step import VARIANTS, TrajCtrlStep, make_controller  # noqa: F401 - re-exported
@@ -46,17 +46,17 @@ class TrajCtrlNode(LockstepNode):
             self.core.configure(params)
 
     def on_step(self, stamp_ns, m):
-        s = msgs_to_state(m['odom'], m['imu'])
+        s = codec.cdr_to_state(m['odom'], m['imu'])
         air = wind = None
         try:
-            traj, extra = msg_to_trajectory(m['traj'])
+            traj, extra = codec.cdr_to_trajectory(m['traj'])
             if self.core.needs_air:
-                air, wind = msg_to_air_data(m['air']), msg_wind_ned(m['air'])
+                air, wind = codec.cdr_to_air_data(m['air'])
         except ValueError as e:
             traj, extra = e, None           # rejected by the step like an invalid input
-        gl = vector3_values(m['gl'])[:2] if 'gl' in m else None
+        gl = tuple(codec.cdr_to_vector3(m['gl'])[:2]) if 'gl' in m else None
         u = self.core.step(stamp_ns, s, air, wind, traj, extra, gl)
-        self.emit(self.pub, vector3(stamp_ns, KINEMATIC_FRAME, u))
+        self.emit(self.pub, codec.vector3_to_cdr(stamp_ns, KINEMATIC_FRAME, u))
 
 
 def main(args=None):

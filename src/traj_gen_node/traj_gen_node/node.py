@@ -13,9 +13,9 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 
+from autoflight_common import codec
+from autoflight_common.codec import NED_FRAME
 from autoflight_common.ros import qos
-from autoflight_common.ros.msgs import (msg_wind_ned, NED_FRAME, msg_to_air_data, msg_to_mode_cmd,
-                                        msg_to_odom_state, trajectory_to_msg)
 from autoflight_common.ros.node_base import MODE_CMD_TOPIC, LockstepNode, run_node, uses_modes
 from autoflight_common.ros.time import ns_to_stamp
 
@@ -56,15 +56,15 @@ class TrajGenNode(LockstepNode):
         return self.gen_step.plan
 
     def on_step(self, stamp_ns, m):
-        air = msg_to_air_data(m['air'])
+        air, wind = codec.cdr_to_air_data(m['air'])
         if 'mode' in m:
             try:
-                self._mode_cmd = msg_to_mode_cmd(m['mode'])
+                self._mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
             except ValueError as e:
                 self.get_logger().error(f'{e}; keeping the last mode command')
-        td, fs = self.gen_step.step(stamp_ns, msg_to_odom_state(m['odom']), air,
-                                    msg_wind_ned(m['air']), self._mode_cmd)
-        self.emit(self.pub_traj, trajectory_to_msg(td, stamp_ns, fs, self.gen_step.active))
+        td, fs = self.gen_step.step(stamp_ns, codec.cdr_to_odom_state(m['odom']), air, wind,
+                                    self._mode_cmd)
+        self.emit(self.pub_traj, codec.trajectory_to_cdr(td, stamp_ns, fs, self.gen_step.active))
         if self.gen_step.path_changed:
             self._publish_path(stamp_ns)
         if self.gen_step.status_changed:

@@ -44,8 +44,16 @@ class FaultFilter:
         self._last = {}                 # topic -> last message published before a freeze
         self.counts = {'drop': 0, 'nan': 0, 'freeze': 0}
 
-    def filter(self, topic, msg, t_s):
+    def filter(self, topic, msg, t_s, msg_type=None):
+        """``msg`` may be serialized (bytes, then ``msg_type`` is its class): a faulty copy is
+        then made of the deserialized message (faults are rare; the healthy path stays raw)."""
         act = self.schedule.action(t_s, topic) if self.schedule else None
+        if act in ('nan', 'freeze') and isinstance(msg, (bytes, bytearray)):
+            from rclpy.serialization import deserialize_message
+            msg = deserialize_message(bytes(msg), msg_type)
+            last = self._last.get(topic)
+            if isinstance(last, (bytes, bytearray)):
+                self._last[topic] = deserialize_message(bytes(last), msg_type)
         if act is None:
             if self.schedule:
                 self._last[topic] = msg
@@ -67,7 +75,7 @@ class FaultFilter:
         """Publish ``msg`` (stamped ``t_s``) through the faults; returns what was published
         (None when dropped)."""
         if self.schedule:
-            msg = self.filter(publisher.topic_name, msg, t_s)
+            msg = self.filter(publisher.topic_name, msg, t_s, publisher.msg_type)
             if msg is None:
                 return None
         publisher.publish(msg)

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 
 from ..faults import FaultSchedule
+from ..cdr import decode_stamp
 from ..lockstep import StampSync
 from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
@@ -84,8 +85,9 @@ class LockstepNode(Node):
         self._trigger_keys = []
         for key, (msg_type, topic) in triggers.items():
             self._trigger_keys.append(key)
+            # serialized: the node decodes what its step needs (autoflight_common.codec)
             self._subs.append(self.create_subscription(
-                msg_type, topic, partial(self._on_msg, key), qos.STREAM))
+                msg_type, topic, partial(self._on_msg, key), qos.STREAM, raw=True))
         self._wait = (None, time.monotonic(), False)   # (stamp waited for, since, logged)
         if self.wait_log_s > 0:
             self._wait_timer = self.create_timer(
@@ -117,8 +119,9 @@ class LockstepNode(Node):
                 break
 
     def emit(self, publisher, msg):
-        """Publish a lockstep output (through the injected faults) and cache it for repeats."""
-        msg = self.faults.publish(publisher, msg, stamp_to_ns(msg.header.stamp) * 1e-9)
+        """Publish a lockstep output (serialized: ``autoflight_common.codec``; through the
+        injected faults) and cache it for repeats."""
+        msg = self.faults.publish(publisher, msg, decode_stamp(msg) * 1e-9)
         if msg is not None:
             self._cache.append((publisher, msg))
 
@@ -130,7 +133,7 @@ class LockstepNode(Node):
     def _on_msg(self, key, msg):
         if key not in self._sync.names:
             return          # a dropped trigger's message, taken before its subscription went
-        done = self._sync.put(key, stamp_to_ns(msg.header.stamp), msg)
+        done = self._sync.put(key, decode_stamp(msg), msg)
         if done is None:
             if self._sync.unreported_stale is not None:     # once: an input of another run
                 warn_stale(self, self._sync, self._subs[self._trigger_keys.index(key)])
@@ -213,13 +216,74 @@ AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
 GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
 
 
-def make_executor():
+def make_executor(context=None):
     try:
         from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
+        return EventsExecutor(context=context)
     except ImportError:  # pragma: no cover - older rclpy
         from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor()
+        return SingleThreadedExecutor(context=context)
+
+
+class Spinner:
+    """Runs an executor's callbacks for about ``period_s`` of wall time per :meth:`spin`.
+
+    EventsExecutor.spin_once() runs one callback and returns, so a loop around it costs a
+    Python round trip (and the caller's checks) per message; spin_until_future_complete runs
+    every callback due in C++ but, while callbacks keep coming, does not return on its time-out.
+    A steady-clock timer on ``node`` completes the future of the current :meth:`spin` after
+    ``period_s``, so it returns then, busy or idle (and on shutdown)."""
+
+    def __init__(self, executor, node, period_s):
+        self.executor = executor
+        self.period_s = float(period_s)
+        self._future = None
+        self._native = hasattr(executor, 'spin_once_until_future_complete')
+        if self._native:
+            self._timer = node.create_timer(self.period_s, self._tick,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _tick(self):
+        self.wake()
+
+    def wake(self):
+        """End the current :meth:`spin` after the callback that is running (e.g. a sample the
+        caller must act on now)."""
+        f = self._future
+        if f is not None and not f.done():
+            f.set()
+
+    def spin(self):
+        if not self._native:                     # pragma: no cover - other executors
+            self.executor.spin_once(timeout_sec=self.period_s)
+            return
+        self._future = _Flag()
+        self.executor.spin_until_future_complete(self._future, 2.5 * self.period_s)
+
+
+class _Flag:
+    """The least a future needs for spin_until_future_complete (done() is asked after every
+    callback: rclpy's Future takes a lock for it, ~15 % of a busy graph's spin)."""
+    __slots__ = ('_done', '_callbacks')
+
+    def __init__(self):
+        self._done = False
+        self._callbacks = []
+
+    def done(self):
+        return self._done
+
+    def add_done_callback(self, cb):
+        self._callbacks.append(cb)
+
+    def remove_done_callback(self, cb):
+        if cb in self._callbacks:
+            self._callbacks.remove(cb)
+
+    def set(self):
+        self._done = True
+        for cb in self._callbacks:
+            cb(self)
 
 
 #: set by the runner that starts a node process (autoflight_bringup.graph) to its own pid: the
@@ -261,10 +325,12 @@ def run_node(node_factory, args=None, name='node'):
         node = node_factory()
         executor = make_executor()
         executor.add_node(node)
-        # EventsExecutor.spin() busy-waits and ignores SIGINT in these wheels: spin_once with a
-        # timeout idles cheaply and returns when the context is shut down by a signal.
+        # EventsExecutor.spin() busy-waits and ignores SIGINT in these wheels: a Spinner runs
+        # the callbacks in C++, idles cheaply and returns at least every 0.2 s (then the
+        # loop sees a context shut down by a signal)
+        spinner = Spinner(executor, node, 0.2)
         while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=0.2)
+            spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, ValueError) as e:
