@@ -59,6 +59,35 @@ def test_headless_flies_the_graphs_trajectory(flights):
 
 
 @pytest.mark.graph
+def test_headless_flies_the_graphs_trajectory_with_decimated_outer_loops(tmp_path):
+    """--outer-rate-hz 25: the outer loops compute on every 4th stamp, the inner loop holds
+    their commands in between; the graph (in processes) and the headless loop still fly the
+    same trajectory to the bit, and the deviations differ from the 100 Hz flight's."""
+    runs = {}
+    for nodes in ('processes', 'none'):
+        rows = []
+        res = run_fly(PLAN, str(tmp_path / nodes), controller='ndi', wind_kt=15.0,
+                      wind_from_deg=270.0, turbulence='light', nodes=nodes, max_sim_s=60.0,
+                      log_rate_hz=100.0, record=False, on_row=rows.append, outer_rate_hz=25.0)
+        runs[nodes] = (res, rows)
+    (rg, gr), (rh, hr) = runs['processes'], runs['none']
+    assert len(gr) == len(hr) == 6001
+    assert (tmp_path / 'processes' / 'timeseries.csv').read_bytes() == \
+        (tmp_path / 'none' / 'timeseries.csv').read_bytes()
+    assert rg['lateral_deviation_m'] == rh['lateral_deviation_m'] and rh['outer_rate_hz'] == 25.0
+    # between the outer stamps the commands are held: phi_cmd changes on every 4th stamp only
+    changes = [r['t_s'] for a, r in zip(hr, hr[1:]) if r['phi_cmd_deg'] != a['phi_cmd_deg']]
+    assert changes and all(round(t * 100) % 4 == 0 for t in changes)
+    assert 'samples_missing_topics' not in rg
+
+
+def test_an_outer_rate_that_does_not_divide_the_plant_rate_is_refused(tmp_path):
+    with pytest.raises(ValueError, match='outer-rate-hz.*divide'):
+        run_fly(PLAN, str(tmp_path / 'x'), nodes='none', max_sim_s=1.0, outer_rate_hz=30.0)
+    assert not (tmp_path / 'x').exists()
+
+
+@pytest.mark.graph
 def test_headless_reports_real_time_factor_and_no_bag(flights):
     (rg, _), (rh, _), base = flights
     m = json.loads((base / 'none' / 'metrics.json').read_text())

@@ -53,6 +53,11 @@ def build_parser():
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
+    f.add_argument('--outer-rate-hz', type=float, default=None,
+                   help="the outer loops' rate (trajectory generation and control, command "
+                        "transformation, autopilot, system automation); divides the plant's "
+                        "100 Hz; the inner loop holds their commands in between (default: the "
+                        "aircraft file's outer_rate_hz, 100)")
     f.add_argument('--clock', default='lockstep',
                    help='lockstep (default: as fast as possible, deterministic) | realtime (the plant '
                         'steps on the wall clock and never waits; metrics report latency and deadline misses)')
@@ -123,7 +128,7 @@ def main(argv=None):
                           seed=args.seed, nodes=args.nodes, max_sim_s=args.max_sim_s,
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
-                          airspeed_kt=args.airspeed_kt, progress=progress)
+                          airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "

@@ -47,13 +47,15 @@ def aircraft_files(aircraft):
 
 
 def load_node_params(files, node):
-    """The merged ros__parameters of one node from a list of parameter files."""
+    """The merged ros__parameters of one node from a list of parameter files (with the
+    ``/**`` sections every node gets, as ROS merges them)."""
     out = {}
     for f in files:
         with open(f) as fh:
             data = yaml.safe_load(fh) or {}
-        sec = (data.get(node) or {}).get('ros__parameters') or {}
-        _deep_update(out, sec)
+        for key in ('/**', node):
+            sec = (data.get(key) or {}).get('ros__parameters') or {}
+            _deep_update(out, sec)
     return out
 
 

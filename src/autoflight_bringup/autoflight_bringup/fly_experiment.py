@@ -16,6 +16,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
 from autoflight_common import codec, faults as faultmod, frames
+from autoflight_common.lockstep import check_divides, period_ns
 from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -48,6 +49,8 @@ LOG_TOPICS = {
 }
 #: the plant's topics are required for a sample; the others may stay away (a dead node)
 OPTIONAL_TOPICS = ('traj', 'u', 'il', 'cmd', 'mode', 'u_ap', 'thr')
+#: the outer loops' topics: on the outer grid only (outer_rate_hz), held in between
+OUTER_TOPICS = ('traj', 'u', 'il', 'mode', 'u_ap', 'thr')
 MODE_TOPIC = '/autoflight/mode'
 LATCHED = {'path': (Path, '/traj_gen/path'), 'status': (DiagnosticArray, '/traj_gen/status'),
            'timing': (DiagnosticArray, '/plant/timing')}
@@ -57,10 +60,11 @@ TURBULENCE = ('none', 'light', 'moderate', 'severe')
 MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
 
-def fly_sample(m, last=None):
+def fly_sample(m, last=None, held=()):
     """The data-model sample of one stamp from the serialized messages of LOG_TOPICS (the
     supervisor's, or a bag's); an optional topic missing from ``m`` (a dead node) takes its
-    value from ``last`` (the previous sample), or NaN."""
+    value from ``last`` (the previous sample), or NaN.  ``held``: the topics not published at
+    this stamp (an outer loop's between its stamps): their values are the last ones too."""
     last = last or {}
     air, wind = codec.cdr_to_air_data(m['air'])
     d = {'state': codec.cdr_to_state(m['odom'], m['imu']), 'air': air, 'wind_ned': wind,
@@ -73,6 +77,8 @@ def fly_sample(m, last=None):
             pass
     d['traj'] = traj[0] if traj is not None else last.get('traj')
     d['traj_active'] = traj is not None and traj[1]['active']
+    if 'traj' in held:
+        d['traj_active'] = last.get('traj_active', False)
     conv = {'u': codec.cdr_to_vector3, 'cmd': codec.cdr_to_actuators,
             'mode': codec.cdr_to_mode_cmd, 'u_ap': codec.cdr_to_vector3,
             'thr': codec.cdr_to_autothrust_cmd}
@@ -89,7 +95,7 @@ def fly_sample(m, last=None):
                 d[k] = f(m[k])
             except ValueError:
                 pass
-    d['missing'] = [k for k in ('traj', 'il') + tuple(conv) if k not in m]
+    d['missing'] = [k for k in ('traj', 'il') + tuple(conv) if k not in m and k not in held]
     return d
 
 
@@ -193,6 +199,25 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
     return plan, files
 
 
+def outer_rate(files, outer_rate_hz=None):
+    """The outer loops' rate [Hz]: ``--outer-rate-hz`` or the aircraft file's outer_rate_hz,
+    checked to divide the plant's rate (ValueError naming the option)."""
+    plant = config.load_node_params(files, 'plant_sim_node')
+    base = float(plant.get('rate_hz', 100.0))
+    r = outer_rate_hz if outer_rate_hz is not None else plant.get('outer_rate_hz', base)
+    try:
+        r = float(r)
+        if not math.isfinite(r) or r <= 0:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise ValueError(f'--outer-rate-hz must be a positive number, got {r!r}') from None
+    try:
+        check_divides(base, r)
+    except ValueError as e:
+        raise ValueError('--outer-rate-hz: ' + str(e).replace('parameter outer_rate_hz ', '')) from None
+    return r
+
+
 def crab_heading(course, wind_mps, wind_from_rad, airspeed_mps):
     """Heading [rad] whose air velocity plus the wind tracks ``course``."""
     w = frames.wind_ned_from(wind_mps, wind_from_rad)
@@ -237,13 +262,15 @@ def parse_injections(specs, nodes):
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=(), airspeed_kt=None, progress=None):
+            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
-    ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row."""
+    ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
+    ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's)."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
+    outer_hz = outer_rate(files, outer_rate_hz)
     faults = parse_injections(inject, NODES)
     if faults and nodes == 'none':
         raise ValueError('--inject needs a node graph (--nodes processes or single): '
@@ -289,6 +316,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'system_automation_node': {'events': event_params(plan),
                                    'modes': {'airspeed_kt': float(plan.airspeed_kt)}},
     }
+    if outer_rate_hz is not None:
+        for n in NODES:
+            overrides.setdefault(n, {})['outer_rate_hz'] = outer_hz
     if faults:
         fp = faultmod.to_param([f for f in faults if f.kind != 'kill'])
         for n in NODES:
@@ -300,7 +330,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         overrides.setdefault(node, {}).update(p)
     params = config.write_overrides(os.path.join(out_dir, 'params.yaml'), overrides,
                                     [n for n in NODES if n != 'plant_sim_node'])
-    log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max)
+    outer_ns = period_ns(outer_hz)
+    log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max, outer_period_ns=outer_ns)
     latest = {}
     error = None
     headless = nodes == 'none'
@@ -314,7 +345,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'aircraft': aircraft, 'nodes': nodes,
         'wind': {'speed_kt': wind_kt, 'from_deg': wind_from_deg, 'turbulence': turbulence, 'seed': seed},
         'airspeed_cmd_kt': float(plan.airspeed_kt), 'log_rate_hz': log_rate_hz, 'clock': clock,
-        'max_sim_s': t_max,
+        'max_sim_s': t_max, 'outer_rate_hz': outer_hz,
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
     }
@@ -347,7 +378,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
                 on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
                 collect={'mode': (String, MODE_TOPIC, _mode_qos())}, kills=kills,
-                on_event=fault_events.append)
+                on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS})
     except graph.GraphError as e:
         error = str(e)
         samples = len(log.full['t_s'])
@@ -377,8 +408,9 @@ class FlightLog:
     FULL = ('t_s', 'dev_lat_m', 'dev_vert_m', 'segment', 'segment_kind', 'phi_deg', 'nz',
             'airspeed_kt', 'chi_ref_deg', 'traj_active', 'mode')
 
-    def __init__(self, log_rate_hz=20.0, on_row=None, t_max=math.inf):
+    def __init__(self, log_rate_hz=20.0, on_row=None, t_max=math.inf, outer_period_ns=0):
         self.on_row = on_row                   # called with every full-rate row (e.g. Monte Carlo)
+        self.outer_period_ns = int(outer_period_ns)   # the outer loops' grid (0: every stamp)
         self.full = {k: [] for k in self.FULL}
         self.rows = []
         self.t = 0.0
@@ -396,7 +428,8 @@ class FlightLog:
         """A complete sample of the supervisor's messages (graph, bag)."""
         if self.ended:
             return
-        d = fly_sample(m, self._last)
+        per = self.outer_period_ns
+        d = fly_sample(m, self._last, OUTER_TOPICS if per and stamp_ns % per else ())
         self._last = d
         if d['missing']:
             for k in d['missing']:
@@ -572,7 +605,8 @@ def report(bag_dir, out_dir):
                     per_stamp.setdefault(codec.decode_stamp(m.data), {})[topic_keys[topic]] = m.data
     if info is None:
         raise ValueError(f'{bag_dir}: not a bag of `autoflight fly` (no {RUN_INFO_TOPIC})')
-    log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf))
+    log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf),
+                    outer_period_ns=period_ns(info.get('outer_rate_hz', 100.0)))
     need = set(LOG_TOPICS) - set(OPTIONAL_TOPICS)
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)

@@ -68,9 +68,11 @@ class Supervisor(Node):
     """Joins the logged topics by stamp and hands each complete sample to ``on_sample``."""
 
     def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
-                 optional=(), collect=None, input_timeout_s=1.0, **kwargs):
+                 optional=(), collect=None, input_timeout_s=1.0, periods=None, **kwargs):
         super().__init__(name, **kwargs)
-        self.sync = StampSync(list(topics), max_pending=4000, optional=optional)
+        # periods: the outer loops' topics are on their grid only (StampSync.periods)
+        self.sync = StampSync(list(topics), max_pending=4000, optional=optional,
+                              periods=periods)
         self.input_timeout_s = input_timeout_s
         self.stamps = {}                        # the distinct stamps received per topic key
         self._topic_of = {key: topic for key, (_, topic) in topics.items()}
@@ -287,7 +289,7 @@ class Graph:
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
-              kills=(), on_event=None):
+              kills=(), on_event=None, periods=None):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
@@ -306,14 +308,14 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
               'graph)', file=sys.stderr, flush=True)
         return _run_graph(lock.domain, lock.fd, node_names, params_files, topics, on_sample,
                           done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
-                          on_finish, extra_nodes, optional, collect, kills, on_event)
+                          on_finish, extra_nodes, optional, collect, kills, on_event, periods)
     finally:
         lock.release()
 
 
 def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, done, mode,
                log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
-               optional, collect, kills, on_event):
+               optional, collect, kills, on_event, periods=None):
     context = rclpy.Context()
     rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
@@ -323,7 +325,7 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
     t0 = time.monotonic()
     try:
         sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
-                         context=context)
+                         periods=periods, context=context)
         executor.add_node(sup)
         for factory in extra_nodes or ():          # e.g. the recorder, in this process
             node = factory(context)

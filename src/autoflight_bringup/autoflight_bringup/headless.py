@@ -80,6 +80,11 @@ class HeadlessGraph:
             self.step_command = StepCommandStep(P['step_command_node'])
         # what the latched topics of traj_gen_node would hold last
         self.latest = {'planned': {}, 'path_pts': np.zeros((0, 3))}
+        #: the outer loops compute on the stamps of their grid (outer_rate_hz); the inner loop
+        #: holds their last outputs in between, as in the graph
+        from autoflight_common.ros.node_base import outer_period_ns
+        self.outer_ns = outer_period_ns(P['inner_loop_node'])
+        self._held = None
         # the nodes subscribe to /plant/actuators only until their bumpless start
         self._ap_act = True
         self._il_act = True
@@ -99,6 +104,8 @@ class HeadlessGraph:
         a, w = codec.cdr_to_air_data(codec.air_data_to_cdr(air, ns, wind_ned))
         act_r = codec.cdr_to_actuators(codec.actuators_to_cdr(act, ns))
 
+        if ns % self.outer_ns:                    # between the outer loops' stamps
+            return ns, self._inner(ns, s, a, w, act_r, dict(self._held))
         ap = self.autopilot
         ap_act = None
         if ap.needs_reset and self._ap_act:
@@ -138,20 +145,25 @@ class HeadlessGraph:
             if modes:
                 # system automation on this stamp's data: the mode command of the next stamp
                 nxt = self.sysauto.step(ns * 1e-9, s, a, td_r, u_r, extra['active'])
-                self.mode_cmd = codec.cdr_to_mode_cmd(codec.mode_cmd_to_cdr(nxt, ns + pl.dt_ns))
+                self.mode_cmd = codec.cdr_to_mode_cmd(codec.mode_cmd_to_cdr(nxt, ns + self.outer_ns))
                 self.gamma_limits = gl_next
         else:
             il_cmd = self.step_command.step(ns, s)
             il_r, sel = codec.cdr_to_inner_loop_cmd(codec.inner_loop_cmd_to_cdr(*il_cmd, ns))
 
+        self._held = {'thr': thr, 'traj': td_r, 'traj_extra': extra, 'u': u_r, 'il': il_r,
+                      'mode': mc, 'il_sel': sel, 'u_ap': u_ap}
+        return ns, self._inner(ns, s, a, w, act_r, dict(self._held))
+
+    def _inner(self, ns, s, a, w, act_r, d):
+        """The inner loop's step on the outer loops' (last) commands ``d``; the sample."""
         il = self.inner_loop
-        out = il.step(s, a, act_r if self._il_act else None, il_r[0], il_r[1], thr[0])
+        out = il.step(s, a, act_r if self._il_act else None, d['il'][0], d['il'][1], d['thr'][0])
         if not il.needs_reset:
             self._il_act = False
-        cmd_r = codec.cdr_to_actuators(codec.actuators_to_cdr(out, ns))
-        return ns, {'state': s, 'air': a, 'wind_ned': w, 'act': act_r, 'thr': thr, 'traj': td_r,
-                    'traj_extra': extra, 'u': u_r, 'il': il_r, 'cmd': cmd_r, 'mode': mc,
-                    'il_sel': sel, 'u_ap': u_ap}
+        d.update(state=s, air=a, wind_ned=w, act=act_r,
+                 cmd=codec.cdr_to_actuators(codec.actuators_to_cdr(out, ns)))
+        return d
 
     def run(self, on_data, done=None):
         """Step in lockstep until the plant's max_sim_s is reached or ``done()`` (checked after

@@ -13,6 +13,8 @@ from .step_command import StepCommandStep
 
 
 class StepCommandNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         super().__init__('step_command_node', {'odom': (Odometry, '/plant/odom'),
                                                'imu': (Imu, '/plant/imu')}, **kwargs)

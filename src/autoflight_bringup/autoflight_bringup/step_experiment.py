@@ -8,6 +8,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
 from autoflight_common import codec
+from autoflight_common.lockstep import period_ns
 from autoflight_common.units import MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
@@ -27,14 +28,14 @@ LOG_TOPICS = {
 }
 
 
-def step_sample(m):
+def step_sample(m, last=None):
     """The data-model sample of one stamp from the supervisor's serialized messages
-    (LOG_TOPICS)."""
+    (LOG_TOPICS); the step command (an outer loop's) is the last one between its stamps."""
     return {
         'state': codec.cdr_to_state(m['odom'], m['imu']),
         'air': codec.cdr_to_air_data(m['air'])[0],
         'act': codec.cdr_to_actuators(m['act']),
-        'il': codec.cdr_to_inner_loop_cmd(m['il_cmd'])[0],
+        'il': codec.cdr_to_inner_loop_cmd(m['il_cmd'])[0] if 'il_cmd' in m else last['il'],
         'cmd': codec.cdr_to_actuators(m['cmd']),
     }
 
@@ -116,9 +117,17 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
         hl = run_headless(NODES, [str(f) for f in files] + [params], on_data, done=done)
         samples = hl.samples
     else:
+        last = {}
+
+        def on_sample(stamp_ns, m):
+            last.update(step_sample(m, last))
+            on_data(stamp_ns, dict(last))
+        from .fly_experiment import outer_rate
+        outer_ns = period_ns(outer_rate(files))
         samples, _ = graph.run_graph(NODES, [str(f) for f in files] + [params], LOG_TOPICS,
-                                     lambda stamp_ns, m: on_data(stamp_ns, step_sample(m)),
-                                     done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'))
+                                     on_sample, done=done, mode=nodes,
+                                     log_dir=os.path.join(out_dir, 'logs'),
+                                     periods={'il_cmd': outer_ns})
     wall = time.monotonic() - wall0
     if progress is not None:
         progress.close()

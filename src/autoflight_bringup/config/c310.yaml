@@ -1,5 +1,11 @@
 # Cessna 310 (JSBSim c310): configuration of the auto-flight graph with the JSBSim plant backend.
 # Plant: JSBSim aircraft/c310 (docs/plants.md); limits read from its FCS XML.
+/**:                              # every node of the graph
+  ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate (traj_gen, traj_ctrl, cmd_transform, autopilot,
+                                  # system_automation, step_command): divides the plant's rate_hz;
+                                  # the inner loop holds their commands in between (docs/architecture.md)
+
 plant_sim_node:
   ros__parameters:
     rate_hz: 100.0                # plant step 0.01 s (JSBSim integration dt = 0.01 s / substeps)
@@ -48,7 +54,6 @@ inner_loop_node:
 autopilot_node:
   ros__parameters:
     energy_protection: {accel_per_throttle_mps2: 5.69, v_ref_mps: 64.8, v_s_kt: 78.0, v_no_kt: 180.0}   # C310 (approx., KCAS): V_S clean, V_NO
-    rate_hz: 100.0
     cas_cmd_kt: 140.0
     autothrust:                   # PI on CAS [throttle per m/s] from the JSBSim model's linear speed dynamics
       kp: 0.096                   # (omega 0.3 rad/s, zeta 0.9), printed by `autoflight design-inner-loop --aircraft c310`
@@ -100,7 +105,6 @@ traj_ctrl_node:
 
 system_automation_node:
   ros__parameters:
-    rate_hz: 100.0
     engage: waypoint_nav          # the mode engaged at the first stamp (autoflight fly: the plan)
     modes:                        # docs/modes.md
       recover_after_s: 2.0        # validity must last this long before a failsafe is left

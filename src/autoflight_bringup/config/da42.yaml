@@ -1,5 +1,11 @@
 # DA42-class light twin: configuration of the auto-flight graph.
 # Sources and derivations of every number: docs/plant.md.
+/**:                              # every node of the graph
+  ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate (traj_gen, traj_ctrl, cmd_transform, autopilot,
+                                  # system_automation, step_command): divides the plant's rate_hz;
+                                  # the inner loop holds their commands in between (docs/architecture.md)
+
 plant_sim_node:
   ros__parameters:
     rate_hz: 100.0                # plant step 0.01 s (RK4)
@@ -104,7 +110,6 @@ inner_loop_node:
 
 autopilot_node:
   ros__parameters:
-    rate_hz: 100.0
     cas_cmd_kt: 90.0
     autothrust:                   # PI on CAS [throttle per m/s], from the linear speed dynamics at 90 kt
       kp: 0.274                   # (omega 0.3 rad/s, zeta 0.9; docs/inner_loop.md)
@@ -157,7 +162,6 @@ traj_ctrl_node:
 
 system_automation_node:
   ros__parameters:
-    rate_hz: 100.0
     engage: waypoint_nav          # the mode engaged at the first stamp (autoflight fly: the plan)
     modes:                        # docs/modes.md
       recover_after_s: 2.0        # validity must last this long before a failsafe is left

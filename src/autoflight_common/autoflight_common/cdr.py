@@ -59,6 +59,11 @@ def _stamp(stamp_ns):
     return struct.pack('<iI', stamp_ns // NS, stamp_ns % NS)
 
 
+def restamp(data, stamp_ns):
+    """A copy of a (little-endian) serialized message with another header stamp."""
+    return data[:4] + _stamp(stamp_ns) + data[12:]
+
+
 def encode_header(stamp_ns, frame_id=''):
     """A ``std_msgs/Header`` message."""
     tail, _ = _headers[frame_id]

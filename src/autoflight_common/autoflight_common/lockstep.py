@@ -55,8 +55,15 @@ class StampSync:
     healthy graph stays deterministic.
     """
 
-    def __init__(self, names, max_pending=64, optional=()):
+    def __init__(self, names, max_pending=64, optional=(), periods=None):
         self.names = tuple(names)
+        #: name -> period [ns] of an input published at a lower rate (multi-rate: an outer
+        #: loop's output); it is expected only on stamps that are whole multiples of it (the
+        #: stamp grid), and held in between by the consumer
+        self.periods = {n: int(p) for n, p in (periods or {}).items() if p}
+        unknown_p = set(self.periods) - set(self.names)
+        if unknown_p:
+            raise KeyError(f'periods of unknown input(s) {sorted(unknown_p)}')
         if not self.names:
             raise ValueError('StampSync needs at least one input name')
         self.optional = frozenset(optional)
@@ -78,8 +85,16 @@ class StampSync:
     def _needed(self):
         return len(self.names) - len(self.absent)
 
-    def _complete(self, slot):
-        return all(n in slot for n in self.names if n not in self.absent)
+    def expected(self, stamp_ns):
+        """The inputs expected at ``stamp_ns`` (all of them, but a lower-rate input only on
+        its grid)."""
+        if not self.periods:
+            return self.names
+        per = self.periods
+        return tuple(n for n in self.names if n not in per or stamp_ns % per[n] == 0)
+
+    def _complete(self, slot, stamp_ns):
+        return all(n in slot for n in self.expected(stamp_ns) if n not in self.absent)
 
     def put(self, name, stamp_ns, value):
         if name not in self.names:
@@ -102,7 +117,7 @@ class StampSync:
             return 'repeat' if stamp_ns == self.last_done_ns and not back else None
         slot = self._pending.setdefault(stamp_ns, {})
         slot[name] = value
-        if not self._complete(slot):
+        if not self._complete(slot, stamp_ns):
             if len(self._pending) > self.max_pending:
                 # a stamp that never completes must not grow memory without bound
                 del self._pending[min(self._pending)]
@@ -122,8 +137,9 @@ class StampSync:
         there but an optional one is not, or None."""
         for st in sorted(self._pending):
             slot = self._pending[st]
-            if all(n in slot for n in self.names if n not in self.optional):
-                missing = [n for n in self.names if n not in slot and n not in self.absent]
+            exp = self.expected(st)
+            if all(n in slot for n in exp if n not in self.optional):
+                missing = [n for n in exp if n not in slot and n not in self.absent]
                 return st, missing
         return None
 
@@ -183,6 +199,39 @@ class StampSync:
         self.last_done_ns = None
         self.absent.clear()
         self.wait_since = None
+
+
+def period_ns(rate_hz, name='rate_hz'):
+    """The period [ns] of a rate (ValueError naming ``name`` when it is not a positive number)."""
+    try:
+        r = float(rate_hz)
+    except (TypeError, ValueError):
+        raise ValueError(f'parameter {name} must be a number, got {rate_hz!r}') from None
+    if not (r > 0.0 and r < 1e6):
+        raise ValueError(f'parameter {name} must be positive, got {rate_hz!r}')
+    return int(round(1e9 / r))
+
+
+def outer_rate_hz(params):
+    """The rate [Hz] an outer-loop step computes at: ``outer_rate_hz`` (the graph's outer-loop
+    rate, default 100 Hz); a node's own ``rate_hz``, where given, must be the same."""
+    r = params.get('outer_rate_hz', params.get('rate_hz', 100.0))
+    period_ns(r, 'outer_rate_hz')
+    own = params.get('rate_hz')
+    if own is not None and 'outer_rate_hz' in params and abs(float(own) - float(r)) > 1e-9:
+        raise ValueError(f'parameter rate_hz ({own}) differs from outer_rate_hz ({r}): an outer '
+                         'loop computes at outer_rate_hz (set that one)')
+    return float(r)
+
+
+def check_divides(base_rate_hz, rate_hz, name='outer_rate_hz'):
+    """A lower rate must put its stamps on the base rate's grid: base / rate a whole number."""
+    n = base_rate_hz / rate_hz
+    if rate_hz > base_rate_hz + 1e-9 or abs(n - round(n)) > 1e-9:
+        raise ValueError(f'parameter {name} ({rate_hz:g} Hz) must divide the plant rate '
+                         f'({base_rate_hz:g} Hz) by a whole number (e.g. {base_rate_hz:g}, '
+                         f'{base_rate_hz / 2:g}, {base_rate_hz / 4:g} Hz)')
+    return int(round(n))
 
 
 class Decimator:

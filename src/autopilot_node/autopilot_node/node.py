@@ -38,6 +38,8 @@ def _triggers(params):
 
 
 class AutopilotNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         self._mode_cmd = ModeCommand()
         self._first = True

@@ -17,6 +17,7 @@ import dataclasses
 import math
 
 from autoflight_common import frames
+from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.modes import uses_modes
 from autoflight_common.params import ConfigError
 from autoflight_common.units import KT_TO_MPS
@@ -61,7 +62,7 @@ class AutopilotStep:
             cas_kt = float(params.get('cas_cmd_kt', 90.0))
             if not (math.isfinite(cas_kt) and 40.0 <= cas_kt <= 250.0):
                 raise ValueError(f'parameter cas_cmd_kt must be within 40..250 kt, got {cas_kt}')
-            dt = 1.0 / float(params.get('rate_hz', 100.0))
+            dt = 1.0 / outer_rate_hz(params)          # an outer loop (docs/architecture.md)
             at = dict(params.get('autothrust', {}))
             k_gamma_ff = float(at.pop('k_gamma_ff', 0.0))
             v_ref_mps = float(at.pop('v_ref_mps', 46.3))

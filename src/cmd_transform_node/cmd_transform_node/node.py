@@ -34,6 +34,8 @@ def _triggers(params):
 
 
 class CmdTransformNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         self._mode_cmd = ModeCommand()
         super().__init__('cmd_transform_node', _triggers, **kwargs)

@@ -9,7 +9,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from autoflight_common import codec
 from autoflight_common.ros import qos
-from autoflight_common.ros.node_base import LockstepNode, run_node
+from autoflight_common.ros.node_base import OUTER_RATE, LockstepNode, run_node
 
 from .step import InnerLoopStep
 
@@ -18,8 +18,8 @@ TRIGGERS = {
     'imu': (Imu, '/plant/imu'),
     'air': (JointState, '/plant/air_data'),
     'act': (JointState, '/plant/actuators'),
-    'cmd': (JointState, '/inner_loop/cmd'),
-    'thr': (JointState, '/autothrust/cmd'),
+    'cmd': (JointState, '/inner_loop/cmd', OUTER_RATE),       # outer loops: on their grid,
+    'thr': (JointState, '/autothrust/cmd', OUTER_RATE),       # held in between
 }
 
 

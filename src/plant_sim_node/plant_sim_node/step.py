@@ -6,6 +6,7 @@ air data, steady wind, actuator positions) and ``step(cmd)`` integrates t_k -> t
 the last valid command when ``cmd`` is not finite (or None: an unreadable command).
 """
 from autoflight_common import isa
+from autoflight_common.lockstep import check_divides
 from autoflight_common.params import ConfigError, get, num
 from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
 
@@ -30,6 +31,10 @@ class PlantSimStep:
             raise ConfigError('parameter rate_hz must be positive')
         self.dt = 1.0 / self.rate_hz
         self.dt_ns = int(round(1e9 / self.rate_hz))
+        try:                            # the outer loops' stamps must be stamps of the plant
+            check_divides(self.rate_hz, float(num(p, 'outer_rate_hz', self.rate_hz)))
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
         self.slow_every = max(1, int(round(self.rate_hz / 10.0)))
         self.max_sim_s = num(p, 'max_sim_s', 0.0)
         self.backend = str(get(p, 'backend', 'native'))
@@ -77,6 +82,8 @@ class PlantSimStep:
         self.k = 0
         self.finished = False
         self.nan_commands = 0
+        #: ``floor`` (make bench): steps advance the stamp without integrating (the messages alone)
+        self.floor = bool(get(p, 'floor', False))
 
     @property
     def stamp_ns(self):
@@ -107,7 +114,8 @@ class PlantSimStep:
                 self.log_error('/actuator_cmd carries NaN/inf: holding the last valid command')
             cmd = self.last_cmd
         self.last_cmd = cmd
-        self.plant.step(cmd)
+        if not self.floor:
+            self.plant.step(cmd)
         self.k += 1
         if self.max_sim_s > 0.0 and self.k * self.dt >= self.max_sim_s - 1e-9:
             self.finished = True

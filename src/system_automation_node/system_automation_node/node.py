@@ -46,6 +46,8 @@ _LEVEL = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN, 'ERROR': Dia
 
 
 class SystemAutomationNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         self._next_diag_ns = 0
         self._initial = None                # the first stamp's mode command

@@ -19,6 +19,7 @@ import math
 from autoflight_common import frames
 from autoflight_common.modes import (FAILSAFE_MODES, NEEDS_TRAJECTORY, STANDBY, WAYPOINT_NAV,
                                      ModeCommand)
+from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.params import ConfigError
 from autoflight_common.units import KT_TO_MPS
 
@@ -89,7 +90,7 @@ class SystemAutomationStep:
     def configure(self, params):
         p = dict(params or {})
         try:
-            rate = float(p.get('rate_hz', 100.0))
+            rate = outer_rate_hz(p)                   # an outer loop (docs/architecture.md)
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f'parameter rate_hz must be > 0, got {rate}')
             sig = copy.deepcopy(SIGNALS)

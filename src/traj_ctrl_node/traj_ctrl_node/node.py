@@ -35,6 +35,8 @@ def _triggers(params):
 
 
 class TrajCtrlNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         super().__init__('traj_ctrl_node', _triggers, **kwargs)
         self.pub = self.create_publisher(Vector3Stamped, '/traj_ctrl/u_ol_nrm_K', qos.STREAM)

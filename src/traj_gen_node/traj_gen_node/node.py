@@ -34,6 +34,8 @@ def _triggers(params):
 
 
 class TrajGenNode(LockstepNode):
+    OUTER = True                            # at outer_rate_hz (docs/architecture.md)
+
     def __init__(self, **kwargs):
         self._mode_cmd = None
         super().__init__('traj_gen_node', _triggers, **kwargs)

@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rcl_interfaces.msg import SetParametersResult
 
 from ..faults import FaultSchedule
-from ..cdr import decode_stamp
+from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync
 from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
@@ -46,6 +46,16 @@ def warn_stale(node, sync, sub):
         f'{"" if n == 1 else "s"} of {sub.topic_name})')
 
 
+#: marks a trigger input published by an outer loop (expected on the outer grid only)
+OUTER_RATE = 'outer'
+
+
+def outer_period_ns(params):
+    """The outer loops' period [ns] from the parameter ``outer_rate_hz`` (default 100 Hz)."""
+    from ..lockstep import period_ns
+    return period_ns(params.get('outer_rate_hz', 100.0), 'outer_rate_hz')
+
+
 #: an optional trigger input that has not arrived this long (wall time) after the others of
 #: its stamp is declared absent (its publisher died or went silent); docs/modes.md#faults
 INPUT_TIMEOUT_S = 0.5
@@ -64,17 +74,31 @@ class LockstepNode(Node):
     ``autoflight_common.faults``) injects nan/freeze/drop faults into what :meth:`emit`
     publishes."""
 
+    #: True: the node is an outer loop, computing at ``outer_rate_hz`` (every node's parameter,
+    #: in the aircraft file's ``/**`` section) on the stamps that are whole multiples of its
+    #: period; stamps in between are not its own (it holds, its consumers hold its outputs)
+    OUTER = False
+
     def __init__(self, name, triggers, optional=(), **kwargs):
         super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
         self.params = nested_params(self)
+        self.outer_period_ns = outer_period_ns(self.params)
+        self._grid_ns = self.outer_period_ns if self.OUTER else 0
         self.input_timeout_s = float(self.params.pop('input_timeout_s', INPUT_TIMEOUT_S))
         self.wait_log_s = float(self.params.pop('wait_log_s', WAIT_LOG_S))
+        #: ``floor`` (make bench): after the first step, every step publishes the first step's
+        #: outputs with the new stamp instead of computing (the cost of the messages alone)
+        self.floor = bool(self.params.pop('floor', False))
+        self._floor_outputs = None
         self.faults = FaultFilter(FaultSchedule.from_param(self.params.pop('faults', ''),
                                                            self.get_name()))
         self.configure(self.params)          # raises ConfigError/ValueError on bad parameters
         if callable(triggers):               # inputs that depend on the parameters
             triggers, optional = triggers(self.params)
-        self._sync = StampSync(list(triggers), optional=optional)
+        # an input marked OUTER (third element) comes from an outer loop: on its grid only
+        periods = {k: self.outer_period_ns for k, t in triggers.items()
+                   if len(t) > 2 and t[2] == OUTER_RATE}
+        self._sync = StampSync(list(triggers), optional=optional, periods=periods)
         if optional:
             period = min(0.1, self.input_timeout_s / 2)
             self._max_check_gap_s = max(self.input_timeout_s / 2, 3 * period)
@@ -83,7 +107,7 @@ class LockstepNode(Node):
         self._cache = []
         self._subs = []
         self._trigger_keys = []
-        for key, (msg_type, topic) in triggers.items():
+        for key, (msg_type, topic, *_) in triggers.items():
             self._trigger_keys.append(key)
             # serialized: the node decodes what its step needs (autoflight_common.codec)
             self._subs.append(self.create_subscription(
@@ -109,7 +133,8 @@ class LockstepNode(Node):
         if len(names) == len(self._sync.names) or not names:
             return
         last = self._sync.last_done_ns
-        self._sync = StampSync(names, optional=self._sync.optional & set(names))
+        self._sync = StampSync(names, optional=self._sync.optional & set(names),
+                               periods={k: p for k, p in self._sync.periods.items() if k in names})
         self._sync.last_done_ns = last
         for i, k in enumerate(self._trigger_keys):
             if k == key:
@@ -124,6 +149,8 @@ class LockstepNode(Node):
         msg = self.faults.publish(publisher, msg, decode_stamp(msg) * 1e-9)
         if msg is not None:
             self._cache.append((publisher, msg))
+            if self.floor and self._floor_outputs is None:
+                self._floor_emitted.append((publisher, msg))
 
     def repeat_with_step(self, publisher, msg):
         """Publish ``msg`` again with this step's outputs when its inputs are re-sent (a
@@ -133,7 +160,10 @@ class LockstepNode(Node):
     def _on_msg(self, key, msg):
         if key not in self._sync.names:
             return          # a dropped trigger's message, taken before its subscription went
-        done = self._sync.put(key, decode_stamp(msg), msg)
+        st = decode_stamp(msg)
+        if self._grid_ns and st % self._grid_ns:
+            return          # not a stamp of this outer loop's grid
+        done = self._sync.put(key, st, msg)
         if done is None:
             if self._sync.unreported_stale is not None:     # once: an input of another run
                 warn_stale(self, self._sync, self._subs[self._trigger_keys.index(key)])
@@ -147,7 +177,18 @@ class LockstepNode(Node):
 
     def _run_step(self, done):
         self._cache = []
-        self.on_step(self._sync.last_done_ns, done)
+        st = self._sync.last_done_ns
+        if self._floor_outputs is not None:
+            for pub, msg, offset in self._floor_outputs:
+                m = restamp(msg, st + offset)
+                pub.publish(m)
+                self._cache.append((pub, m))
+        else:
+            self._floor_emitted = []
+            self.on_step(st, done)
+            if self.floor:
+                self._floor_outputs = [(pub, msg, decode_stamp(msg) - st)
+                                       for pub, msg in self._floor_emitted]
         self._sync.note_wait(time.monotonic())
 
     def _on_timeout_check(self):
@@ -181,7 +222,7 @@ class LockstepNode(Node):
         self._wait = (stamp, since, True)
         topics = {k: sub for k, sub in zip(self._trigger_keys, self._subs)}
         missing = []
-        for k in self._sync.names:
+        for k in (self._sync.names if stamp is None else self._sync.expected(stamp)):
             if k in have or k in self._sync.absent:
                 continue
             sub = topics.get(k)
