@@ -1,16 +1,26 @@
 """`make bench`: speed of the plant and of the graph (not a test: prints measured numbers).
 
+Printed in one run, on this machine, side by side:
+
 - the plant core alone (calm air and light turbulence);
 - the recorder at 20 000 msgs/s (tests/test_recorder.py's burst test at that rate);
-- 300 s of the triangle plan with `--nodes processes`, `single` and `none` (real-time factor from
-  the start of the run to its end, start-up included);
-- the real-time clock (`--clock realtime`, 100 Hz): latency p50/p99/max and deadline misses over
-  --realtime-s seconds (default 600 s = 10 minutes; use less for a quick look).
+- ``--sim-s`` of the triangle plan as ``autoflight fly`` runs it by default (recording the bag)
+  and with ``--no-record``, in ``--nodes none`` (headless), ``single`` and ``processes``, at the
+  outer-loop rates of ``--outer-rates`` (the first is the aircraft file's default); real-time
+  factor = simulated s / wall s from the start of the run to its end (start-up, bag and plots
+  included);
+- the **floor**: the same graph, topology and messages, every node passing the stamp on
+  (``floor`` parameter: each node re-publishes its first step's outputs with the new stamp, the
+  plant advances without integrating), in ``single`` and ``processes``: the cost of the messages
+  alone; next to each graph row its ratio to floor + the headless computation time;
+- ``--clock realtime --nodes processes`` (the plant steps on the wall clock at 100 Hz): latency
+  of the inner loop's answer p50/p99/max and deadline misses over ``--realtime-s`` (default 600 s),
+  on an idle machine and with one core busy with an unrelated CPU hog.
 """
 import argparse
+import multiprocessing
 import os
 import platform
-import random
 import subprocess
 import sys
 import tempfile
@@ -52,35 +62,81 @@ def recorder_burst():
     return r.returncode == 0, line
 
 
-def fly(mode, sim_s, clock='lockstep'):
-    from autoflight_bringup.fly_experiment import run_fly
+def fly(mode, sim_s, clock='lockstep', record=False, floor=False, outer_rate_hz=None):
+    from autoflight_bringup.fly_experiment import NODES, run_fly
+    extra = {n: {'floor': True} for n in NODES} if floor else None
     with tempfile.TemporaryDirectory() as d:
         t0 = time.monotonic()
-        res = run_fly(TRIANGLE, d, nodes=mode, max_sim_s=sim_s, record=False, clock=clock)
+        cpu0 = _children_cpu()
+        res = run_fly(TRIANGLE, d, nodes=mode, max_sim_s=sim_s, record=record, clock=clock,
+                      extra_overrides=extra, outer_rate_hz=outer_rate_hz)
         res['wall_total_s'] = time.monotonic() - t0
+        res['cpu_s'] = _children_cpu() - cpu0
     return res
+
+
+def _children_cpu():
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def _hog(stop):
+    while not stop.is_set():
+        sum(i * i for i in range(10000))
+
+
+def _row(label, res):
+    return (f'{label:52s} real-time factor {res["realtime_factor"]:6.1f}  '
+            f'({res["wall_time_s"]:6.1f} s wall, {res["cpu_s"]:6.1f} s CPU)')
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument('--sim-s', type=float, default=300.0, help='simulated seconds of the triangle')
-    ap.add_argument('--realtime-s', type=float, default=600.0, help='length of the real-time run')
+    ap.add_argument('--realtime-s', type=float, default=600.0, help='length of each real-time run')
+    ap.add_argument('--outer-rates', default='100,50',
+                    help='outer-loop rates [Hz] to measure, comma separated (default 100,50)')
     args = ap.parse_args(argv)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(120, 160)))
+    rates = [float(r) for r in args.outer_rates.split(',') if r.strip()]
     print(f'machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()}', flush=True)
     for turb, (rtf, us) in plant_rtf().items():
         print(f'plant alone (turbulence {turb}): real-time factor {rtf:7.1f}  ({us:6.1f} us/step)', flush=True)
     ok, line = recorder_burst()
     print(f"recorder at 20 000 msgs/s: {'nothing lost' if ok else 'LOST MESSAGES'} ({line})", flush=True)
-    for mode in ('none', 'single', 'processes'):
-        res = fly(mode, args.sim_s)
-        print(f'triangle {args.sim_s:.0f} s, --nodes {mode:9s}: real-time factor {res["realtime_factor"]:6.1f} '
-              f'({res["wall_time_s"]:.1f} s wall)', flush=True)
-    res = fly('processes', args.realtime_s, clock='realtime')
-    lat = res.get('latency_ms') or {}
-    print(f'--clock realtime, --nodes processes, {args.realtime_s:.0f} s: latency p50 {lat.get("p50", float("nan")):.2f} ms, '
-          f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
-          f'deadline misses {res.get("deadline_misses")} of {res.get("plant_steps")} steps', flush=True)
+    S = f'triangle {args.sim_s:.0f} s'
+    for rate in rates:
+        hl = fly('none', args.sim_s, outer_rate_hz=rate)
+        comp_s = hl['headless_us_per_step'] * 1e-6 * hl['samples']   # the computation alone
+        print(_row(f'{S} @{rate:g} Hz, --nodes none (headless)', hl)
+              + f'  {hl["headless_us_per_step"]:.0f} us/step in the loop', flush=True)
+        for mode in ('single', 'processes'):
+            floor = fly(mode, args.sim_s, record=True, floor=True, outer_rate_hz=rate)
+            print(_row(f'{S} @{rate:g} Hz, --nodes {mode}, floor (recording)', floor), flush=True)
+            bound = floor['wall_time_s'] + comp_s
+            for record in (True, False):
+                res = fly(mode, args.sim_s, record=record, outer_rate_hz=rate)
+                print(_row(f'{S} @{rate:g} Hz, --nodes {mode}, ' + ('recording' if record else '--no-record'), res)
+                      + f'  {res["wall_time_s"] / bound:.2f} x (floor + headless computation)',
+                      flush=True)
+    for hog in (False, True):
+        stop = multiprocessing.Event()
+        p = None
+        if hog:
+            p = multiprocessing.Process(target=_hog, args=(stop,), daemon=True)
+            p.start()
+        try:
+            res = fly('processes', args.realtime_s, clock='realtime')
+        finally:
+            stop.set()
+            if p is not None:
+                p.join(5)
+        lat = res.get('latency_ms') or {}
+        n = res.get('plant_steps') or 0
+        miss = res.get('deadline_misses') or 0
+        print(f'--clock realtime, --nodes processes, 100 Hz, {args.realtime_s:.0f} s'
+              f'{", one core busy (CPU hog)" if hog else ""}: latency p50 {lat.get("p50", float("nan")):.2f} ms, '
+              f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
+              f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)', flush=True)
     return 0
 
 

@@ -82,7 +82,7 @@ class HeadlessGraph:
         self.latest = {'planned': {}, 'path_pts': np.zeros((0, 3))}
         #: the outer loops compute on the stamps of their grid (outer_rate_hz); the inner loop
         #: holds their last outputs in between, as in the graph
-        from autoflight_common.ros.node_base import outer_period_ns
+        from autoflight_common.lockstep import outer_period_ns
         self.outer_ns = outer_period_ns(P['inner_loop_node'])
         self._held = None
         # the nodes subscribe to /plant/actuators only until their bumpless start

@@ -1,13 +1,8 @@
 # Cessna 310 (JSBSim c310): configuration of the auto-flight graph with the JSBSim plant backend.
 # Plant: JSBSim aircraft/c310 (docs/plants.md); limits read from its FCS XML.
-/**:                              # every node of the graph
-  ros__parameters:
-    outer_rate_hz: 100.0          # the outer loops' rate (traj_gen, traj_ctrl, cmd_transform, autopilot,
-                                  # system_automation, step_command): divides the plant's rate_hz;
-                                  # the inner loop holds their commands in between (docs/architecture.md)
-
 plant_sim_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     rate_hz: 100.0                # plant step 0.01 s (JSBSim integration dt = 0.01 s / substeps)
     backend: jsbsim
     jsbsim:
@@ -40,6 +35,7 @@ plant_sim_node:
 
 inner_loop_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     rate_hz: 100.0
     design_speeds_kt: [100.0, 110.0, 120.0, 130.0, 140.0]   # gain-schedule points of `autoflight design-inner-loop`
     limits:                       # surface limits [rad] = JSBSim c310 FCS (deg x 0.01745)
@@ -53,6 +49,7 @@ inner_loop_node:
 
 autopilot_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     energy_protection: {accel_per_throttle_mps2: 5.69, v_ref_mps: 64.8, v_s_kt: 78.0, v_no_kt: 180.0}   # C310 (approx., KCAS): V_S clean, V_NO
     cas_cmd_kt: 140.0
     autothrust:                   # PI on CAS [throttle per m/s] from the JSBSim model's linear speed dynamics
@@ -66,6 +63,7 @@ autopilot_node:
 
 cmd_transform_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     limits:
       bank_max_rad: 0.6109        # 35.0 deg
       nz_min: 0.0
@@ -73,10 +71,12 @@ cmd_transform_node:
 
 step_command_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     step: {axis: roll, amplitude: 30.0, t_step_s: 2.0, t_back_s: 27.0}
 
 traj_gen_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     plan_file: ''                 # set by `autoflight fly` (or -p plan_file:=... by hand)
     airspeed_limits_kt: [100.0, 145.0]   # V_S clean ~80 KCAS; upper end: trim_jsbsim fails at 150 KCAS and above (blade angle at its stop, docs/plants.md)
     generator:
@@ -90,6 +90,7 @@ traj_gen_node:
 
 traj_ctrl_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     variant: ndi                  # ndi | pd | ndi_i | l1 | npfg
     gamma_min_deg: -8.0           # permissible flight-path angles (until the auto-flight node sends them)
     gamma_max_deg: 8.0
@@ -105,6 +106,7 @@ traj_ctrl_node:
 
 system_automation_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     engage: waypoint_nav          # the mode engaged at the first stamp (autoflight fly: the plan)
     modes:                        # docs/modes.md
       recover_after_s: 2.0        # validity must last this long before a failsafe is left

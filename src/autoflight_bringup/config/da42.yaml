@@ -1,13 +1,8 @@
 # DA42-class light twin: configuration of the auto-flight graph.
 # Sources and derivations of every number: docs/plant.md.
-/**:                              # every node of the graph
-  ros__parameters:
-    outer_rate_hz: 100.0          # the outer loops' rate (traj_gen, traj_ctrl, cmd_transform, autopilot,
-                                  # system_automation, step_command): divides the plant's rate_hz;
-                                  # the inner loop holds their commands in between (docs/architecture.md)
-
 plant_sim_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     rate_hz: 100.0                # plant step 0.01 s (RK4)
     aircraft:
       # --- mass and geometry (DA42 NG AFM 1.4; inertias: Roskam radii of gyration, docs/plant.md)
@@ -98,6 +93,7 @@ plant_sim_node:
 
 inner_loop_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     rate_hz: 100.0
     limits:                       # surface limits [rad] = the plant's actuator limits
       elevator_min: -0.2705       # -15.5 deg
@@ -110,6 +106,7 @@ inner_loop_node:
 
 autopilot_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     cas_cmd_kt: 90.0
     autothrust:                   # PI on CAS [throttle per m/s], from the linear speed dynamics at 90 kt
       kp: 0.274                   # (omega 0.3 rad/s, zeta 0.9; docs/inner_loop.md)
@@ -122,6 +119,7 @@ autopilot_node:
 
 cmd_transform_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     limits:
       bank_max_rad: 0.6109        # 35 deg
       nz_min: 0.0
@@ -129,10 +127,12 @@ cmd_transform_node:
 
 step_command_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     step: {axis: roll, amplitude: 30.0, t_step_s: 2.0, t_back_s: 27.0}
 
 traj_gen_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     plan_file: ''                 # set by `autoflight fly` (or -p plan_file:=... by hand)
     airspeed_limits_kt: [70.0, 170.0]   # plan airspeed: above 1.1 V_S, below V_NO
     generator:
@@ -146,6 +146,7 @@ traj_gen_node:
 
 traj_ctrl_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     variant: ndi                  # ndi | pd | ndi_i | l1 | npfg
     gamma_min_deg: -8.0           # permissible flight-path angles (until the auto-flight node sends them)
     gamma_max_deg: 8.0
@@ -162,6 +163,7 @@ traj_ctrl_node:
 
 system_automation_node:
   ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     engage: waypoint_nav          # the mode engaged at the first stamp (autoflight fly: the plan)
     modes:                        # docs/modes.md
       recover_after_s: 2.0        # validity must last this long before a failsafe is left

@@ -224,6 +224,11 @@ def outer_rate_hz(params):
     return float(r)
 
 
+def outer_period_ns(params):
+    """The outer loops' period [ns] from a node's parameter ``outer_rate_hz`` (default 100 Hz)."""
+    return period_ns(params.get('outer_rate_hz', 100.0), 'outer_rate_hz')
+
+
 def check_divides(base_rate_hz, rate_hz, name='outer_rate_hz'):
     """A lower rate must put its stamps on the base rate's grid: base / rate a whole number."""
     n = base_rate_hz / rate_hz

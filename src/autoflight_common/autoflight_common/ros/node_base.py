@@ -19,7 +19,7 @@ from rcl_interfaces.msg import SetParametersResult
 
 from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
-from ..lockstep import StampSync
+from ..lockstep import StampSync, outer_period_ns
 from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
@@ -50,12 +50,6 @@ def warn_stale(node, sync, sub):
 OUTER_RATE = 'outer'
 
 
-def outer_period_ns(params):
-    """The outer loops' period [ns] from the parameter ``outer_rate_hz`` (default 100 Hz)."""
-    from ..lockstep import period_ns
-    return period_ns(params.get('outer_rate_hz', 100.0), 'outer_rate_hz')
-
-
 #: an optional trigger input that has not arrived this long (wall time) after the others of
 #: its stamp is declared absent (its publisher died or went silent); docs/modes.md#faults
 INPUT_TIMEOUT_S = 0.5
@@ -75,7 +69,7 @@ class LockstepNode(Node):
     publishes."""
 
     #: True: the node is an outer loop, computing at ``outer_rate_hz`` (every node's parameter,
-    #: in the aircraft file's ``/**`` section) on the stamps that are whole multiples of its
+    #: the same in each node's section of the aircraft file) on the stamps that are whole multiples of its
     #: period; stamps in between are not its own (it holds, its consumers hold its outputs)
     OUTER = False
 
