@@ -380,6 +380,10 @@ class EnergyProtection:
         m_hi = (c.v_hi_mps - cas) * tpc
         s_max = (f_max + c.k_e * m_lo) / c.g
         s_min = (f_min - c.k_e * m_hi) / c.g
+        # inf - inf (absurd speeds, e.g. 1e308 m/s: infinite drag and margin) says nothing of
+        # the energy: level flight then (max/min would pass a NaN on to asin)
+        s_max = 0.0 if s_max != s_max else s_max
+        s_min = 0.0 if s_min != s_min else s_min
         g_max = math.asin(min(max(s_max, -1.0), 1.0))
         g_min = math.asin(min(max(s_min, -1.0), 1.0))
         g_max = min(max(g_max, -self._gabs), self._gabs)
