@@ -91,6 +91,12 @@ def fmt(x, n=2):
     return 'n/a' if x is None else f'{x:.{n}f}'
 
 
+def _outer_rate_hz():
+    from autoflight_bringup import config
+    from autoflight_bringup.fly_experiment import outer_rate
+    return outer_rate(config.aircraft_files('da42'))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument('--out', default=os.path.join(ROOT, 'out', 'paper'))
@@ -143,7 +149,8 @@ def write_doc(path, res, wall, nodes='single', plants=None):
         + ('through the lockstep node graph (`--nodes single`)' if nodes == 'single' else
            f'with `--nodes {nodes}`' + (' (the headless loop, bit-identical to the lockstep node graph: '
                                         '`tests/test_headless.py`)' if nodes == 'none' else '')) + ',',
-        'DA42-class plant, commanded 90 kt CAS.',
+        'DA42-class plant, commanded 90 kt CAS, outer loops at the aircraft file\'s `outer_rate_hz` '
+        f'({_outer_rate_hz():g} Hz; inner loop and plant at 100 Hz, docs/architecture.md#rates).',
         f'Total wall time of the runs: {wall / 60:.1f} min. Wind "from 180°" is the paper\'s south wind',
         '(blowing toward north). `ndi` is the paper\'s reduced NDI with two additions beyond the paper, both',
         'config defaults (docs/ndi.md §5a, §5b): the inner-loop lag compensation `lead_y_s = 1 s` of the',
