@@ -24,7 +24,6 @@ from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
 from . import qos
-from .time import stamp_to_ns
 
 
 def nested_params(node, skip=('use_sim_time',)):
