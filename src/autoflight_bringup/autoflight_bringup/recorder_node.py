@@ -29,7 +29,6 @@
 import argparse
 import importlib
 import signal
-import struct
 import sys
 import threading
 import time
@@ -41,6 +40,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from autoflight_common.cdr import decode_stamp
 
 from . import bag
 
@@ -56,11 +57,8 @@ def import_message(type_name):
         raise bag.BagError(f'message type {type_name} is not importable: {e}') from None
 
 
-def header_stamp_ns(data):
-    """The header stamp [ns] of a serialized message that begins with a std_msgs/Header (CDR:
-    a 4-byte encapsulation, then int32 sec and uint32 nanosec in its byte order)."""
-    sec, nsec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
-    return sec * 1_000_000_000 + nsec
+#: the header stamp [ns] of a serialized message (either byte order): the codec's own reader
+header_stamp_ns = decode_stamp
 
 
 def _policy_name(p):
