@@ -27,7 +27,7 @@ from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
 from autoflight_common.lockstep import CheckGap, StampSync
-from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner
+from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: node name -> (module, class)
@@ -429,10 +429,5 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
         rclpy.try_shutdown(context=context)
 
 
-def make_executor_for(context):
-    try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    except ImportError:  # pragma: no cover
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor(context=context)
+#: the EventsExecutor of a context (node_base.make_executor)
+make_executor_for = make_executor

@@ -42,6 +42,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from autoflight_common.cdr import decode_stamp
+from autoflight_common.ros.node_base import make_executor
 
 from . import bag
 
@@ -359,13 +360,7 @@ def record_main(argv=None, prog='autoflight record'):
     return code
 
 
-def _executor(context):
-    try:
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    except ImportError:  # pragma: no cover - older rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor(context=context)
+_executor = make_executor
 
 
 def main(argv=None):
