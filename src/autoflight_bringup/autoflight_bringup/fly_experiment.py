@@ -9,15 +9,12 @@ import os
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped
-from nav_msgs.msg import Odometry, Path
-from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
-from autoflight_common import codec, faults as faultmod, frames
+from autoflight_common import codec, faults as faultmod, frames, registry
+from autoflight_common.ros.messages import topic_type
 from autoflight_common.lockstep import check_divides, period_ns
-from autoflight_common.units import G0, KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
+from autoflight_common.units import KT_TO_MPS, MPS_TO_KT, RAD_TO_DEG
 
 from . import config, graph, metrics, outputs
 
@@ -32,30 +29,19 @@ FLY_COLUMNS = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m',
                'rudder_deg', 'wind_n_mps', 'wind_e_mps', 'traj_active', 'cmd_source',
                'throttle_cmd']
 
-NODES = ['plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
-         'cmd_transform_node', 'inner_loop_node', 'system_automation_node']
-LOG_TOPICS = {
-    'odom': (Odometry, '/plant/odom'),
-    'imu': (Imu, '/plant/imu'),
-    'air': (JointState, '/plant/air_data'),
-    'act': (JointState, '/plant/actuators'),
-    'traj': (JointState, '/traj_gen/trajectory'),
-    'u': (Vector3Stamped, '/traj_ctrl/u_ol_nrm_K'),
-    'il': (JointState, '/inner_loop/cmd'),
-    'cmd': (JointState, '/actuator_cmd'),
-    'mode': (JointState, '/autoflight/mode_cmd'),
-    'u_ap': (Vector3Stamped, '/autopilot/u_ol_nrm_K'),
-    'thr': (JointState, '/autothrust/cmd'),
-}
+NODES = list(registry.FLY_NODES)
+#: the logged topics: sample key -> registry topic key
+LOG_KEYS = {'odom': 'odom', 'imu': 'imu', 'air': 'air', 'act': 'act', 'traj': 'traj', 'u': 'u',
+            'il': 'il_cmd', 'cmd': 'actuator_cmd', 'mode': 'mode_cmd', 'u_ap': 'u_ap', 'thr': 'thr'}
+LOG_TOPICS = {k: (topic_type(t), registry.topic(t)) for k, t in LOG_KEYS.items()}
 #: the plant's topics are required for a sample; the others may stay away (a dead node)
 OPTIONAL_TOPICS = ('traj', 'u', 'il', 'cmd', 'mode', 'u_ap', 'thr')
 #: the outer loops' topics: on the outer grid only (outer_rate_hz), held in between
 OUTER_TOPICS = ('traj', 'u', 'il', 'mode', 'u_ap', 'thr')
-MODE_TOPIC = '/autoflight/mode'
-LATCHED = {'path': (Path, '/traj_gen/path'), 'status': (DiagnosticArray, '/traj_gen/status'),
-           'timing': (DiagnosticArray, '/plant/timing')}
+MODE_TOPIC = registry.topic('mode')
+LATCHED = {k: (topic_type(k), registry.topic(k)) for k in ('path', 'status', 'timing')}
 CLOCKS = ('lockstep', 'realtime')
-CONTROLLERS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
+CONTROLLERS = registry.CONTROLLER_VARIANTS
 TURBULENCE = ('none', 'light', 'moderate', 'severe')
 MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
@@ -360,12 +346,17 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     try:
         if headless:
             from .headless import run_headless
-            hl = run_headless(NODES, [str(f) for f in files] + [params], log.on_data, done=done)
+            hl = run_headless(NODES, [str(f) for f in files] + [params], log.on_sample,
+                              done=done, log_topics=LOG_KEYS)
             samples = hl.samples
-            latest = dict(hl.latest)
-            latest['mode_history'] = hl.sysauto.history()
-            latest['rejected_requests'] = list(hl.sysauto.rejected_log)
-            latest['replans'] = list(hl.traj_gen.replans)
+            pts = hl.side.get('path')
+            latest = {'path_pts': np.array(pts if pts else np.zeros((0, 3))).reshape(-1, 3),
+                      'planned': json.loads(hl.side['status']['planned'])
+                      if 'status' in hl.side else {}}
+            sysauto = hl.steps['system_automation_node']
+            latest['mode_history'] = sysauto.history()
+            latest['rejected_requests'] = list(sysauto.rejected_log)
+            latest['replans'] = list(hl.steps['traj_gen_node'].replans)
         else:
             def on_finish(sup):
                 latest.update(sup.latest)
@@ -503,8 +494,8 @@ RUN_INFO_TOPIC = '/autoflight/run_info'
 
 
 def _mode_qos():
-    from system_automation_node.node import MODE_QOS
-    return MODE_QOS
+    from autoflight_common.ros import qos
+    return qos.MODE
 
 
 def mode_history_from_msgs(msgs, rejected=False):
@@ -544,7 +535,7 @@ def _recorder(bag_dir, info, context):
     pub = rec.create_publisher(String, RUN_INFO_TOPIC, qos.LATCHED)
     pub.publish(String(data=json.dumps(info)))
     rec._run_info_pub = pub
-    must = [t for _, t in LOG_TOPICS.values()] + ['/clock', '/autothrust/cmd', RUN_INFO_TOPIC]
+    must = [t for _, t in LOG_TOPICS.values()] + [registry.topic('clock'), RUN_INFO_TOPIC]
 
     rec.track_stamps([t for _, t in LOG_TOPICS.values()])
     newest = rec.newest_stamp

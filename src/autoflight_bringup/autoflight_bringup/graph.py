@@ -26,21 +26,13 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
+from autoflight_common.registry import NODES as REGISTRY_NODES
 from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: node name -> (module, class)
-NODES = {
-    'plant_sim_node': ('plant_sim_node.node', 'PlantSimNode'),
-    'autopilot_node': ('autopilot_node.node', 'AutopilotNode'),
-    'inner_loop_node': ('inner_loop_node.node', 'InnerLoopNode'),
-    'cmd_transform_node': ('cmd_transform_node.node', 'CmdTransformNode'),
-    'traj_gen_node': ('traj_gen_node.node', 'TrajGenNode'),
-    'traj_ctrl_node': ('traj_ctrl_node.node', 'TrajCtrlNode'),
-    'step_command_node': ('autoflight_bringup.step_command_node', 'StepCommandNode'),
-    'system_automation_node': ('system_automation_node.node', 'SystemAutomationNode'),
-}
+#: node name -> (module, class), from the registry
+NODES = {n: (spec.module, spec.cls) for n, spec in REGISTRY_NODES.items()}
 
 #: ``none``: no graph at all, the nodes' step logic chained in one loop (headless.py)
 MODES = ('processes', 'single', 'none')

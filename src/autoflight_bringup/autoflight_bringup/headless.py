@@ -1,37 +1,32 @@
-"""Headless mode (``--nodes none``): the graph's computation in one Python loop, without rclpy.
+"""Headless mode (``--nodes none``): the lockstep graph in one Python loop, without rclpy.
 
-The same parameter files as the graph (``config.aircraft_files`` + the run's overrides YAML)
-are read per node and merged in order per dotted parameter name, as ROS does; each node's
-per-step logic is the ROS-free step object its node module also calls (``<pkg>/step.py``),
-chained in the lockstep order of one stamp:
+The nodes are the registry's declarations (``autoflight_common.registry.NODES``) and their
+ROS-free steps (``<pkg>/step.py``), built from the same parameter files as the graph
+(``config.aircraft_files`` + the run's overrides YAML, merged per dotted name as ROS does).
+A dict of serialized messages stands in for DDS: each stamp, the plant's outputs, then every
+node in the registry's lockstep order, on the stamps of its rate (an outer loop on its grid),
+is given the messages of its trigger inputs stamped with this stamp (an outer loop's output
+between its stamps is not: the consumer holds it, as in the graph) and publishes its outputs
+into the dict (those stamped for a later stamp, e.g. the mode command, wait there for it):
 
     plant state k -> autopilot, traj_gen -> traj_ctrl -> cmd_transform (or step_command)
-                  -> inner loop -> plant step k -> k+1
-                     (system automation after traj_ctrl: its mode command, and the
-                      autopilot's gamma limits, apply at k+1, as in the graph)
+                  -> system automation (its mode command, and the autopilot's gamma
+                     limits, are stamped k+1) -> inner loop -> plant step k -> k+1
 
-Every value passed between two steps makes the round trip the topic would give it: it is
-encoded into the bytes the node would publish and decoded as its consumers decode them
-(``autoflight_common.codec``, the same functions the nodes call), so the results are
-bit-identical to the lockstep graph's.  Each stamp's data-model sample is handed to
-``on_data(stamp_ns, sample)`` (keys ``state, air, wind_ned, act, thr, traj, traj_extra, u, il,
-cmd``), the callback the experiments' supervisor path also ends in.
+A node's step reads exactly the bytes it would read from its subscriptions and does exactly
+what it does in the graph (``step.on_msgs``), so the results are bit-identical to the graph's.
+Each stamp's messages of the experiment's logged topics are handed to
+``on_sample(stamp_ns, msgs)``, the callback the graph's supervisor feeds too.
 """
-import json
 import sys
 import time
 
-import numpy as np
-
-from autoflight_common import codec
+from autoflight_common.cdr import decode_stamp
+from autoflight_common.lockstep import outer_period_ns
 from autoflight_common.params import load_params_files
+from autoflight_common.registry import FLY_NODES, NODES, STEP_NODES, lockstep_order
 
 from .errors import GraphError
-
-#: the node sets the headless loop can chain
-FLY_NODES = ('plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
-             'cmd_transform_node', 'inner_loop_node', 'system_automation_node')
-STEP_NODES = ('plant_sim_node', 'autopilot_node', 'inner_loop_node', 'step_command_node')
 
 
 def _logger(name, stream=None):
@@ -40,10 +35,25 @@ def _logger(name, stream=None):
     return log
 
 
-class HeadlessGraph:
-    """The step objects of a node set, built from parameter files, run in lockstep order."""
+class _Node:
+    """One node of the loop: its step and its wiring under its parameters."""
 
-    def __init__(self, node_names, params_files, log_stream=None):
+    def __init__(self, spec, params, log_error):
+        self.name = spec.name
+        self.step = spec.step_class()(params, log_error=log_error)
+        self.inputs, _ = spec.triggers(params)
+        self.optional = set(_)
+        self.out_topic = {k: o.topic for k, o in spec.outputs_for(params).items()}
+        self.outer = spec.outer
+        self.dropped = set()
+        self.unneeded = getattr(self.step, 'unneeded', None)
+
+
+class HeadlessGraph:
+    """The registry's nodes of a node set, built from parameter files, run in lockstep order.
+    ``log_topics``: {key: registry topic key} of the messages handed to ``on_sample``."""
+
+    def __init__(self, node_names, params_files, log_stream=None, log_topics=None):
         names = set(node_names)
         if names == set(FLY_NODES):
             self.kind = 'fly'
@@ -53,130 +63,89 @@ class HeadlessGraph:
             raise ValueError(f'--nodes none runs the node sets {FLY_NODES} or {STEP_NODES}, '
                              f'got {sorted(names)}')
         files = [str(f) for f in params_files]
-        P = {n: load_params_files(files, n) for n in node_names}
-        log = {n: _logger(n, log_stream) for n in node_names}
-        from autopilot_node.step import AutopilotStep
-        from inner_loop_node.step import InnerLoopStep
-        from plant_sim_node.step import PlantSimStep
-        self.plant = PlantSimStep(P['plant_sim_node'], log_error=log['plant_sim_node'])
-        self.autopilot = AutopilotStep(P['autopilot_node'], log_error=log['autopilot_node'])
-        self.inner_loop = InnerLoopStep(P['inner_loop_node'], log_error=log['inner_loop_node'])
-        if self.kind == 'fly':
-            from cmd_transform_node.step import CmdTransformStep
-            from traj_ctrl_node.step import TrajCtrlStep
-            from traj_gen_node.step import TrajGenStep
-            self.traj_gen = TrajGenStep(P['traj_gen_node'])
-            self.traj_ctrl = TrajCtrlStep(P['traj_ctrl_node'], log_error=log['traj_ctrl_node'])
-            self.cmd_transform = CmdTransformStep(P['cmd_transform_node'],
-                                                  log_error=log['cmd_transform_node'])
-            from system_automation_node.step import SystemAutomationStep
-            self.sysauto = SystemAutomationStep(P['system_automation_node'],
-                                                log_error=log['system_automation_node'])
-            self.modes = self.autopilot.modes
-            self.mode_cmd = self.sysauto.initial_command()
-            self.gamma_limits = self.autopilot.gamma_limits
-        else:
-            from .step_command import StepCommandStep
-            self.step_command = StepCommandStep(P['step_command_node'])
-        # what the latched topics of traj_gen_node would hold last
-        self.latest = {'planned': {}, 'path_pts': np.zeros((0, 3))}
-        #: the outer loops compute on the stamps of their grid (outer_rate_hz); the inner loop
-        #: holds their last outputs in between, as in the graph
-        from autoflight_common.lockstep import outer_period_ns
+        order = lockstep_order(node_names)
+        P = {n: load_params_files(files, n) for n in order}
+        self.plant = NODES['plant_sim_node'].step_class()(
+            P['plant_sim_node'], log_error=_logger('plant_sim_node', log_stream))
+        self.nodes = [_Node(NODES[n], P[n], _logger(n, log_stream))
+                      for n in order if n != 'plant_sim_node']
+        #: the step objects by node name
+        self.steps = {nd.name: nd.step for nd in self.nodes}
+        self.steps['plant_sim_node'] = self.plant
         self.outer_ns = outer_period_ns(P['inner_loop_node'])
-        self._held = None
-        # the nodes subscribe to /plant/actuators only until their bumpless start
-        self._ap_act = True
-        self._il_act = True
+        self.log_topics = dict(log_topics or {})
+        #: registry topic key -> {stamp_ns: bytes}: the messages of the stamps to come
+        self.bus = {}
+        #: the last value of each non-serialized output (planned path, status, diagnostics),
+        #: and every mode event (/autoflight/mode) in order
+        self.side = {}
+        self.mode_events = []
+        self._started = False
         self.samples = 0
         self.loop_wall_s = 0.0
         self.loop_cpu_s = 0.0
 
+    def _publish(self, nd, outputs):
+        bus = self.bus
+        for key, value in outputs:
+            t = nd.out_topic[key]
+            if isinstance(value, bytes):
+                bus.setdefault(t, {})[decode_stamp(value)] = value
+            elif t == 'mode':
+                self.mode_events.append(value)
+            else:
+                self.side[t] = value
+
     def sample(self):
-        """Compute every node's outputs for the plant's current stamp; returns (stamp_ns, sample).
-        Every value a node reads is what the topic's bytes give (``codec``: encoded, decoded)."""
-        pl = self.plant
-        ns = pl.stamp_ns
-        K = codec.KINEMATIC_FRAME
-        state, air, wind_ned, act = pl.outputs()
-        # the plant's topics, as every consumer reads them
-        s = codec.cdr_to_state(*codec.state_to_cdr(state, ns))
-        a, w = codec.cdr_to_air_data(codec.air_data_to_cdr(air, ns, wind_ned))
-        act_r = codec.cdr_to_actuators(codec.actuators_to_cdr(act, ns))
+        """Every node's step for the plant's current stamp; returns (stamp_ns, the messages
+        of the logged topics stamped with it)."""
+        ns = self.plant.stamp_ns
+        bus = self.bus
+        for slots in bus.values():                  # the stamps that are over
+            for st in [s for s in slots if s < ns]:
+                del slots[st]
+        for key, b in self.plant.output_msgs():
+            bus[key] = {ns: b}
+        if not self._started:                       # the first stamp's messages sent before it
+            self._started = True
+            for nd in self.nodes:
+                first = getattr(nd.step, 'initial_msgs', None)
+                if first is not None:
+                    self._publish(nd, first(ns))
+        on_grid = ns % self.outer_ns == 0
+        for nd in self.nodes:
+            if nd.outer and not on_grid:
+                continue                            # not a stamp of this outer loop
+            m = {}
+            for key, inp in nd.inputs.items():
+                b = bus.get(inp.topic, {}).get(ns)
+                if b is not None and key not in nd.dropped:
+                    m[key] = b
+                elif key not in nd.optional and key not in nd.dropped:
+                    raise GraphError(f'the lockstep stalled: {nd.name} has no {key} '
+                                     f'({inp.topic}) of t={ns * 1e-9:.2f} s')
+            self._publish(nd, nd.step.on_msgs(ns, m))
+            if nd.unneeded is not None:
+                nd.dropped.update(nd.unneeded())
+        logged = {}
+        for key, t in self.log_topics.items():
+            b = bus.get(t, {}).get(ns)
+            if b is not None:
+                logged[key] = b
+        return ns, logged
 
-        if ns % self.outer_ns:                    # between the outer loops' stamps
-            return ns, self._inner(ns, s, a, w, act_r, dict(self._held))
-        ap = self.autopilot
-        ap_act = None
-        if ap.needs_reset and self._ap_act:
-            ap_act, self._ap_act = act_r, False
-        modes = self.kind == 'fly' and self.modes
-        mc = None
-        u_ap = None
-        if modes:
-            mc = self.mode_cmd
-            th, cas, u_ap, gl_next = ap.step_modes(s, a, ap_act, mc)
-            thr = codec.cdr_to_autothrust_cmd(codec.autothrust_cmd_to_cdr(th, cas, ns))
-            u_ap = codec.cdr_to_vector3(codec.vector3_to_cdr(ns, K, u_ap))
-        else:
-            thr = codec.cdr_to_autothrust_cmd(codec.autothrust_cmd_to_cdr(*ap.step(s, a, ap_act), ns))
-
-        td_r = extra = u_r = None
-        sel = None
-        if self.kind == 'fly':
-            tg = self.traj_gen
-            td, fs = tg.step(ns, s, a, w, mc)
-            if tg.path_changed:
-                self.latest['path_pts'] = np.array(
-                    [[float(c) for c in p] for p in tg.path_points(ds_m=25.0)]).reshape(-1, 3)
-            if tg.status_changed:
-                self.latest['planned'] = json.loads(tg.planned_json())
-            td_r, extra = codec.cdr_to_trajectory(codec.trajectory_to_cdr(td, ns, fs, tg.active))
-            gl = None
-            if modes:
-                gl = tuple(codec.cdr_to_vector3(codec.vector3_to_cdr(
-                    ns, K, (*self.gamma_limits, float('nan'))))[:2])
-            u = self.traj_ctrl.step(ns, s, a, w, td_r, extra, gl)
-            u_r = codec.cdr_to_vector3(codec.vector3_to_cdr(ns, K, u))
-            u_sel = self.cmd_transform.select(mc, u_r, u_ap) if modes else u_r
-            il_cmd = self.cmd_transform.step(s, u_sel)
-            il_r, sel = codec.cdr_to_inner_loop_cmd(codec.inner_loop_cmd_to_cdr(
-                *il_cmd, ns, u_sel, self.cmd_transform.source if modes else 'traj_ctrl'))
-            if modes:
-                # system automation on this stamp's data: the mode command of the next stamp
-                nxt = self.sysauto.step(ns * 1e-9, s, a, td_r, u_r, extra['active'])
-                self.mode_cmd = codec.cdr_to_mode_cmd(codec.mode_cmd_to_cdr(nxt, ns + self.outer_ns))
-                self.gamma_limits = gl_next
-        else:
-            il_cmd = self.step_command.step(ns, s)
-            il_r, sel = codec.cdr_to_inner_loop_cmd(codec.inner_loop_cmd_to_cdr(*il_cmd, ns))
-
-        self._held = {'thr': thr, 'traj': td_r, 'traj_extra': extra, 'u': u_r, 'il': il_r,
-                      'mode': mc, 'il_sel': sel, 'u_ap': u_ap}
-        return ns, self._inner(ns, s, a, w, act_r, dict(self._held))
-
-    def _inner(self, ns, s, a, w, act_r, d):
-        """The inner loop's step on the outer loops' (last) commands ``d``; the sample."""
-        il = self.inner_loop
-        out = il.step(s, a, act_r if self._il_act else None, d['il'][0], d['il'][1], d['thr'][0])
-        if not il.needs_reset:
-            self._il_act = False
-        d.update(state=s, air=a, wind_ned=w, act=act_r,
-                 cmd=codec.cdr_to_actuators(codec.actuators_to_cdr(out, ns)))
-        return d
-
-    def run(self, on_data, done=None):
+    def run(self, on_sample, done=None):
         """Step in lockstep until the plant's max_sim_s is reached or ``done()`` (checked after
         every sample); returns the number of samples."""
         wall0, cpu0 = time.perf_counter(), time.process_time()
         try:
             while True:
-                ns, d = self.sample()
+                ns, m = self.sample()
                 self.samples += 1
-                on_data(ns, d)
+                on_sample(ns, m)
                 if self.plant.finished or (done is not None and done()):
                     break
-                self.plant.step(d['cmd'])
+                self.plant.step_msg(self.bus.get('actuator_cmd', {}).get(ns))
         except (KeyboardInterrupt, GraphError):
             raise
         except Exception as e:  # noqa: BLE001 - like a node that dies: failure in flight
@@ -198,8 +167,8 @@ class HeadlessGraph:
         return self.loop_cpu_s / self.samples * 1e6 if self.samples else float('nan')
 
 
-def run_headless(node_names, params_files, on_data, done=None, log_stream=None):
-    """Build and run; returns the HeadlessGraph (samples, latest, us_per_step)."""
-    g = HeadlessGraph(node_names, params_files, log_stream=log_stream)
-    g.run(on_data, done)
+def run_headless(node_names, params_files, on_sample, done=None, log_stream=None, log_topics=None):
+    """Build and run; returns the HeadlessGraph (samples, steps, side, us_per_step)."""
+    g = HeadlessGraph(node_names, params_files, log_stream=log_stream, log_topics=log_topics)
+    g.run(on_sample, done)
     return g

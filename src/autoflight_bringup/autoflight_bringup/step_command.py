@@ -69,7 +69,7 @@ class StepCommandStep:
     """The step_command_node's per-step logic, shared with the headless loop:
     ``step(stamp_ns, state) -> (phi_cmd_rad, nz_cmd)`` from the node's nested parameters."""
 
-    def __init__(self, params):
+    def __init__(self, params, log_error=None, log_info=None):
         self.configure(params)
 
     def configure(self, params):
@@ -83,3 +83,9 @@ class StepCommandStep:
         _, theta, phi = state.euler
         nz = -state.f_b[2] / G0
         return self.core.command(stamp_ns * 1e-9, theta, phi, nz)
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('il_cmd', /inner_loop/cmd bytes)]."""
+        from autoflight_common import codec
+        phi_cmd, nz_cmd = self.step(stamp_ns, codec.cdr_to_state(m['odom'], m['imu']))
+        return [('il_cmd', codec.inner_loop_cmd_to_cdr(phi_cmd, nz_cmd, stamp_ns))]

@@ -4,10 +4,8 @@ import os
 import time
 
 import numpy as np
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Imu, JointState
 
-from autoflight_common import codec
+from autoflight_common import codec, registry
 from autoflight_common.lockstep import period_ns
 from autoflight_common.units import MPS_TO_KT, RAD_TO_DEG
 
@@ -17,15 +15,16 @@ STEP_COLUMNS = ['t_s', 'phi_deg', 'phi_cmd_deg', 'theta_deg', 'psi_deg', 'nz', '
                 'q_dps', 'r_dps', 'alpha_deg', 'beta_deg', 'airspeed_kt', 'tas_kt', 'alt_m',
                 'throttle', 'throttle_cmd', 'elevator_deg', 'aileron_deg', 'rudder_deg']
 
-NODES = ['plant_sim_node', 'autopilot_node', 'inner_loop_node', 'step_command_node']
-LOG_TOPICS = {
-    'odom': (Odometry, '/plant/odom'),
-    'imu': (Imu, '/plant/imu'),
-    'air': (JointState, '/plant/air_data'),
-    'act': (JointState, '/plant/actuators'),
-    'il_cmd': (JointState, '/inner_loop/cmd'),
-    'cmd': (JointState, '/actuator_cmd'),
-}
+NODES = list(registry.STEP_NODES)
+#: the logged topics: sample key -> registry topic key
+LOG_KEYS = {'odom': 'odom', 'imu': 'imu', 'air': 'air', 'act': 'act', 'il_cmd': 'il_cmd',
+            'cmd': 'actuator_cmd'}
+
+
+def log_topics():
+    """{key: (message type, topic)} of the logged topics (the graph's supervisor)."""
+    from autoflight_common.ros.messages import topic_type
+    return {k: (topic_type(t), registry.topic(t)) for k, t in LOG_KEYS.items()}
 
 
 def step_sample(m, last=None):
@@ -112,19 +111,20 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
     done = lambda: t_last[0] >= t_end - 1e-6  # noqa: E731
     wall0 = time.monotonic()
     hl = None
+    last = {}
+
+    def on_sample(stamp_ns, m):         # the supervisor's, or the headless loop's, messages
+        last.update(step_sample(m, last))
+        on_data(stamp_ns, dict(last))
     if nodes == 'none':
         from .headless import run_headless
-        hl = run_headless(NODES, [str(f) for f in files] + [params], on_data, done=done)
+        hl = run_headless(NODES, [str(f) for f in files] + [params], on_sample, done=done,
+                          log_topics=LOG_KEYS)
         samples = hl.samples
     else:
-        last = {}
-
-        def on_sample(stamp_ns, m):
-            last.update(step_sample(m, last))
-            on_data(stamp_ns, dict(last))
         from .fly_experiment import outer_rate
         outer_ns = period_ns(outer_rate(files))
-        samples, _ = graph.run_graph(NODES, [str(f) for f in files] + [params], LOG_TOPICS,
+        samples, _ = graph.run_graph(NODES, [str(f) for f in files] + [params], log_topics(),
                                      on_sample, done=done, mode=nodes,
                                      log_dir=os.path.join(out_dir, 'logs'),
                                      periods={'il_cmd': outer_ns})

@@ -18,6 +18,22 @@ TRAJECTORY_FRAME = 'trajectory'
 decode_stamp = cdr.decode_stamp
 
 
+def _same_bytes(fn):
+    """Decode once per message: the last result is returned again for the same bytes objects
+    (identity), e.g. the plant's state that several steps of the headless loop read.  Decoded
+    values are never changed by their consumers."""
+    memo = [None, None, None]
+
+    def decode(data, data2=None):
+        if data is memo[0] and data2 is memo[1]:
+            return memo[2]
+        r = fn(data) if data2 is None else fn(data, data2)
+        memo[0], memo[1], memo[2] = data, data2, r
+        return r
+    decode.__doc__, decode.__name__, decode.__wrapped__ = fn.__doc__, fn.__name__, fn
+    return decode
+
+
 def stamp_s(data):
     """Seconds of a message's header stamp, as every consumer computes them."""
     return wire.stamp_s(cdr.decode_stamp(data))
@@ -32,6 +48,7 @@ def state_to_cdr(state, stamp_ns):
             cdr.encode_imu(stamp_ns, BODY_FRAME, quat, omega, f_b))
 
 
+@_same_bytes
 def cdr_to_state(odom, imu):
     """AircraftState from the plant's Odometry and Imu of one stamp."""
     st, _, _, pos, quat, v_b, _ = cdr.decode_odometry(odom)
@@ -39,6 +56,7 @@ def cdr_to_state(odom, imu):
     return wire.wire_to_state(wire.stamp_s(st), pos, quat, v_b, omega, f_b)
 
 
+@_same_bytes
 def cdr_to_odom_state(odom):
     """AircraftState from Odometry alone (specific force unknown: NaN)."""
     st, _, _, pos, quat, v_b, omega = cdr.decode_odometry(odom)
@@ -62,6 +80,7 @@ def air_data_to_cdr(air, stamp_ns, wind_ned=None):
     return cdr.encode_named(stamp_ns, BODY_FRAME, *wire.air_data_to_wire(air, wind_ned))
 
 
+@_same_bytes
 def cdr_to_air_data(data):
     """(AirData, wind estimate NED) of /plant/air_data."""
     t, d = cdr_to_named(data)
@@ -72,6 +91,7 @@ def actuators_to_cdr(act, stamp_ns):
     return cdr.encode_named(stamp_ns, BODY_FRAME, *wire.actuators_to_wire(act))
 
 
+@_same_bytes
 def cdr_to_actuators(data):
     return wire.wire_to_actuators(cdr_to_named(data)[1])
 
@@ -81,6 +101,7 @@ def inner_loop_cmd_to_cdr(phi_cmd, nz_cmd, stamp_ns, u=None, source=None):
                             *wire.inner_loop_cmd_to_wire(phi_cmd, nz_cmd, u, source))
 
 
+@_same_bytes
 def cdr_to_inner_loop_cmd(data):
     """((phi_cmd_rad, nz_cmd), selection or None) of /inner_loop/cmd."""
     d = cdr_to_named(data)[1]
@@ -91,6 +112,7 @@ def autothrust_cmd_to_cdr(throttle, cas_cmd_mps, stamp_ns):
     return cdr.encode_named(stamp_ns, BODY_FRAME, *wire.autothrust_cmd_to_wire(throttle, cas_cmd_mps))
 
 
+@_same_bytes
 def cdr_to_autothrust_cmd(data):
     return wire.wire_to_autothrust_cmd(cdr_to_named(data)[1])
 
@@ -100,6 +122,7 @@ def trajectory_to_cdr(td, stamp_ns, footpoint_speed=wire.NAN, active=True):
                             *wire.trajectory_to_wire(td, footpoint_speed, active))
 
 
+@_same_bytes
 def cdr_to_trajectory(data):
     """(TrajectoryData, extras) of /traj_gen/trajectory (ValueError when malformed)."""
     t, d = cdr_to_named(data)
@@ -110,6 +133,7 @@ def mode_cmd_to_cdr(mc, stamp_ns):
     return named_to_cdr(stamp_ns, '', MODE_CMD_NAMES, mode_cmd_values(mc))
 
 
+@_same_bytes
 def cdr_to_mode_cmd(data):
     return mode_cmd_from_dict(cdr_to_named(data)[1])
 

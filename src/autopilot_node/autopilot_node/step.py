@@ -12,13 +12,16 @@ outer-loop command u_ol_nrm_K (eq. 3) for the command transformation (heading ho
 hold through the trajectory controller's NDI, flight level change; in the trajectory modes
 a wings-level, level-flight backup) and ``gamma_limits`` the energy protection's permissible
 flight-path angles (gamma_min, gamma_max) for the trajectory controller at the next stamp.
+``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES):
+the last mode command is kept while system automation is silent or unreadable, and the first
+step also publishes the limits of its own stamp.
 """
 import dataclasses
 import math
 
-from autoflight_common import frames
+from autoflight_common import codec, frames
 from autoflight_common.lockstep import outer_rate_hz
-from autoflight_common.modes import uses_modes
+from autoflight_common.modes import ModeCommand, uses_modes
 from autoflight_common.params import ConfigError
 from autoflight_common.units import KT_TO_MPS
 
@@ -50,8 +53,10 @@ def _ignore(msg):
 
 
 class AutopilotStep:
-    def __init__(self, params, log_error=None):
+    def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
+        self.mode_cmd = ModeCommand()
+        self._first = True
         self.last_throttle = None
         self._throttle0 = None
         self.configure(params)
@@ -172,3 +177,33 @@ class AutopilotStep:
         if all(math.isfinite(g) for g in gl):
             self.gamma_limits = (float(gl[0]), float(gl[1]))
         return th, cas_cmd, u, self.gamma_limits
+
+    def unneeded(self):
+        """Inputs no longer needed: the actuator positions after the bumpless start."""
+        return () if self.needs_reset else ('act',)
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('thr', bytes)] and, with the modes,
+        ('u_ap', bytes), ('gamma_limits', bytes stamped for the next outer stamp)."""
+        K = codec.KINEMATIC_FRAME
+        air = codec.cdr_to_air_data(m['air'])[0]
+        act = codec.cdr_to_actuators(m['act']) if self.needs_reset and 'act' in m else None
+        state = codec.cdr_to_state(m['odom'], m['imu'])
+        if not self.modes:
+            th, cas_cmd = self.step(state, air, act)
+            return [('thr', codec.autothrust_cmd_to_cdr(th, cas_cmd, stamp_ns))]
+        if 'mode' in m:
+            try:
+                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
+            except ValueError as e:
+                self.log_error(f'{e}; keeping the last mode command')
+        out = []
+        if self._first:                     # the trajectory controller's limits for this stamp
+            out.append(('gamma_limits', codec.vector3_to_cdr(
+                stamp_ns, K, (*self.gamma_limits, NAN))))
+            self._first = False
+        th, cas_cmd, u, gl = self.step_modes(state, air, act, self.mode_cmd)
+        out += [('thr', codec.autothrust_cmd_to_cdr(th, cas_cmd, stamp_ns)),
+                ('u_ap', codec.vector3_to_cdr(stamp_ns, K, u)),
+                ('gamma_limits', codec.vector3_to_cdr(stamp_ns + self.dt_ns, K, (gl[0], gl[1], NAN)))]
+        return out

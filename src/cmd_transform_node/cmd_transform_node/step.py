@@ -10,10 +10,13 @@ trajectory controller's ``u_traj`` where the mode flies the trajectory, the auto
 finite (a dead or failed node: the autopilot's backup is wings level, level flight).  In
 ``failsafe_plant`` the last valid command is held with wings-level limits
 (``system automation``'s ``hold_command``: |bank| limited to 0, |df_z/g| <= 0.05).
+``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES); the
+last mode command is kept while system automation is silent or unreadable.
 """
 import math
 
-from autoflight_common import frames
+from autoflight_common import codec, frames
+from autoflight_common.modes import ModeCommand
 from autoflight_common.params import ConfigError
 
 from .transform import CommandTransform, CommandTransformConfig
@@ -24,8 +27,9 @@ def _ignore(msg):
 
 
 class CmdTransformStep:
-    def __init__(self, params, log_error=None):
+    def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
+        self.mode_cmd = ModeCommand()
         self.last = None
         self.rejected = 0
         self.last_valid_u = None
@@ -71,3 +75,18 @@ class CmdTransformStep:
                 self.log_error(f'{e}; holding wings level ({self.rejected} steps rejected)')
             phi_cmd, nz_cmd = 0.0, 1.0
         return phi_cmd, nz_cmd
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('il_cmd', /inner_loop/cmd bytes)]."""
+        u = codec.cdr_to_vector3(m['u']) if 'u' in m else None
+        source = 'traj_ctrl'
+        if 'u_ap' in m:                     # with the modes: the command the mode's laws pick
+            if 'mode' in m:
+                try:
+                    self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
+                except ValueError as e:
+                    self.log_error(f'{e}; keeping the last mode command')
+            u = self.select(self.mode_cmd, u, codec.cdr_to_vector3(m['u_ap']))
+            source = self.source
+        phi_cmd, nz_cmd = self.step(codec.cdr_to_odom_state(m['odom']), u)
+        return [('il_cmd', codec.inner_loop_cmd_to_cdr(phi_cmd, nz_cmd, stamp_ns, u, source))]

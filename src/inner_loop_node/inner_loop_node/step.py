@@ -4,7 +4,10 @@
 ``step(state, air, act, phi_cmd, nz_cmd, throttle)`` returns the ActuatorCommand of one
 lockstep stamp: a bumpless reset from the measured actuator positions ``act`` at the first step
 (needed then only), and the last valid command held when the inputs are invalid.
+``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES): the
+outer loops' commands are held between their stamps and when their publishers are silent.
 """
+from autoflight_common import codec
 from autoflight_common.params import ConfigError
 
 from .control import GainSchedule, InnerLoop, InnerLoopLimits
@@ -15,9 +18,10 @@ def _ignore(msg):
 
 
 class InnerLoopStep:
-    def __init__(self, params, log_error=None):
+    def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
         self.last_cmd = None
+        self._held = ((0.0, 1.0), float('nan'))   # (phi_cmd, nz_cmd), throttle until the first
         self.rejected = 0
         self._act0 = None
         self.configure(params)
@@ -56,3 +60,21 @@ class InnerLoopStep:
                 act if act is not None else self._act0)
         self.last_cmd = out
         return out
+
+    def unneeded(self):
+        """Inputs no longer needed: the actuator positions after the bumpless start."""
+        return () if self.needs_reset else ('act',)
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('cmd', /actuator_cmd bytes)]."""
+        state = codec.cdr_to_state(m['odom'], m['imu'])
+        air = codec.cdr_to_air_data(m['air'])[0]
+        cmd, thr = self._held
+        if 'cmd' in m:
+            cmd = codec.cdr_to_inner_loop_cmd(m['cmd'])[0]
+        if 'thr' in m:
+            thr = codec.cdr_to_autothrust_cmd(m['thr'])[0]
+        self._held = (cmd, thr)
+        act = codec.cdr_to_actuators(m['act']) if 'act' in m else None
+        out = self.step(state, air, act, cmd[0], cmd[1], thr)
+        return [('cmd', codec.actuators_to_cdr(out, stamp_ns))]

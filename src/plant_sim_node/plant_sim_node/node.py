@@ -140,12 +140,11 @@ class PlantSimNode(Node):
             t = ns * 1e-9
             if self._clock_due(ns):
                 self.pub_clock.publish(Clock(clock=st))  # the simulation's clock never stops
-            state, air, wind_ned, act = self.core.outputs()
-            od, imu = codec.state_to_cdr(state, ns)
-            sent = [self._pub(self.pub_odom, od, t), self._pub(self.pub_imu, imu, t),
-                    self._pub(self.pub_air, codec.air_data_to_cdr(air, ns, wind_ned), t),
-                    self._pub(self.pub_act, codec.actuators_to_cdr(act, ns), t)]
+            pubs = {'odom': self.pub_odom, 'imu': self.pub_imu, 'air': self.pub_air,
+                    'act': self.pub_act}
+            sent = [self._pub(pubs[k], msg, t) for k, msg in self.core.output_msgs()]
             if self.core.slow_due():                   # viewers' topics at 10 Hz
+                state, _, wind_ned, _ = self.core.outputs()
                 self._pub(self.pub_wind, codec.vector3_to_cdr(ns, NED_FRAME, wind_ned), t)
                 self._publish_fix(st, state)
             self.last_pub_wall = t_pub
@@ -282,13 +281,7 @@ class PlantSimNode(Node):
                 or not all(self.acks.get(w) for w in self.ack_topics):
             return
         msg, self.pending_cmd, self.acks = self.pending_cmd, None, {}
-        cmd = None                             # None: the actuators hold the last command
-        if msg is not None:
-            try:
-                cmd = codec.cdr_to_actuators(msg)
-            except ValueError as e:
-                self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
-        self.core.step(cmd)
+        self.core.step_msg(msg)                # None: the actuators hold the last command
         self._publish_state()
 
 
@@ -298,15 +291,9 @@ class PlantSimNode(Node):
             self._rt_timer.cancel()
             return
         msg, self._rt_cmd = self._rt_cmd, None
-        cmd = None
         if msg is None:
             self.timing.missed()              # the answer to the last state did not come in time
-        else:
-            try:
-                cmd = codec.cdr_to_actuators(msg)
-            except ValueError as e:
-                self.get_logger().error(f'/actuator_cmd: {e}; holding the last command')
-        self.core.step(cmd)
+        self.core.step_msg(msg)
         self._publish_state()
         if self.core.k % int(round(self.core.rate_hz)) == 0 or self.finished:
             self._publish_timing()

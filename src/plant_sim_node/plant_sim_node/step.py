@@ -5,7 +5,7 @@ initial position), ``outputs()`` gives what the node publishes for the current s
 air data, steady wind, actuator positions) and ``step(cmd)`` integrates t_k -> t_k+1 holding
 the last valid command when ``cmd`` is not finite (or None: an unreadable command).
 """
-from autoflight_common import isa
+from autoflight_common import codec, isa
 from autoflight_common.lockstep import check_divides
 from autoflight_common.params import ConfigError, get, num
 from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
@@ -99,6 +99,25 @@ class PlantSimStep:
         """(state, air data, steady wind NED, actuator positions) at the current step k."""
         pl = self.plant
         return pl.state, pl.air_data, pl.wind_ned, pl.actuators
+
+    def output_msgs(self):
+        """The serialized outputs of the current stamp k: [(output, bytes)] of odom, imu, air
+        data (with the steady wind) and actuator positions (registry.NODES['plant_sim_node'])."""
+        ns = self.stamp_ns
+        state, air, wind_ned, act = self.outputs()
+        od, imu = codec.state_to_cdr(state, ns)
+        return [('odom', od), ('imu', imu), ('air', codec.air_data_to_cdr(air, ns, wind_ned)),
+                ('act', codec.actuators_to_cdr(act, ns))]
+
+    def step_msg(self, cmd):
+        """Integrate one step with the serialized /actuator_cmd ``cmd`` (None or unreadable:
+        hold the last command)."""
+        try:
+            c = codec.cdr_to_actuators(cmd) if cmd is not None else None
+        except ValueError as e:
+            self.log_error(f'/actuator_cmd: {e}; holding the last command')
+            c = None
+        self.step(c)
 
     def slow_due(self):
         """The viewers' topics (fix, wind) are due at this step (10 Hz)."""

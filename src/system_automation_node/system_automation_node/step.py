@@ -16,7 +16,7 @@ import copy
 import json
 import math
 
-from autoflight_common import frames
+from autoflight_common import codec, frames
 from autoflight_common.modes import (FAILSAFE_MODES, NEEDS_TRAJECTORY, STANDBY, WAYPOINT_NAV,
                                      ModeCommand)
 from autoflight_common.lockstep import outer_rate_hz
@@ -123,6 +123,7 @@ class SystemAutomationStep:
         self.rejections = []             # [{t_s, request, reason}] of the last step
         self.rejected_log = []           # ... of the whole run
         self.status_changed = True
+        self._next_diag_ns = 0
         self._levels = None
         self._t_last = None
         self.epoch = 0
@@ -132,6 +133,19 @@ class SystemAutomationStep:
         """Queue an operator request (dict: mode, heading_deg|heading_rad, alt_m,
         airspeed_kt); it is applied at the next step."""
         self.requests.append(req)
+
+    def request_text(self, text):
+        """Queue an operator request given as JSON/YAML text (/autoflight/mode_request); returns
+        None, or the rejection ({rejected, reason}) of text that is not a mapping."""
+        import yaml
+        try:
+            req = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            return {'rejected': text, 'reason': f'not JSON/YAML: {e}'.splitlines()[0]}
+        if not isinstance(req, dict):
+            return {'rejected': text, 'reason': f'not a mapping: {text!r}'}
+        self.request(req)
+        return None
 
     @staticmethod
     def _normalize(req):
@@ -261,6 +275,36 @@ class SystemAutomationStep:
         self.levels = levels
         self._t_last = t
         return self.mode_command()
+
+    def initial_msgs(self, stamp_ns):
+        """The first stamp's mode command, published before any step (registry 'mode_cmd')."""
+        return [('mode_cmd', codec.mode_cmd_to_cdr(self.initial_command(), stamp_ns))]
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp k from the serialized inputs: [('mode_cmd', bytes stamped k + 1 outer
+        period)], then ('mode', dict) per transition and rejected request, and
+        ('diagnostics', the status) when it changed and once per simulated second."""
+        state = codec.cdr_to_state(m['odom'], m['imu'])
+        air = codec.cdr_to_air_data(m['air'])[0]
+        traj = u = active = None
+        if 'traj' in m:
+            try:
+                traj, extra = codec.cdr_to_trajectory(m['traj'])
+                active = extra['active']
+            except ValueError as e:
+                traj = e
+        if 'u' in m:
+            u = codec.cdr_to_vector3(m['u'])
+        mc = self.step(stamp_ns * 1e-9, state, air, traj, u, active)
+        out = [('mode_cmd', codec.mode_cmd_to_cdr(mc, stamp_ns + self.dt_ns))]
+        out += [('mode', tr) for tr in self.new_transitions]
+        out += [('mode', rj) for rj in self.rejections]
+        if self.status_changed or stamp_ns >= self._next_diag_ns:
+            self._next_diag_ns = stamp_ns + 1_000_000_000
+            out.append(('diagnostics', {'signals': self.status(), 'mode': self.machine.mode,
+                                        'failsafe': self.in_failsafe,
+                                        'reason': self.machine.transitions[-1]['reason']}))
+        return out
 
     @property
     def started(self):

@@ -4,18 +4,20 @@ headless loop.
 ``TrajCtrlStep(params)`` builds the controller variant from the node's nested parameters;
 ``step(stamp_ns, state, air, wind_ned, traj, traj_extra)`` returns u_ol,nrm,K (eq. 3): the
 measured Delta f_x,K (eq. 26), the baselines' extra inputs (wind, TAS, footpoint speed), and
-wings level / level flight when the input is rejected.
+wings level / level flight when the input is rejected.  ``on_msgs(stamp_ns, msgs)`` is the
+lockstep step on the serialized inputs (registry.NODES).
 """
 import dataclasses
 import math
 
-from autoflight_common import frames
+from autoflight_common import codec, frames
 from autoflight_common.params import ConfigError
+from autoflight_common.registry import CONTROLLER_VARIANTS
 from autoflight_common.units import DEG_TO_RAD, G0
 
 from .ndi import ControllerConfig, TrajectoryController
 
-VARIANTS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
+VARIANTS = CONTROLLER_VARIANTS
 NAN = float('nan')
 
 
@@ -38,7 +40,7 @@ def make_controller(variant, cfg):
 
 
 class TrajCtrlStep:
-    def __init__(self, params, log_error=None):
+    def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
         self._t_prev = None
         self._suspended = False
@@ -111,3 +113,18 @@ class TrajCtrlStep:
                                f'({self.rejected} steps rejected)')
             u = (NAN, NAN, 0.0)     # NaN f_y: wings level (cmd transform)
         return u
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('u', /traj_ctrl/u_ol_nrm_K bytes)]; an
+        unreadable trajectory is rejected like an invalid one."""
+        s = codec.cdr_to_state(m['odom'], m['imu'])
+        air = wind = None
+        try:
+            traj, extra = codec.cdr_to_trajectory(m['traj'])
+            if self.needs_air:
+                air, wind = codec.cdr_to_air_data(m['air'])
+        except ValueError as e:
+            traj, extra = e, None
+        gl = tuple(codec.cdr_to_vector3(m['gl'])[:2]) if 'gl' in m else None
+        u = self.step(stamp_ns, s, air, wind, traj, extra, gl)
+        return [('u', codec.vector3_to_cdr(stamp_ns, codec.KINEMATIC_FRAME, u))]

@@ -5,10 +5,14 @@ headless loop.
 nested parameters; ``step(stamp_ns, state, air, wind_ned)`` returns ``(TrajectoryData,
 footpoint_speed)`` and sets ``path_changed`` (planning added to the path: publish it) and
 ``status_changed`` (segment, warnings or completion changed: publish the status).
+``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES): the
+trajectory's bytes, and the planned path (points every PATH_SPACING_M) and the status (a dict)
+when they changed; the last mode command is kept while system automation is silent.
 """
 import dataclasses
 import json
 
+from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
 from autoflight_common.params import ConfigError
 
@@ -28,8 +32,14 @@ def generator_config(d):
         raise ConfigError(f'generator: {e}') from None
 
 
+#: spacing [m] of the points of the planned path (/traj_gen/path)
+PATH_SPACING_M = 25.0
+
+
 class TrajGenStep:
-    def __init__(self, params):
+    def __init__(self, params, log_error=None, log_info=None):
+        self.log_error = log_error or (lambda msg: None)
+        self.mode_cmd = None
         self.core = None
         self._plan_file = None
         self._n_segments = -1
@@ -113,7 +123,7 @@ class TrajGenStep:
         self._last = (td, core.footpoint_speed)
         return td, core.footpoint_speed
 
-    def path_points(self, ds_m=25.0):
+    def path_points(self, ds_m=PATH_SPACING_M):
         return self.core.path_points(ds_m=ds_m)
 
     def planned_json(self):
@@ -122,3 +132,27 @@ class TrajGenStep:
 
     def warnings_json(self):
         return json.dumps(list(self.core.warnings))
+
+    def status(self, td):
+        """The status of the last step (the /traj_gen/status content)."""
+        return {'plan': self.plan.name or 'plan', 'segment': td.segment,
+                'segment_kind': td.segment_kind, 'complete': bool(td.complete),
+                'warned': bool(self.core.warnings), 'planned': self.planned_json(),
+                'warnings': self.warnings_json()}
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('traj', bytes)], then ('path', [(n, e, d)])
+        and ('status', dict) when they changed."""
+        air, wind = codec.cdr_to_air_data(m['air'])
+        if 'mode' in m:
+            try:
+                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
+            except ValueError as e:
+                self.log_error(f'{e}; keeping the last mode command')
+        td, fs = self.step(stamp_ns, codec.cdr_to_odom_state(m['odom']), air, wind, self.mode_cmd)
+        out = [('traj', codec.trajectory_to_cdr(td, stamp_ns, fs, self.active))]
+        if self.path_changed:
+            out.append(('path', [tuple(float(c) for c in p) for p in self.path_points()]))
+        if self.status_changed:
+            out.append(('status', self.status(td)))
+        return out

@@ -20,10 +20,10 @@ from rcl_interfaces.msg import SetParametersResult
 from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync, outer_period_ns
-from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
-from . import qos
+from ..registry import TOPICS
+from . import messages, qos
 
 
 def nested_params(node, skip=('use_sim_time',)):
@@ -243,11 +243,65 @@ class LockstepNode(Node):
         return SetParametersResult(successful=True)
 
 
+class StepNode(LockstepNode):
+    """The generic lockstep node of a registry declaration (``SPEC``: registry.NodeSpec): its
+    trigger inputs and outputs with their types and QoS, its rate (an outer loop or not), its
+    step class built from the node's parameters; each complete stamp is the step's
+    ``on_msgs(stamp_ns, msgs)`` (serialized in, ``[(output, value)]`` out: bytes are published
+    as they are, other values as the typed message of ``messages.TYPED_OUTPUTS``).  Inputs the
+    step no longer needs (``step.unneeded()``, e.g. after a bumpless start) are dropped."""
+
+    SPEC = None
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.SPEC is not None:
+            cls.OUTER = cls.SPEC.outer          # an outer loop: at outer_rate_hz
+
+    def __init__(self, **kwargs):
+        spec = self.SPEC
+        self.core = None
+        super().__init__(spec.name, self._spec_triggers, **kwargs)
+        self._out_topic = {k: o.topic for k, o in spec.outputs_for(self.params).items()}
+        self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
+        self._unneeded = getattr(self.core, 'unneeded', None)
+
+    def _spec_triggers(self, params):
+        ins, optional = self.SPEC.triggers(params)
+        return ({k: (messages.topic_type(i.topic), TOPICS[i.topic].name,
+                     OUTER_RATE if i.outer else None) for k, i in ins.items()}, optional)
+
+    def configure(self, params):
+        if self.core is None:
+            log = self.get_logger()
+            self.core = self.SPEC.step_class()(params, log_error=log.error, log_info=log.info)
+        else:
+            self.core.configure(params)
+
+    def on_step(self, stamp_ns, m):
+        for key, value in self.core.on_msgs(stamp_ns, m):
+            if isinstance(value, bytes):
+                self.emit(self.pubs[key], value)
+            else:
+                self.pubs[key].publish(messages.TYPED_OUTPUTS[self._out_topic[key]](stamp_ns, value))
+        if self._unneeded is not None:
+            for k in self._unneeded():
+                if k in self._sync.names:
+                    self.drop_trigger(k)
+
+
+def main_of(node_cls):
+    """The ``main()`` of a node module."""
+    def main(args=None):
+        return run_node(node_cls, args=args, name=node_cls.SPEC.name)
+    return main
+
+
 #: the per-step mode command of system_automation_node (stamped with the stamp it applies to)
-MODE_CMD_TOPIC = '/autoflight/mode_cmd'
+MODE_CMD_TOPIC = TOPICS['mode_cmd'].name
 #: the autopilot's outer-loop command and its energy protection's gamma limits (next stamp)
-AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
-GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
+AUTOPILOT_U_TOPIC = TOPICS['u_ap'].name
+GAMMA_LIMITS_TOPIC = TOPICS['gamma_limits'].name
 
 
 def make_executor(context=None):

@@ -15,3 +15,11 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                    reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
+
+#: the mode transitions: every one must reach the log and late joiners
+MODE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                  reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+#: registry.Topic.qos -> profile
+PROFILES = {'stream': STREAM, 'latched': LATCHED, 'clock': CLOCK, 'mode': MODE}

@@ -1,0 +1,187 @@
+"""The one registry of the graph (ROS-free): its topics, its nodes and the controller variants.
+
+Every node module, the headless loop (``autoflight_bringup.headless``), the graph runner
+(``autoflight_bringup.graph``) and the experiments (``fly_experiment``, ``step_experiment``)
+read the names, types, QoS and lockstep wiring from here; ``docs/interfaces.md`` is its table.
+
+A lockstep node is declared by a :class:`NodeSpec`: its step class (``<pkg>/step.py``, ROS-free:
+``step.on_msgs(stamp_ns, msgs) -> [(output, value)]`` does the per-step work from the inputs'
+serialized messages to the outputs'), its trigger inputs, its outputs, and whether it is an
+outer loop (``outer_rate_hz``).  The ROS layer (``autoflight_common.ros.node_base``) and the
+headless loop are two carriers of the same declarations.
+"""
+import importlib
+from dataclasses import dataclass
+
+from .modes import uses_modes
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str                   # the topic name
+    type: str                   # the standard message type, 'pkg/msg/Type'
+    qos: str = 'stream'         # a profile of autoflight_common.ros.qos: stream, latched, mode, clock
+    stamped: bool = True        # a lockstep topic (serialized, one message per stamp)
+
+
+#: key -> Topic of every topic the graph's nodes exchange (docs/interfaces.md)
+TOPICS = {
+    # the plant (plant_sim_node): its state of stamp t_k
+    'odom': Topic('/plant/odom', 'nav_msgs/msg/Odometry'),
+    'imu': Topic('/plant/imu', 'sensor_msgs/msg/Imu'),
+    'air': Topic('/plant/air_data', 'sensor_msgs/msg/JointState'),
+    'act': Topic('/plant/actuators', 'sensor_msgs/msg/JointState'),
+    'fix': Topic('/plant/fix', 'sensor_msgs/msg/NavSatFix', stamped=False),
+    'wind': Topic('/plant/wind', 'geometry_msgs/msg/Vector3Stamped', stamped=False),
+    'timing': Topic('/plant/timing', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
+    'clock': Topic('/clock', 'rosgraph_msgs/msg/Clock', 'clock', False),
+    # the chain
+    'traj': Topic('/traj_gen/trajectory', 'sensor_msgs/msg/JointState'),
+    'path': Topic('/traj_gen/path', 'nav_msgs/msg/Path', 'latched', False),
+    'status': Topic('/traj_gen/status', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
+    'u': Topic('/traj_ctrl/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
+    'u_ap': Topic('/autopilot/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
+    'gamma_limits': Topic('/autopilot/gamma_limits', 'geometry_msgs/msg/Vector3Stamped'),
+    'thr': Topic('/autothrust/cmd', 'sensor_msgs/msg/JointState'),
+    'il_cmd': Topic('/inner_loop/cmd', 'sensor_msgs/msg/JointState'),
+    'actuator_cmd': Topic('/actuator_cmd', 'sensor_msgs/msg/JointState'),
+    # system automation
+    'mode_cmd': Topic('/autoflight/mode_cmd', 'sensor_msgs/msg/JointState'),
+    'mode': Topic('/autoflight/mode', 'std_msgs/msg/String', 'mode', False),
+    'mode_request': Topic('/autoflight/mode_request', 'std_msgs/msg/String', 'stream', False),
+    'diagnostics': Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'stream', False),
+}
+
+
+def topic(key):
+    """The topic name of a registry key."""
+    return TOPICS[key].name
+
+
+@dataclass(frozen=True)
+class Input:
+    key: str                    # the name the step's msgs dict uses
+    topic: str                  # a TOPICS key
+    optional: object = False    # True, or 'modes': optional when the node flies the modes
+    modes: bool = False         # only with the auto-flight modes (parameter modes: true)
+    outer: bool = False         # published by an outer loop: on the outer grid only, held between
+
+
+@dataclass(frozen=True)
+class Output:
+    key: str                    # the name the step's outputs use
+    topic: str                  # a TOPICS key
+    modes: bool = False         # only with the auto-flight modes
+    next_stamp: bool = False    # stamped for the next (outer) stamp: its consumers apply it then
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    name: str
+    module: str                 # the node module (``python -m``)
+    cls: str                    # its node class
+    step: str                   # 'module:Class' of the ROS-free step
+    inputs: tuple
+    outputs: tuple
+    outer: bool = False         # an outer loop: computes on the outer_rate_hz grid only
+
+    def step_class(self):
+        mod, cls = self.step.split(':')
+        return getattr(importlib.import_module(mod), cls)
+
+    def _modes(self, params):
+        """The node flies the auto-flight modes (its parameter ``modes``), where its wiring
+        depends on them."""
+        if not any(x.modes or getattr(x, 'optional', False) == 'modes'
+                   for x in self.inputs + self.outputs):
+            return False
+        return uses_modes(params)
+
+    def triggers(self, params):
+        """The inputs of this node under its parameters: ({key: Input}, optional keys)."""
+        modes = self._modes(params)
+        ins = {i.key: i for i in self.inputs if modes or not i.modes}
+        optional = tuple(k for k, i in ins.items()
+                         if i.optional is True or (i.optional == 'modes' and modes))
+        return ins, optional
+
+    def outputs_for(self, params):
+        modes = self._modes(params)
+        return {o.key: o for o in self.outputs if modes or not o.modes}
+
+
+_PLANT_STATE = (Input('odom', 'odom'), Input('imu', 'imu'), Input('air', 'air'))
+
+#: every node of the graph, in the lockstep order of one stamp (the headless loop runs them so)
+NODES = {
+    'plant_sim_node': NodeSpec(
+        'plant_sim_node', 'plant_sim_node.node', 'PlantSimNode', 'plant_sim_node.step:PlantSimStep',
+        inputs=(Input('cmd', 'actuator_cmd'),),
+        outputs=(Output('odom', 'odom'), Output('imu', 'imu'), Output('air', 'air'),
+                 Output('act', 'act'))),
+    'autopilot_node': NodeSpec(
+        'autopilot_node', 'autopilot_node.node', 'AutopilotNode', 'autopilot_node.step:AutopilotStep',
+        inputs=_PLANT_STATE + (Input('act', 'act'),
+                               Input('mode', 'mode_cmd', optional=True, modes=True)),
+        outputs=(Output('thr', 'thr'), Output('u_ap', 'u_ap', modes=True),
+                 Output('gamma_limits', 'gamma_limits', modes=True, next_stamp=True)),
+        outer=True),
+    'traj_gen_node': NodeSpec(
+        'traj_gen_node', 'traj_gen_node.node', 'TrajGenNode', 'traj_gen_node.step:TrajGenStep',
+        inputs=(Input('odom', 'odom'), Input('air', 'air'),
+                Input('mode', 'mode_cmd', optional=True, modes=True)),
+        outputs=(Output('traj', 'traj'), Output('path', 'path'), Output('status', 'status')),
+        outer=True),
+    'traj_ctrl_node': NodeSpec(
+        'traj_ctrl_node', 'traj_ctrl_node.node', 'TrajCtrlNode', 'traj_ctrl_node.step:TrajCtrlStep',
+        inputs=_PLANT_STATE + (Input('traj', 'traj'),
+                               Input('gl', 'gamma_limits', optional=True, modes=True)),
+        outputs=(Output('u', 'u'),), outer=True),
+    'cmd_transform_node': NodeSpec(
+        'cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode',
+        'cmd_transform_node.step:CmdTransformStep',
+        inputs=(Input('odom', 'odom'), Input('u', 'u', optional='modes'),
+                Input('mode', 'mode_cmd', optional=True, modes=True),
+                Input('u_ap', 'u_ap', modes=True)),
+        outputs=(Output('il_cmd', 'il_cmd'),), outer=True),
+    'step_command_node': NodeSpec(
+        'step_command_node', 'autoflight_bringup.step_command_node', 'StepCommandNode',
+        'autoflight_bringup.step_command:StepCommandStep',
+        inputs=(Input('odom', 'odom'), Input('imu', 'imu')),
+        outputs=(Output('il_cmd', 'il_cmd'),), outer=True),
+    'system_automation_node': NodeSpec(
+        'system_automation_node', 'system_automation_node.node', 'SystemAutomationNode',
+        'system_automation_node.step:SystemAutomationStep',
+        inputs=_PLANT_STATE + (Input('traj', 'traj', optional=True),
+                               Input('u', 'u', optional=True)),
+        outputs=(Output('mode_cmd', 'mode_cmd', next_stamp=True), Output('mode', 'mode'),
+                 Output('diagnostics', 'diagnostics')),
+        outer=True),
+    'inner_loop_node': NodeSpec(
+        'inner_loop_node', 'inner_loop_node.node', 'InnerLoopNode', 'inner_loop_node.step:InnerLoopStep',
+        inputs=_PLANT_STATE + (Input('act', 'act'),
+                               Input('cmd', 'il_cmd', optional=True, outer=True),
+                               Input('thr', 'thr', optional=True, outer=True)),
+        outputs=(Output('cmd', 'actuator_cmd'),)),
+}
+
+#: the node sets `autoflight fly` and `autoflight step` run
+FLY_NODES = ('plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
+             'cmd_transform_node', 'inner_loop_node', 'system_automation_node')
+STEP_NODES = ('plant_sim_node', 'autopilot_node', 'inner_loop_node', 'step_command_node')
+
+#: the trajectory controller's variants (traj_ctrl_node parameter ``variant``; --controller)
+CONTROLLER_VARIANTS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
+
+
+def lockstep_order(node_names):
+    """The nodes of a set in the order of one lockstep stamp (the registry's order)."""
+    unknown = sorted(set(node_names) - set(NODES))
+    if unknown:
+        raise ValueError(f'unknown node(s) {unknown} (known: {", ".join(NODES)})')
+    return [n for n in NODES if n in set(node_names)]
+
+
+def log_topics(keys):
+    """{key: topic name} of registry keys (an experiment's logged topics)."""
+    return {k: TOPICS[k].name for k in keys}
