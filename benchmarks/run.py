@@ -118,25 +118,27 @@ def main(argv=None):
                 print(_row(f'{S} @{rate:g} Hz, --nodes {mode}, ' + ('recording' if record else '--no-record'), res)
                       + f'  {res["wall_time_s"] / bound:.2f} x (floor + headless computation)',
                       flush=True)
-    for hog in (False, True):
-        stop = multiprocessing.Event()
-        p = None
-        if hog:
-            p = multiprocessing.Process(target=_hog, args=(stop,), daemon=True)
-            p.start()
-        try:
-            res = fly('processes', args.realtime_s, clock='realtime')
-        finally:
-            stop.set()
-            if p is not None:
-                p.join(5)
-        lat = res.get('latency_ms') or {}
-        n = res.get('plant_steps') or 0
-        miss = res.get('deadline_misses') or 0
-        print(f'--clock realtime, --nodes processes, 100 Hz, {args.realtime_s:.0f} s'
-              f'{", one core busy (CPU hog)" if hog else ""}: latency p50 {lat.get("p50", float("nan")):.2f} ms, '
-              f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
-              f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)', flush=True)
+    for rate in rates:
+        for hog in (False, True):
+            stop = multiprocessing.Event()
+            p = None
+            if hog:
+                p = multiprocessing.Process(target=_hog, args=(stop,), daemon=True)
+                p.start()
+            try:
+                res = fly('processes', args.realtime_s, clock='realtime', outer_rate_hz=rate)
+            finally:
+                stop.set()
+                if p is not None:
+                    p.join(5)
+            lat = res.get('latency_ms') or {}
+            n = res.get('plant_steps') or 0
+            miss = res.get('deadline_misses') or 0
+            print(f'--clock realtime, --nodes processes, plant and inner loop 100 Hz, outer loops '
+                  f'{rate:g} Hz, {args.realtime_s:.0f} s{", one core busy (CPU hog)" if hog else ""}: '
+                  f'latency p50 {lat.get("p50", float("nan")):.2f} ms, '
+                  f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
+                  f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)', flush=True)
     return 0
 
 

@@ -21,9 +21,22 @@ CONTRACT = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m', 'r
 
 @pytest.fixture(scope='module')
 def flown(tmp_path_factory):
+    from autoflight_bringup import graph
     out = tmp_path_factory.mktemp('fly')
-    res = run_fly(PLAN, str(out), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
-                  nodes='single')
+    sups = []
+    orig = graph.Supervisor
+
+    class Seen(orig):                   # the run's supervisor, for the checks of its feed
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            sups.append((self, kw.get('tap')))
+    graph.Supervisor = Seen
+    try:
+        res = run_fly(PLAN, str(out), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
+                      nodes='single')
+    finally:
+        graph.Supervisor = orig
+    res['_supervisors'] = sups
     return out, res
 
 
@@ -159,6 +172,28 @@ def test_fly_bag_is_complete_and_readable_by_rosbags(flown):
     assert seen == counts
     # the graph's lockstep stream is complete: one odometry message per simulated step
     assert counts['/plant/odom'] >= res['samples']
+
+
+def test_the_supervisor_joins_what_the_recorder_wrote(flown):
+    """With recording on, the supervisor takes no logged topic itself: the recorder hands it
+    each message once written, so every stamp of every logged topic the live metrics were
+    computed from is in the bag."""
+    from autoflight_bringup.fly_experiment import LOG_TOPICS
+    from autoflight_common.cdr import decode_stamp
+    from mcap.reader import make_reader
+    out, res = flown
+    (sup, tap), = res['_supervisors']
+    assert tap is not None and sup._subs == []
+    assert {t for _, t in LOG_TOPICS.values()} <= set(tap.taps) or not tap.taps  # (cleared at the end)
+    in_bag = {}
+    for f in (out / 'bag').glob('*.mcap'):
+        with open(f, 'rb') as fh:
+            for _, ch, msg in make_reader(fh).iter_messages(topics=[t for _, t in LOG_TOPICS.values()]):
+                in_bag.setdefault(ch.topic, set()).add(decode_stamp(msg.data))
+    for key, (_, topic) in LOG_TOPICS.items():
+        got = sup.stamps.get(key, set())
+        assert got and got <= in_bag.get(topic, set()), topic
+    assert res['stamps_received']['/plant/odom'] == len(in_bag['/plant/odom'])
 
 
 def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):

@@ -305,6 +305,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     if outer_rate_hz is not None:
         for n in NODES:
             overrides.setdefault(n, {})['outer_rate_hz'] = outer_hz
+    if clock == 'realtime':             # each node on the plant's stamps as they come
+        for n in NODES:
+            overrides.setdefault(n, {})['clock'] = clock
     if faults:
         fp = faultmod.to_param([f for f in faults if f.kind != 'kill'])
         for n in NODES:

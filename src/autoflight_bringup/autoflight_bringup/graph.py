@@ -57,10 +57,15 @@ from . import domain as domains  # noqa: E402
 
 
 class Supervisor(Node):
-    """Joins the logged topics by stamp and hands each complete sample to ``on_sample``."""
+    """Joins the logged topics by stamp and hands each complete sample to ``on_sample``.
+    ``tap``: a recorder in this process (recorder_node.RecorderNode) that feeds the supervisor
+    each message of the logged topics once it has written it: the supervisor then has no
+    subscription of its own to them (no topic is taken twice in one process), and every stamp
+    it joins is in the bag."""
 
     def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
-                 optional=(), collect=None, input_timeout_s=1.0, periods=None, **kwargs):
+                 optional=(), collect=None, input_timeout_s=1.0, periods=None, tap=None,
+                 **kwargs):
         super().__init__(name, **kwargs)
         # periods: the outer loops' topics are on their grid only (StampSync.periods)
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional,
@@ -77,9 +82,14 @@ class Supervisor(Node):
         self.ack_gate = None
         self._pending_ack = None
         # serialized: a sample is decoded once it is complete (autoflight_common.codec)
-        self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
-                                               raw=True)
-                      for key, (t, topic) in topics.items()]
+        if tap is not None:
+            for key, (_, topic) in topics.items():
+                tap.taps[topic] = partial(self._on_msg, key)
+            self._subs = []
+        else:
+            self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
+                                                   raw=True)
+                          for key, (t, topic) in topics.items()]
         #: latest message of each latched topic (planned path, status), not joined by stamp
         self.latest = {}
         for key, (t, topic) in (latched or {}).items():
@@ -316,13 +326,16 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
     extras = []
     t0 = time.monotonic()
     try:
-        sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
-                         periods=periods, context=context)
-        executor.add_node(sup)
         for factory in extra_nodes or ():          # e.g. the recorder, in this process
             node = factory(context)
             extras.append(node)
             executor.add_node(node)
+        # a recorder of every logged topic feeds the supervisor (its subscriptions, once)
+        tap = next((n for n in extras if hasattr(n, 'taps') and getattr(n, 'records', None)
+                    and all(n.records(t) for _, t in topics.values())), None)
+        sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
+                         periods=periods, tap=tap, context=context)
+        executor.add_node(sup)
         if extras:
             gates = [n for n in extras if hasattr(n, 'ready')]
             sup.ack_gate = lambda st, topics: all(n.ready(st, topics) for n in gates)
@@ -409,6 +422,8 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
             on_finish(sup)
         graph.stop(executor)
         for node in extras:
+            if hasattr(node, 'taps'):
+                node.taps.clear()                     # the run is over for the supervisor
             executor.remove_node(node)
             node.destroy_node()                       # the recorder drains and closes its bag
         if sup is not None:

@@ -135,6 +135,9 @@ class RecorderNode(Node):
         self.newest_stamp = {}
         #: called after each message written (e.g. a lockstep supervisor's withheld ack)
         self.on_written = None
+        #: {topic: callable(data)} given each message of the topic once it is written: a
+        #: lockstep supervisor in this process joins what the bag has, taking no topic twice
+        self.taps = {}
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # timers must run without /clock too
         self._discovery_timer = self.create_timer(discovery_period_s, self.discover, clock=wall)
         self._metadata_timer = self.create_timer(metadata_period_s, self._write_metadata,
@@ -193,6 +196,7 @@ class RecorderNode(Node):
         a tracked topic (track_stamps()); then ``on_written()``."""
         writer_write = self.writer.write
         newest = self.newest_stamp
+        taps = self.taps
 
         def write(cid, t, data, pub_t):
             writer_write(cid, t, data, pub_t)
@@ -200,6 +204,9 @@ class RecorderNode(Node):
                 st = header_stamp_ns(data)
                 if newest[topic] is None or st > newest[topic]:
                     newest[topic] = st
+            tap = taps.get(topic)
+            if tap is not None:
+                tap(data)
             if self.on_written is not None:
                 self.on_written()
         return write
@@ -225,6 +232,13 @@ class RecorderNode(Node):
                     t = now().nanoseconds if now is not None else wall()
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
         return on_message
+
+    def records(self, topic):
+        """The recorder subscribes to ``topic`` when it has a publisher."""
+        topic = _full_name(topic)
+        if self.wanted is not None:
+            return topic in self.wanted
+        return self.include_hidden or not _is_hidden(topic)
 
     def track_stamps(self, topics):
         """Keep the newest header stamp recorded on each of ``topics`` (types that begin with a

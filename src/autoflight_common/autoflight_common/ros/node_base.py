@@ -82,6 +82,14 @@ class LockstepNode(Node):
         #: ``floor`` (make bench): after the first step, every step publishes the first step's
         #: outputs with the new stamp instead of computing (the cost of the messages alone)
         self.floor = bool(self.params.pop('floor', False))
+        #: ``clock: realtime``: the node runs on the plant's stamps as they come; an input
+        #: published by an outer loop (OUTER_RATE) is not joined by stamp but applied at the
+        #: next step after it arrives (the inner loop never waits for the outer loops)
+        clock = str(self.params.pop('clock', 'lockstep'))
+        if clock not in ('lockstep', 'realtime'):
+            raise ConfigError(f"parameter clock must be lockstep or realtime, got {clock!r}")
+        self.realtime = clock == 'realtime'
+        self._latest = {}
         self._floor_outputs = None
         self.faults = FaultFilter(FaultSchedule.from_param(self.params.pop('faults', ''),
                                                            self.get_name()))
@@ -91,7 +99,12 @@ class LockstepNode(Node):
         # an input marked OUTER (third element) comes from an outer loop: on its grid only
         periods = {k: self.outer_period_ns for k, t in triggers.items()
                    if len(t) > 2 and t[2] == OUTER_RATE}
-        self._sync = StampSync(list(triggers), optional=optional, periods=periods)
+        self._latest_keys = frozenset(periods) if self.realtime else frozenset()
+        if self._latest_keys:
+            periods = {}
+            optional = tuple(k for k in optional if k not in self._latest_keys)
+        self._sync = StampSync([k for k in triggers if k not in self._latest_keys],
+                               optional=optional, periods=periods)
         if optional:
             period = min(0.1, self.input_timeout_s / 2)
             self._max_check_gap_s = max(self.input_timeout_s / 2, 3 * period)
@@ -151,6 +164,9 @@ class LockstepNode(Node):
         self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
+        if key in self._latest_keys:
+            self._latest[key] = msg     # real time: the newest one goes into the next step
+            return
         if key not in self._sync.names:
             return          # a dropped trigger's message, taken before its subscription went
         st = decode_stamp(msg)
@@ -178,6 +194,9 @@ class LockstepNode(Node):
                 self._cache.append((pub, m))
         else:
             self._floor_emitted = []
+            if self._latest:
+                done.update(self._latest)
+                self._latest = {}
             self.on_step(st, done)
             if self.floor:
                 self._floor_outputs = [(pub, msg, decode_stamp(msg) - st)
