@@ -218,5 +218,11 @@ def test_realtime_clock_reports_latency(tmp_path):
     assert res['plant_steps'] >= 500 and 0 <= res['deadline_misses'] <= res['plant_steps']
     # paced by the wall clock: never (much) faster than real time
     assert res['realtime_factor'] < 1.2
+    # each node runs on the plant's stamps with its upstream's newest outputs: the chain starts
+    # up without a false failsafe (system automation waits for the trajectory's first data),
+    # and the supervisor joins (nearly) every stamp
+    assert [h['mode'] for h in res['mode_history']] == ['waypoint_nav'], res['mode_history']
+    assert res['samples'] >= 0.9 * res['plant_steps']
+    assert res['completed'] is False and res['failure'] is None
     with pytest.raises(ValueError, match='--clock'):
         run_fly(PLAN, str(tmp_path / 'x'), clock='sundial')

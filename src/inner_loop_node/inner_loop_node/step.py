@@ -21,7 +21,9 @@ class InnerLoopStep:
     def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
         self.last_cmd = None
-        self._held = ((0.0, 1.0), float('nan'))   # (phi_cmd, nz_cmd), throttle until the first
+        #: the outer loops' last (phi_cmd, nz_cmd) and throttle; before the first ones (a real-time
+        #: start, a dead publisher): wings level at 1 g and the measured lever position
+        self._held = ((0.0, 1.0), None)
         self.rejected = 0
         self._act0 = None
         self.configure(params)
@@ -74,7 +76,11 @@ class InnerLoopStep:
             cmd = codec.cdr_to_inner_loop_cmd(m['cmd'])[0]
         if 'thr' in m:
             thr = codec.cdr_to_autothrust_cmd(m['thr'])[0]
-        self._held = (cmd, thr)
         act = codec.cdr_to_actuators(m['act']) if 'act' in m else None
+        if thr is None and act is not None:
+            thr = act.throttle_left
+        self._held = (cmd, thr)
+        if thr is None:
+            thr = float('nan')
         out = self.step(state, air, act, cmd[0], cmd[1], thr)
         return [('cmd', codec.actuators_to_cdr(out, stamp_ns))]

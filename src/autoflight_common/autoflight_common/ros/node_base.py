@@ -22,7 +22,7 @@ from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync, outer_period_ns
 from .faults import FaultFilter
 from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
-from ..registry import TOPICS
+from ..registry import NODES, TOPICS
 from . import messages, qos
 
 
@@ -82,9 +82,9 @@ class LockstepNode(Node):
         #: ``floor`` (make bench): after the first step, every step publishes the first step's
         #: outputs with the new stamp instead of computing (the cost of the messages alone)
         self.floor = bool(self.params.pop('floor', False))
-        #: ``clock: realtime``: the node runs on the plant's stamps as they come; an input
-        #: published by an outer loop (OUTER_RATE) is not joined by stamp but applied at the
-        #: next step after it arrives (the inner loop never waits for the outer loops)
+        #: ``clock: realtime``: the node runs on the plant's stamps as they come; an input of
+        #: another node (realtime_latest) is not joined by stamp: each step takes the newest
+        #: one (the inner loop never waits for the outer loops, nor a node for its upstream)
         clock = str(self.params.pop('clock', 'lockstep'))
         if clock not in ('lockstep', 'realtime'):
             raise ConfigError(f"parameter clock must be lockstep or realtime, got {clock!r}")
@@ -99,9 +99,14 @@ class LockstepNode(Node):
         # an input marked OUTER (third element) comes from an outer loop: on its grid only
         periods = {k: self.outer_period_ns for k, t in triggers.items()
                    if len(t) > 2 and t[2] == OUTER_RATE}
-        self._latest_keys = frozenset(periods) if self.realtime else frozenset()
+        self._latest_keys = frozenset(self.realtime_latest(triggers)) if self.realtime else frozenset()
+        #: the inputs a real-time step waits for once before it computes: all it takes as the
+        #: newest, as a lockstep node waits for an optional input that has never arrived (start-up
+        #: is not a fault), but an outer loop's command, which the step holds by design
+        outer = {k for k, t in triggers.items() if len(t) > 2 and t[2] == OUTER_RATE}
+        self._latest_needed = self._latest_keys - outer
         if self._latest_keys:
-            periods = {}
+            periods = {k: p for k, p in periods.items() if k not in self._latest_keys}
             optional = tuple(k for k in optional if k not in self._latest_keys)
         self._sync = StampSync([k for k in triggers if k not in self._latest_keys],
                                optional=optional, periods=periods)
@@ -124,6 +129,11 @@ class LockstepNode(Node):
                 min(1.0, self.wait_log_s / 2), self._on_wait_check,
                 clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def realtime_latest(self, triggers):
+        """The inputs taken as the newest message in real time (not joined by stamp): those of
+        an outer loop (OUTER_RATE)."""
+        return [k for k, t in triggers.items() if len(t) > 2 and t[2] == OUTER_RATE]
 
     # -- to be implemented by the node module -------------------------------------------
     def configure(self, params):
@@ -194,9 +204,10 @@ class LockstepNode(Node):
                 self._cache.append((pub, m))
         else:
             self._floor_emitted = []
-            if self._latest:
+            if self._latest_keys:
+                if not self._latest_needed <= set(self._latest):
+                    return                  # real time: an upstream has not published yet
                 done.update(self._latest)
-                self._latest = {}
             self.on_step(st, done)
             if self.floor:
                 self._floor_outputs = [(pub, msg, decode_stamp(msg) - st)
@@ -284,6 +295,13 @@ class StepNode(LockstepNode):
         self._out_topic = {k: o.topic for k, o in spec.outputs_for(self.params).items()}
         self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
         self._unneeded = getattr(self.core, 'unneeded', None)
+
+    def realtime_latest(self, triggers):
+        """In real time only the plant's state is joined by stamp (the plant's stamps trigger
+        the step); every other node's output is taken as the newest one."""
+        plant = {o.topic for o in NODES['plant_sim_node'].outputs}
+        ins, _ = self.SPEC.triggers(self.params)
+        return [k for k, i in ins.items() if i.topic not in plant]
 
     def _spec_triggers(self, params):
         ins, optional = self.SPEC.triggers(params)
