@@ -80,6 +80,8 @@ class StampSync:
         self.lapsed = set()              # optional inputs declared absent at least once
         self.stale = 0                   # inputs stamped before the last completed stamp
         self.first_stale = None          # (name, stamp_ns, last_done_ns) of the first of them
+        self._exp_stamp = None           # expected(): the last stamp asked for, its inputs
+        self._exp = self.names
         self.unreported_stale = None     # first_stale until the caller has said so (once)
 
     def _needed(self):
@@ -90,8 +92,12 @@ class StampSync:
         its grid)."""
         if not self.periods:
             return self.names
+        if stamp_ns == self._exp_stamp:          # (asked for each input of a stamp)
+            return self._exp
         per = self.periods
-        return tuple(n for n in self.names if n not in per or stamp_ns % per[n] == 0)
+        self._exp = tuple(n for n in self.names if n not in per or stamp_ns % per[n] == 0)
+        self._exp_stamp = stamp_ns
+        return self._exp
 
     def _complete(self, slot, stamp_ns):
         return all(n in slot for n in self.expected(stamp_ns) if n not in self.absent)
@@ -160,7 +166,7 @@ class StampSync:
     def note_wait(self, now):
         """Start the wait clock (wall time ``now``) when the oldest pending stamp has its
         required inputs and waits on optional ones only."""
-        if self.optional and self.wait_since is None and self.waiting_on():
+        if self.optional and self.wait_since is None and self._pending and self.waiting_on():
             self.wait_since = now
 
     def expire_due(self, now, timeout_s, max_gap_s=None):
