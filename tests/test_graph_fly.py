@@ -184,13 +184,13 @@ def test_the_supervisor_joins_what_the_recorder_wrote(flown):
     out, res = flown
     (sup, tap), = res['_supervisors']
     assert tap is not None and sup._subs == []
-    assert {t for _, t in LOG_TOPICS.values()} <= set(tap.taps) or not tap.taps  # (cleared at the end)
+    logged = {key: '/' + t for key, (_, t) in LOG_TOPICS.items()}     # (the root namespace)
     in_bag = {}
     for f in (out / 'bag').glob('*.mcap'):
         with open(f, 'rb') as fh:
-            for _, ch, msg in make_reader(fh).iter_messages(topics=[t for _, t in LOG_TOPICS.values()]):
+            for _, ch, msg in make_reader(fh).iter_messages(topics=list(logged.values())):
                 in_bag.setdefault(ch.topic, set()).add(decode_stamp(msg.data))
-    for key, (_, topic) in LOG_TOPICS.items():
+    for key, topic in logged.items():
         got = sup.stamps.get(key, set())
         assert got and got <= in_bag.get(topic, set()), topic
     assert res['stamps_received']['/plant/odom'] == len(in_bag['/plant/odom'])

@@ -401,9 +401,9 @@ def test_the_fly_ack_gate_waits_until_the_bag_has_the_stamp(tmp_path, rclpy_cont
         str(tmp_path / 'bag'), {'plan': 'test'}, ctx))
     rec = harness.node
     try:
-        topics = {t: mt for mt, t in fx.LOG_TOPICS.values()}
+        topics = {'/' + t: mt for mt, t in fx.LOG_TOPICS.values()}    # (the root namespace)
         topics.update({'/clock': Clock, '/autothrust/cmd': JointState})
-        logged = [t for _, t in fx.LOG_TOPICS.values()]
+        logged = ['/' + t for _, t in fx.LOG_TOPICS.values()]
 
         def publish_and_wait(stamp, skip=()):
             before = rec.counts()

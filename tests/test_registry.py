@@ -15,7 +15,7 @@ def _doc_topics():
     rows = {}
     with open(os.path.join(DOCS, 'interfaces.md')) as f:
         for line in f:
-            m = re.match(r'^\| `(/[^`]+)` \| ([a-z_]+/[A-Za-z0-9]+) \|', line)
+            m = re.match(r'^\| `([a-z_][^`]*)` \| ([a-z_]+/[A-Za-z0-9]+) \|', line)
             if m:
                 rows[m.group(1)] = m.group(2)
     return rows

@@ -53,6 +53,9 @@ def build_parser():
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
+    f.add_argument('--namespace', default=None, metavar='NS',
+                   help='run the graph under this ROS namespace (its topics /NS/plant/odom, ...; '
+                        'two aircraft on one ROS domain)')
     f.add_argument('--outer-rate-hz', type=float, default=None,
                    help="the outer loops' rate (trajectory generation and control, command "
                         "transformation, autopilot, system automation); divides the plant's "
@@ -128,7 +131,8 @@ def main(argv=None):
                           seed=args.seed, nodes=args.nodes, max_sim_s=args.max_sim_s,
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
-                          airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress)
+                          airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
+                          namespace=args.namespace)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "

@@ -34,20 +34,36 @@ def lock_dir():
     return '/tmp' if os.path.isdir('/tmp') else tempfile.gettempdir()
 
 
-def lock_path(domain, directory=None):
-    return os.path.join(directory or lock_dir(), f'autoflight-ros-domain-{int(domain)}.lock')
+def _ns_tag(namespace):
+    return (namespace or '').strip().strip('/').replace('/', '.')
+
+
+def lock_path(domain, directory=None, namespace=''):
+    """The lock file of a domain, or of one namespace on it."""
+    tag = _ns_tag(namespace)
+    return os.path.join(directory or lock_dir(),
+                        f'autoflight-ros-domain-{int(domain)}' + (f'-ns-{tag}' if tag else '') + '.lock')
 
 
 class DomainLock:
     """Domain ``domain`` held through the open descriptor ``fd`` until :meth:`release`."""
 
-    def __init__(self, domain, fd, path, explicit):
+    def __init__(self, domain, fd, path, explicit, extra_fds=()):
         self.domain, self.fd, self.path, self.explicit = domain, fd, path, explicit
+        self.extra_fds = list(extra_fds)      # e.g. the shared lock of the domain under a namespace
+
+    @property
+    def fds(self):
+        """Every descriptor of the lock (the node processes inherit them)."""
+        return tuple(f for f in [self.fd] + self.extra_fds if f is not None)
 
     def release(self):
         if self.fd is not None:
             os.close(self.fd)                 # closing the last descriptor drops the lock
             self.fd = None
+        for f in self.extra_fds:
+            os.close(f)
+        self.extra_fds = []
 
     def __enter__(self):
         return self
@@ -73,13 +89,14 @@ def _open(path):
         return fd
 
 
-def try_lock(domain, directory=None, explicit=False):
-    """The lock of ``domain`` (a :class:`DomainLock`), or None when another holder has it.
-    Raises OSError when the lock file cannot be opened at all."""
-    path = lock_path(domain, directory)
+def try_lock(domain, directory=None, explicit=False, namespace='', shared=False):
+    """The lock of ``domain`` (of ``namespace`` on it; ``shared``: a shared lock), a
+    :class:`DomainLock`, or None when another holder has it.  Raises OSError when the lock file
+    cannot be opened at all."""
+    path = lock_path(domain, directory, namespace)
     fd = _open(path)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fd, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
     except OSError as e:
         os.close(fd)
         if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
@@ -105,9 +122,30 @@ def requested(env=None):
     return parse_domain(value) if value.strip() else None
 
 
-def acquire(domain=None, domains=DOMAINS, directory=None):
+def acquire(domain=None, domains=DOMAINS, directory=None, namespace=''):
     """Lock ``domain`` (the user's: refused with DomainError when another autoflight run holds
-    it) or, when None, the first free domain of ``domains``."""
+    it) or, when None, the first free domain of ``domains``.  With a ``namespace`` on the user's
+    domain, the runs share the domain (a shared lock of it: a run without a namespace, which
+    would take the namespaced runs' topics for its own, is refused while they hold it, and
+    they while it does) and each namespace is one run's (its own exclusive lock)."""
+    if domain is not None and _ns_tag(namespace):
+        domain = parse_domain(domain)
+        try:
+            dom = try_lock(domain, directory, explicit=True, shared=True)
+            if dom is None:
+                raise DomainError(f'ROS domain {domain} ({ENV}={domain}) is in use by an autoflight '
+                                  f'run without a namespace ({lock_path(domain, directory)} is locked)')
+            own = try_lock(domain, directory, explicit=True, namespace=namespace)
+        except OSError as e:
+            raise DomainError(f'ROS domain {domain}: cannot lock: {e.strerror or e}') from None
+        if own is None:
+            dom.release()
+            raise DomainError(f'namespace /{_ns_tag(namespace).replace(".", "/")} on ROS domain '
+                              f'{domain} is in use by another autoflight run '
+                              f'({lock_path(domain, directory, namespace)} is locked)')
+        own.extra_fds.append(dom.fd)
+        dom.fd = None
+        return own
     if domain is not None:
         domain = parse_domain(domain)
         try:
@@ -117,8 +155,9 @@ def acquire(domain=None, domains=DOMAINS, directory=None):
                               f'{e.strerror or e}') from None
         if lock is None:
             raise DomainError(f'ROS domain {domain} ({ENV}={domain}) is in use by another '
-                              f'autoflight run ({lock_path(domain, directory)} is locked): unset '
-                              f'{ENV} to get a free domain, or choose another')
+                              f'autoflight run, or by runs under a --namespace '
+                              f'({lock_path(domain, directory)} is locked): unset {ENV} to get a '
+                              'free domain, choose another, or give this run a --namespace')
         return lock
     for d in domains:
         try:
@@ -131,6 +170,7 @@ def acquire(domain=None, domains=DOMAINS, directory=None):
                       f'in use by another autoflight run (locks in {directory or lock_dir()})')
 
 
-def acquire_for_run(env=None, directory=None):
-    """The domain of one graph run: ROS_DOMAIN_ID when set (checked), else a free one."""
-    return acquire(requested(env), directory=directory)
+def acquire_for_run(env=None, directory=None, namespace=''):
+    """The domain of one graph run: ROS_DOMAIN_ID when set (checked; shared with runs under
+    other namespaces), else a free one."""
+    return acquire(requested(env), directory=directory, namespace=namespace)

@@ -3,6 +3,7 @@
 Validation happens before any node starts: a bad plan or option raises ValueError (exit 2)
 and leaves an existing results directory untouched.
 """
+import dataclasses
 import json
 import math
 import os
@@ -239,24 +240,29 @@ def event_params(plan):
 
 def parse_injections(specs, nodes):
     """[Fault] from the repeatable ``--inject`` option (ValueError naming the problem)."""
-    known_topics = {t for _, t in LOG_TOPICS.values()} | {
-        '/plant/fix', '/plant/wind', '/autopilot/gamma_limits', '/traj_gen/path',
-        '/traj_gen/status', '/diagnostics'}
+    # topic targets are named as in the root namespace ('/plant/odom'), whatever --namespace
+    known_topics = {registry.full_name(t.name) for t in registry.TOPICS.values() if t.stamped} | {
+        registry.full_name(registry.topic(k)) for k in ('fix', 'wind', 'path', 'status', 'diagnostics')}
     return [faultmod.parse_fault(sp, nodes=nodes, topics=known_topics) for sp in specs or []]
 
 
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None):
+            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
-    ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's)."""
+    ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
+    graph's namespace (its topics under it: two aircraft on one ROS domain)."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
     outer_hz = outer_rate(files, outer_rate_hz)
+    ns = registry.namespace_of(namespace)
+    if ns and not all(part.isidentifier() for part in ns.strip('/').split('/')):
+        raise ValueError(f'--namespace {namespace!r} is not a ROS namespace (names of letters, '
+                         'digits and _ separated by /, not starting with a digit)')
     faults = parse_injections(inject, NODES)
     if faults and nodes == 'none':
         raise ValueError('--inject needs a node graph (--nodes processes or single): '
@@ -309,7 +315,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         for n in NODES:
             overrides.setdefault(n, {})['clock'] = clock
     if faults:
-        fp = faultmod.to_param([f for f in faults if f.kind != 'kill'])
+        # a topic target is the topic of this graph: under its namespace
+        fp = faultmod.to_param([dataclasses.replace(f, target=ns + f.target) if f.is_topic else f
+                                for f in faults if f.kind != 'kill'])
         for n in NODES:
             overrides.setdefault(n, {})['faults'] = fp
     if plan.origin is not None:
@@ -334,7 +342,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'aircraft': aircraft, 'nodes': nodes,
         'wind': {'speed_kt': wind_kt, 'from_deg': wind_from_deg, 'turbulence': turbulence, 'seed': seed},
         'airspeed_cmd_kt': float(plan.airspeed_kt), 'log_rate_hz': log_rate_hz, 'clock': clock,
-        'max_sim_s': t_max, 'outer_rate_hz': outer_hz,
+        'max_sim_s': t_max, 'outer_rate_hz': outer_hz, 'namespace': ns or '/',
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
     }
@@ -343,7 +351,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     fault_events = []
     extra_nodes = []
     if record:
-        extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context))
+        extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context, ns))
     done = lambda: log.ended  # noqa: E731
     hl = None
     try:
@@ -363,7 +371,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         else:
             def on_finish(sup):
                 latest.update(sup.latest)
-                latest['received'] = {LOG_TOPICS[k][1]: len(v) for k, v in sup.stamps.items()}
+                latest['received'] = {sup._topic_of[k]: len(v) for k, v in sup.stamps.items()}
                 latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
                 latest['rejected_requests'] = mode_history_from_msgs(sup.collected.get('mode', []),
                                                                      rejected=True)
@@ -372,7 +380,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
                 on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
                 collect={'mode': (String, MODE_TOPIC, _mode_qos())}, kills=kills,
-                on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS})
+                on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS},
+                namespace=ns)
     except graph.GraphError as e:
         error = str(e)
         samples = len(log.full['t_s'])
@@ -493,7 +502,7 @@ def finalize(out_dir, log, res, latest, error=None):
     return res
 
 
-RUN_INFO_TOPIC = '/autoflight/run_info'
+RUN_INFO_TOPIC = registry.topic('run_info')
 
 
 def _mode_qos():
@@ -527,18 +536,20 @@ def _mode_times(full):
     return {k: round(v, 3) for k, v in out.items()}
 
 
-def _recorder(bag_dir, info, context):
-    """The rosbag2 recorder of a fly run (all topics), with the run's description latched."""
+def _recorder(bag_dir, info, context, namespace=''):
+    """The rosbag2 recorder of a fly run (all topics, under its namespace), with the run's
+    description latched."""
     from std_msgs.msg import String
     from autoflight_common.ros import qos
     from .recorder_node import RecorderNode
     # one line ("recording into OUT/bag"), not one per topic: the topics are in the bag
     rec = RecorderNode(topics=None, out_dir=bag_dir, context=context, include_hidden=False,
-                       log_topics=False)
+                       log_topics=False, namespace=namespace or None)
     pub = rec.create_publisher(String, RUN_INFO_TOPIC, qos.LATCHED)
     pub.publish(String(data=json.dumps(info)))
     rec._run_info_pub = pub
-    must = [t for _, t in LOG_TOPICS.values()] + [registry.topic('clock'), RUN_INFO_TOPIC]
+    must = [rec.resolve_topic_name(t) for t in
+            [t for _, t in LOG_TOPICS.values()] + [registry.topic('clock'), RUN_INFO_TOPIC]]
 
     rec.track_stamps([t for _, t in LOG_TOPICS.values()])
     newest = rec.newest_stamp
@@ -584,11 +595,23 @@ def report(bag_dir, out_dir):
             types[schema.name] = import_message(schema.name)
         return deserialize_message(data, types[schema.name])
 
+    known = set(topic_keys) | set(latched_keys) | {RUN_INFO_TOPIC, MODE_TOPIC}
+    relative = {}
+
+    def rel(topic):                         # the name in the graph's namespace (fly --namespace)
+        r = relative.get(topic)
+        if r is None:
+            parts = topic.strip('/').split('/')
+            r = next(('/'.join(parts[i:]) for i in range(len(parts)) if '/'.join(parts[i:]) in known),
+                     topic)
+            relative[topic] = r
+        return r
+
     for f in files:
         with open(f, 'rb') as fh:
             # the lockstep topics stay serialized: fly_sample decodes them (as the supervisor)
             for schema, channel, m in make_reader(fh).iter_messages():
-                topic = channel.topic
+                topic = rel(channel.topic)
                 if topic == RUN_INFO_TOPIC:
                     info = json.loads(typed(schema, m.data).data)
                 elif topic == MODE_TOPIC:

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
-from autoflight_common.registry import NODES as REGISTRY_NODES
+from autoflight_common.registry import NODES as REGISTRY_NODES, TOPICS as REGISTRY_TOPICS, namespace_of
 from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -40,7 +40,7 @@ MODES = ('processes', 'single', 'none')
 GRAPH_MODES = ('processes', 'single')
 
 #: the supervisor acknowledges every complete sample here; the plant waits for it (lockstep)
-ACK_TOPIC = '/autoflight/ack'
+ACK_TOPIC = REGISTRY_TOPICS['ack'].name
 
 #: the supervisor must never lose a sample: deep reliable queues
 LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000,
@@ -72,7 +72,7 @@ class Supervisor(Node):
                               periods=periods)
         self.input_timeout_s = input_timeout_s
         self.stamps = {}                        # the distinct stamps received per topic key
-        self._topic_of = {key: topic for key, (_, topic) in topics.items()}
+        self._topic_of = {key: self.resolve_topic_name(topic) for key, (_, topic) in topics.items()}
         self.stopped = False
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
@@ -84,7 +84,7 @@ class Supervisor(Node):
         # serialized: a sample is decoded once it is complete (autoflight_common.codec)
         if tap is not None:
             for key, (_, topic) in topics.items():
-                tap.taps[topic] = partial(self._on_msg, key)
+                tap.taps[self.resolve_topic_name(topic)] = partial(self._on_msg, key)
             self._subs = []
         else:
             self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
@@ -168,7 +168,7 @@ class Graph:
     stays taken while any of them lives)."""
 
     def __init__(self, node_names, params_files, mode='processes', log_dir=None, domain=None,
-                 keep_fds=()):
+                 keep_fds=(), namespace=''):
         if mode not in GRAPH_MODES:
             raise ValueError(f'--nodes must be one of {GRAPH_MODES} to start a graph, got {mode!r}')
         unknown = [n for n in node_names if n not in NODES]
@@ -180,12 +180,36 @@ class Graph:
         self.log_dir = log_dir
         self.domain = domain
         self.keep_fds = tuple(keep_fds)
+        self.namespace = namespace_of(namespace)
+        self._ns_dir = None
+        if self.namespace:
+            self.params_files = self._namespaced_files(self.params_files)
         self.procs = {}
         self.nodes = {}
         self._logs = []
 
+    def _namespaced_files(self, files):
+        """Copies of the parameter files whose node sections name the nodes in the namespace
+        (a ROS parameter file's ``plant_sim_node:`` is the node of the root namespace)."""
+        import tempfile
+        import yaml
+        self._ns_dir = tempfile.TemporaryDirectory(prefix='autoflight-ns-')
+        out = []
+        for i, f in enumerate(files):
+            with open(f) as fh:
+                data = yaml.safe_load(fh) or {}
+            data = {(k if str(k).startswith('/') else f'{self.namespace}/{k}'): v
+                    for k, v in data.items()}
+            path = os.path.join(self._ns_dir.name, f'{i}_{os.path.basename(f)}')
+            with open(path, 'w') as fh:
+                yaml.safe_dump(data, fh, sort_keys=False)
+            out.append(path)
+        return out
+
     def ros_args(self, name):
         args = ['--ros-args', '-r', f'__node:={name}']
+        if self.namespace:          # the graph's topics, and its simulated clock, under it
+            args += ['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
         for f in self.params_files:
             args += ['--params-file', f]
         return args
@@ -286,12 +310,15 @@ class Graph:
         for f in self._logs:
             f.close()
         self._logs = []
+        if self._ns_dir is not None:
+            self._ns_dir.cleanup()
+            self._ns_dir = None
 
 
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
-              kills=(), on_event=None, periods=None):
+              kills=(), on_event=None, periods=None, namespace=''):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
@@ -304,24 +331,26 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
     domain.DomainError (a ValueError: exit 2) when it is another autoflight run's.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # as for the children
-    lock = domains.acquire_for_run()
+    ns = namespace_of(namespace)
+    lock = domains.acquire_for_run(namespace=ns)
     try:
         print(f'autoflight: ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to look at this '
-              'graph)', file=sys.stderr, flush=True)
-        return _run_graph(lock.domain, lock.fd, node_names, params_files, topics, on_sample,
+              'graph)' + (f', namespace {ns}' if ns else ''), file=sys.stderr, flush=True)
+        return _run_graph(lock.domain, lock.fds, node_names, params_files, topics, on_sample,
                           done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
-                          on_finish, extra_nodes, optional, collect, kills, on_event, periods)
+                          on_finish, extra_nodes, optional, collect, kills, on_event, periods, ns)
     finally:
         lock.release()
 
 
-def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, done, mode,
+def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample, done, mode,
                log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
-               optional, collect, kills, on_event, periods=None):
+               optional, collect, kills, on_event, periods=None, ns=''):
     context = rclpy.Context()
     rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
-    graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=(lock_fd,))
+    graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=lock_fds,
+                  namespace=ns)
     sup = None
     extras = []
     t0 = time.monotonic()
@@ -332,9 +361,9 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
             executor.add_node(node)
         # a recorder of every logged topic feeds the supervisor (its subscriptions, once)
         tap = next((n for n in extras if hasattr(n, 'taps') and getattr(n, 'records', None)
-                    and all(n.records(t) for _, t in topics.values())), None)
+                    and all(n.records(n.resolve_topic_name(t)) for _, t in topics.values())), None)
         sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
-                         periods=periods, tap=tap, context=context)
+                         periods=periods, tap=tap, context=context, namespace=ns or None)
         executor.add_node(sup)
         if extras:
             gates = [n for n in extras if hasattr(n, 'ready')]

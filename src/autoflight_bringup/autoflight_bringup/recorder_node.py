@@ -88,10 +88,6 @@ def adapted_qos(offers, depth):
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def _full_name(topic):
-    return topic if topic.startswith('/') else '/' + topic
-
-
 def _is_hidden(topic):
     return any(part.startswith('_') for part in topic.split('/') if part)
 
@@ -121,7 +117,10 @@ class RecorderNode(Node):
             raise
         self.writer = writer
         self.use_sim_time_log = bool(use_sim_time_log)
-        self.wanted = None if not topics else {_full_name(t) for t in topics}
+        self.wanted = None if not topics else {self.resolve_topic_name(t) for t in topics}
+        #: under a namespace (``namespace=``) the recorder of all topics records those under it
+        ns = self.get_namespace().rstrip('/')
+        self._ns_prefix = ns + '/' if ns else ''
         self.include_hidden = include_hidden
         self.log_topics = bool(log_topics)   # one INFO line per topic (else DEBUG)
         self.queue_depth = int(queue_depth)
@@ -155,10 +154,7 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subscriptions_by_topic or topic in self._skipped:
                 continue
-            if self.wanted is not None:
-                if topic not in self.wanted:
-                    continue
-            elif not self.include_hidden and _is_hidden(topic):
+            if not self.records(topic):
                 continue
             offers = self.get_publishers_info_by_topic(topic)
             if not offers:
@@ -234,10 +230,11 @@ class RecorderNode(Node):
         return on_message
 
     def records(self, topic):
-        """The recorder subscribes to ``topic`` when it has a publisher."""
-        topic = _full_name(topic)
+        """The recorder subscribes to ``topic`` (a full name) when it has a publisher."""
         if self.wanted is not None:
             return topic in self.wanted
+        if self._ns_prefix and not topic.startswith(self._ns_prefix):
+            return False
         return self.include_hidden or not _is_hidden(topic)
 
     def track_stamps(self, topics):
@@ -245,7 +242,7 @@ class RecorderNode(Node):
         std_msgs/Header) in ``newest_stamp``: a lockstep supervisor can hold its ack of a stamp
         until the bag has it on every topic (nothing it saw is missing from the bag)."""
         for t in topics:
-            self.newest_stamp.setdefault(_full_name(t), None)
+            self.newest_stamp.setdefault(self.resolve_topic_name(t), None)
 
     # -- bag -------------------------------------------------------------------------------
     @property

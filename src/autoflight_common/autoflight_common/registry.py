@@ -18,44 +18,62 @@ from .modes import uses_modes
 
 @dataclass(frozen=True)
 class Topic:
-    name: str                   # the topic name
+    name: str                   # the topic name, relative to the graph's namespace
     type: str                   # the standard message type, 'pkg/msg/Type'
     qos: str = 'stream'         # a profile of autoflight_common.ros.qos: stream, latched, mode, clock
     stamped: bool = True        # a lockstep topic (serialized, one message per stamp)
 
 
-#: key -> Topic of every topic the graph's nodes exchange (docs/interfaces.md)
+#: key -> Topic of every topic the graph's nodes exchange (docs/interfaces.md).  The names are
+#: relative: a graph started under a namespace (``autoflight fly --namespace uav1``, or
+#: ``--ros-args -r __ns:=/uav1`` by hand) has them under it (``/uav1/plant/odom``); ``clock`` is
+#: ``/clock`` without one, and the runner remaps the nodes' ``/clock`` into the namespace
+#: (the simulated clock of one aircraft is not another's)
 TOPICS = {
     # the plant (plant_sim_node): its state of stamp t_k
-    'odom': Topic('/plant/odom', 'nav_msgs/msg/Odometry'),
-    'imu': Topic('/plant/imu', 'sensor_msgs/msg/Imu'),
-    'air': Topic('/plant/air_data', 'sensor_msgs/msg/JointState'),
-    'act': Topic('/plant/actuators', 'sensor_msgs/msg/JointState'),
-    'fix': Topic('/plant/fix', 'sensor_msgs/msg/NavSatFix', stamped=False),
-    'wind': Topic('/plant/wind', 'geometry_msgs/msg/Vector3Stamped', stamped=False),
-    'timing': Topic('/plant/timing', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
-    'clock': Topic('/clock', 'rosgraph_msgs/msg/Clock', 'clock', False),
+    'odom': Topic('plant/odom', 'nav_msgs/msg/Odometry'),
+    'imu': Topic('plant/imu', 'sensor_msgs/msg/Imu'),
+    'air': Topic('plant/air_data', 'sensor_msgs/msg/JointState'),
+    'act': Topic('plant/actuators', 'sensor_msgs/msg/JointState'),
+    'fix': Topic('plant/fix', 'sensor_msgs/msg/NavSatFix', stamped=False),
+    'wind': Topic('plant/wind', 'geometry_msgs/msg/Vector3Stamped', stamped=False),
+    'timing': Topic('plant/timing', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
+    'clock': Topic('clock', 'rosgraph_msgs/msg/Clock', 'clock', False),
     # the chain
-    'traj': Topic('/traj_gen/trajectory', 'sensor_msgs/msg/JointState'),
-    'path': Topic('/traj_gen/path', 'nav_msgs/msg/Path', 'latched', False),
-    'status': Topic('/traj_gen/status', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
-    'u': Topic('/traj_ctrl/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
-    'u_ap': Topic('/autopilot/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
-    'gamma_limits': Topic('/autopilot/gamma_limits', 'geometry_msgs/msg/Vector3Stamped'),
-    'thr': Topic('/autothrust/cmd', 'sensor_msgs/msg/JointState'),
-    'il_cmd': Topic('/inner_loop/cmd', 'sensor_msgs/msg/JointState'),
-    'actuator_cmd': Topic('/actuator_cmd', 'sensor_msgs/msg/JointState'),
+    'traj': Topic('traj_gen/trajectory', 'sensor_msgs/msg/JointState'),
+    'path': Topic('traj_gen/path', 'nav_msgs/msg/Path', 'latched', False),
+    'status': Topic('traj_gen/status', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
+    'u': Topic('traj_ctrl/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
+    'u_ap': Topic('autopilot/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
+    'gamma_limits': Topic('autopilot/gamma_limits', 'geometry_msgs/msg/Vector3Stamped'),
+    'thr': Topic('autothrust/cmd', 'sensor_msgs/msg/JointState'),
+    'il_cmd': Topic('inner_loop/cmd', 'sensor_msgs/msg/JointState'),
+    'actuator_cmd': Topic('actuator_cmd', 'sensor_msgs/msg/JointState'),
     # system automation
-    'mode_cmd': Topic('/autoflight/mode_cmd', 'sensor_msgs/msg/JointState'),
-    'mode': Topic('/autoflight/mode', 'std_msgs/msg/String', 'mode', False),
-    'mode_request': Topic('/autoflight/mode_request', 'std_msgs/msg/String', 'stream', False),
-    'diagnostics': Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'stream', False),
+    'mode_cmd': Topic('autoflight/mode_cmd', 'sensor_msgs/msg/JointState'),
+    'mode': Topic('autoflight/mode', 'std_msgs/msg/String', 'mode', False),
+    'mode_request': Topic('autoflight/mode_request', 'std_msgs/msg/String', 'stream', False),
+    # the runner (`autoflight fly|step`): its supervisor's ack of each complete stamp, the run
+    'ack': Topic('autoflight/ack', 'std_msgs/msg/Header', 'stream', False),
+    'run_info': Topic('autoflight/run_info', 'std_msgs/msg/String', 'latched', False),
+    'diagnostics': Topic('diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'stream', False),
 }
 
 
 def topic(key):
-    """The topic name of a registry key."""
+    """The (relative) topic name of a registry key."""
     return TOPICS[key].name
+
+
+def namespace_of(ns):
+    """'/uav1' of 'uav1', '/uav1/', '/uav1'; '' of None, '' or '/' (the root namespace)."""
+    ns = (ns or '').strip().strip('/')
+    return '/' + ns if ns else ''
+
+
+def full_name(name, ns=None):
+    """The fully qualified name of a relative topic name under the namespace ``ns``."""
+    return name if name.startswith('/') else f'{namespace_of(ns)}/{name}'
 
 
 @dataclass(frozen=True)

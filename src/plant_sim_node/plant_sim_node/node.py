@@ -23,6 +23,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix
 from autoflight_common.geodesy import LocalFrame
 from autoflight_common.lockstep import CheckGap, Decimator
 from autoflight_common.params import ConfigError, get, num
+from autoflight_common.registry import TOPICS
 from autoflight_common.ros import qos
 from autoflight_common import codec
 from autoflight_common.codec import NED_FRAME
@@ -33,6 +34,9 @@ from autoflight_common.faults import FaultSchedule
 from autoflight_common.ros.faults import FaultFilter
 
 from .step import PlantSimStep
+
+#: registry key -> (relative) topic name
+T = {k: t.name for k, t in TOPICS.items()}
 
 
 #: the lockstep watchdog's period, and the gap between two of its calls that means the process
@@ -72,7 +76,7 @@ class PlantSimNode(Node):
         self.started = False
         self.last_pub_wall = 0.0
 
-        self.pub_clock = self.create_publisher(Clock, '/clock', qos.CLOCK)
+        self.pub_clock = self.create_publisher(Clock, T['clock'], qos.CLOCK)
         # /clock at this rate of simulated time (0: every step).  The lockstep runs on the
         # messages' stamps, not on /clock; every use_sim_time node takes each /clock message in
         # a Python callback, which costs ~20 % of a single-process graph's step at 100 Hz
@@ -80,13 +84,13 @@ class PlantSimNode(Node):
         if not (math.isfinite(clock_rate_hz) and clock_rate_hz >= 0.0):
             raise ConfigError(f'parameter clock_rate_hz must be >= 0 (0: every step), got {clock_rate_hz}')
         self._clock_due = Decimator(clock_rate_hz).due if clock_rate_hz > 0.0 else (lambda ns: True)
-        self.pub_odom = self.create_publisher(Odometry, '/plant/odom', qos.STREAM)
-        self.pub_imu = self.create_publisher(Imu, '/plant/imu', qos.STREAM)
-        self.pub_air = self.create_publisher(JointState, '/plant/air_data', qos.STREAM)
-        self.pub_act = self.create_publisher(JointState, '/plant/actuators', qos.STREAM)
-        self.pub_fix = self.create_publisher(NavSatFix, '/plant/fix', qos.STREAM)
-        self.pub_wind = self.create_publisher(Vector3Stamped, '/plant/wind', qos.STREAM)
-        self.sub_cmd = self.create_subscription(JointState, '/actuator_cmd', self._on_cmd, qos.STREAM,
+        self.pub_odom = self.create_publisher(Odometry, T['odom'], qos.STREAM)
+        self.pub_imu = self.create_publisher(Imu, T['imu'], qos.STREAM)
+        self.pub_air = self.create_publisher(JointState, T['air'], qos.STREAM)
+        self.pub_act = self.create_publisher(JointState, T['act'], qos.STREAM)
+        self.pub_fix = self.create_publisher(NavSatFix, T['fix'], qos.STREAM)
+        self.pub_wind = self.create_publisher(Vector3Stamped, T['wind'], qos.STREAM)
+        self.sub_cmd = self.create_subscription(JointState, T['actuator_cmd'], self._on_cmd, qos.STREAM,
                                                 raw=True)
         # further stamped acknowledgements the plant waits for before it steps (e.g. the
         # autoflight supervisor's /autoflight/ack, so that no sample of a run is lost)
@@ -107,7 +111,7 @@ class PlantSimNode(Node):
             # answering the last published state is applied, otherwise it is a deadline miss
             self.ack_topics = []
             self.timing = RealtimeStats()
-            self.pub_timing = self.create_publisher(DiagnosticArray, '/plant/timing', qos.LATCHED)
+            self.pub_timing = self.create_publisher(DiagnosticArray, T['timing'], qos.LATCHED)
             self._rt_timer = None
             self._rt_cmd = None
         self._timer_gap = CheckGap(TIMER_STARVED_S)
@@ -169,7 +173,7 @@ class PlantSimNode(Node):
             return
         if not self.started:
             if (self.pub_odom.get_subscription_count() >= self.min_state_subscribers
-                    and self.count_publishers('/actuator_cmd') >= 1
+                    and self.count_publishers(T['actuator_cmd']) >= 1
                     and all(self.count_publishers(w) >= 1 for w in self.ack_topics)):
                 self.started = True
                 self._publish_state()
@@ -225,7 +229,7 @@ class PlantSimNode(Node):
         if n < self.min_state_subscribers:
             out.append(f'a subscriber of /plant/odom ({n} of min_state_subscribers '
                        f'{self.min_state_subscribers})')
-        if self.count_publishers('/actuator_cmd') < 1:
+        if self.count_publishers(T['actuator_cmd']) < 1:
             out.append('a publisher of /actuator_cmd (the inner loop: no publisher)')
         for w in self.ack_topics:
             if self.count_publishers(w) < 1:
@@ -236,7 +240,7 @@ class PlantSimNode(Node):
         """What the current stamp's step waits for: the command, the acks."""
         out = []
         if self.pending_cmd is None and not self._cmd_absent:
-            out.append(f'the command ({self._publisher_text("/actuator_cmd")})')
+            out.append(f'the command ({self._publisher_text(T["actuator_cmd"])})')
         for w in self.ack_topics:
             if not self.acks.get(w):
                 out.append(f'the ack ({self._publisher_text(w)})')
@@ -255,7 +259,7 @@ class PlantSimNode(Node):
                 # a command for a state not yet published, or older than the last one taken (its
                 # re-sends are not): not this run's.  Said once, ignored like any other
                 self._foreign_cmd = True
-                n = self.count_publishers('/actuator_cmd')
+                n = self.count_publishers(T['actuator_cmd'])
                 self.get_logger().warning(
                     f'/actuator_cmd has stamp t={st * 1e-9:.2f} s, not of this run at '
                     f't={self.stamp_ns * 1e-9:.2f} s: another graph on this ROS domain? (ignored; '

@@ -334,13 +334,6 @@ def main_of(node_cls):
     return main
 
 
-#: the per-step mode command of system_automation_node (stamped with the stamp it applies to)
-MODE_CMD_TOPIC = TOPICS['mode_cmd'].name
-#: the autopilot's outer-loop command and its energy protection's gamma limits (next stamp)
-AUTOPILOT_U_TOPIC = TOPICS['u_ap'].name
-GAMMA_LIMITS_TOPIC = TOPICS['gamma_limits'].name
-
-
 def make_executor(context=None):
     try:
         from rclpy.experimental import EventsExecutor
