@@ -42,6 +42,9 @@ OUTER_TOPICS = ('traj', 'u', 'il', 'mode', 'u_ap', 'thr')
 MODE_TOPIC = registry.topic('mode')
 LATCHED = {k: (topic_type(k), registry.topic(k)) for k in ('path', 'status', 'timing')}
 CLOCKS = ('lockstep', 'realtime')
+#: --clock realtime --nodes processes: the outer loops' processes at a lower priority than the
+#: plant's and the inner loop's (rate-monotonic: the inner loop's answer is the deadline)
+REALTIME_NICE = {n: 10 for n in registry.FLY_NODES if registry.NODES[n].outer}
 CONTROLLERS = registry.CONTROLLER_VARIANTS
 TURBULENCE = ('none', 'light', 'moderate', 'severe')
 MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
@@ -381,7 +384,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
                 collect={'mode': (String, MODE_TOPIC, _mode_qos())}, kills=kills,
                 on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS},
-                namespace=ns)
+                namespace=ns, nice=REALTIME_NICE if clock == 'realtime' else None,
+                realtime=clock == 'realtime')
     except graph.GraphError as e:
         error = str(e)
         samples = len(log.full['t_s'])

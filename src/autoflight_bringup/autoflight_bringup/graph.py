@@ -65,12 +65,16 @@ class Supervisor(Node):
 
     def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
                  optional=(), collect=None, input_timeout_s=1.0, periods=None, tap=None,
-                 **kwargs):
+                 realtime=False, **kwargs):
         super().__init__(name, **kwargs)
         # periods: the outer loops' topics are on their grid only (StampSync.periods)
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional,
                               periods=periods)
         self.input_timeout_s = input_timeout_s
+        #: real time: a stamp is complete when a newer one arrives (with what it has, given the
+        #: required topics: nothing waits for a node that skipped a stamp)
+        self._required = [k for k in topics if k not in set(optional)] if realtime else None
+        self._newest = {k: -1 for k in self._required or ()}
         self.stamps = {}                        # the distinct stamps received per topic key
         self._topic_of = {key: self.resolve_topic_name(topic) for key, (_, topic) in topics.items()}
         self.stopped = False
@@ -110,6 +114,14 @@ class Supervisor(Node):
             self.stamps.setdefault(key, set()).add(st)
         done = self.sync.put(key, st, msg)
         if done is None:
+            if self._required is not None and key in self._newest:
+                # real time: a stamp is over when every required topic has gone past it (the
+                # recorder hands over each topic's queue at once: not one stamp at a time)
+                if st > self._newest[key]:
+                    self._newest[key] = st
+                    for old_st, slot in self.sync.flush_before(min(self._newest.values()),
+                                                               self._required):
+                        self._done(slot, old_st)
             self.sync.note_wait(time.monotonic())
             return
         self._done(done, st)
@@ -118,7 +130,7 @@ class Supervisor(Node):
         if isinstance(done, dict):
             self.samples += 1
             self.last_sample_wall = time.monotonic()
-            self.on_sample(self.sync.last_done_ns, done)
+            self.on_sample(st, done)
             self.sync.note_wait(time.monotonic())
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # While the gate (the recorder) does not have the stamp yet, the ack waits for it
@@ -145,7 +157,14 @@ class Supervisor(Node):
 
     def check_timeouts(self):
         """Complete a sample without the optional topics that stayed away (a dead node)."""
-        res = self.sync.expire_due(time.monotonic(), self.input_timeout_s)
+        now = time.monotonic()
+        if self._required is not None and now - self.last_sample_wall > 0.5:
+            # real time: nothing newer comes (the plant's last stamp, or a pause): what is
+            # pending is complete
+            for old_st, slot in self.sync.flush_before(float('inf'), self._required):
+                self._done(slot, old_st)
+            return
+        res = self.sync.expire_due(now, self.input_timeout_s)
         if res is not None:
             self._done(res[0], self.sync.last_done_ns)
 
@@ -168,7 +187,7 @@ class Graph:
     stays taken while any of them lives)."""
 
     def __init__(self, node_names, params_files, mode='processes', log_dir=None, domain=None,
-                 keep_fds=(), namespace=''):
+                 keep_fds=(), namespace='', nice=None):
         if mode not in GRAPH_MODES:
             raise ValueError(f'--nodes must be one of {GRAPH_MODES} to start a graph, got {mode!r}')
         unknown = [n for n in node_names if n not in NODES]
@@ -181,6 +200,9 @@ class Graph:
         self.domain = domain
         self.keep_fds = tuple(keep_fds)
         self.namespace = namespace_of(namespace)
+        #: node -> nice value of its process (real time: the outer loops yield the cores to the
+        #: plant and the inner loop, whose round trip is the deadline; rate-monotonic)
+        self.nice = dict(nice or {})
         self._ns_dir = None
         if self.namespace:
             self.params_files = self._namespaced_files(self.params_files)
@@ -237,6 +259,11 @@ class Graph:
                 [sys.executable, '-m', module] + self.ros_args(name),
                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=child_env(extra), start_new_session=True, pass_fds=self.keep_fds)
+            if self.nice.get(name):
+                try:
+                    os.setpriority(os.PRIO_PROCESS, self.procs[name].pid, int(self.nice[name]))
+                except OSError:
+                    pass                        # not permitted here: the default priority
         else:
             module, cls = NODES[name]
             node_cls = getattr(importlib.import_module(module), cls)
@@ -318,7 +345,7 @@ class Graph:
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
-              kills=(), on_event=None, periods=None, namespace=''):
+              kills=(), on_event=None, periods=None, namespace='', nice=None, realtime=False):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
@@ -338,19 +365,21 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
               'graph)' + (f', namespace {ns}' if ns else ''), file=sys.stderr, flush=True)
         return _run_graph(lock.domain, lock.fds, node_names, params_files, topics, on_sample,
                           done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
-                          on_finish, extra_nodes, optional, collect, kills, on_event, periods, ns)
+                          on_finish, extra_nodes, optional, collect, kills, on_event, periods, ns,
+                          nice, realtime)
     finally:
         lock.release()
 
 
 def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample, done, mode,
                log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
-               optional, collect, kills, on_event, periods=None, ns=''):
+               optional, collect, kills, on_event, periods=None, ns='', nice=None,
+               realtime=False):
     context = rclpy.Context()
     rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
     graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=lock_fds,
-                  namespace=ns)
+                  namespace=ns, nice=nice)
     sup = None
     extras = []
     t0 = time.monotonic()
@@ -363,7 +392,8 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
         tap = next((n for n in extras if hasattr(n, 'taps') and getattr(n, 'records', None)
                     and all(n.records(n.resolve_topic_name(t)) for _, t in topics.values())), None)
         sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
-                         periods=periods, tap=tap, context=context, namespace=ns or None)
+                         periods=periods, tap=tap, context=context, namespace=ns or None,
+                         realtime=realtime)
         executor.add_node(sup)
         if extras:
             gates = [n for n in extras if hasattr(n, 'ready')]

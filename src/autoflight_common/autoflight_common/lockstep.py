@@ -138,6 +138,20 @@ class StampSync:
         self.wait_since = None
         return slot
 
+    def flush_before(self, stamp_ns, required):
+        """Complete every pending stamp before ``stamp_ns`` that has the ``required`` inputs,
+        with what it has (oldest first; those without them are dropped): a real-time join, where
+        a newer stamp means the older ones get no more inputs.  Returns [(stamp, dict)]."""
+        out = []
+        for st in sorted(s for s in self._pending if s < stamp_ns):
+            slot = self._pending.pop(st)
+            if all(n in slot for n in required):
+                self.last_done_ns = st
+                out.append((st, slot))
+        if out:
+            self.wait_since = None
+        return out
+
     def waiting_on(self):
         """(stamp, names missing) of the oldest pending stamp whose required inputs are all
         there but an optional one is not, or None."""
