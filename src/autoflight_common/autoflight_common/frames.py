@@ -22,6 +22,13 @@ Quaternions are Hamilton quaternions ``(w, x, y, z)`` of the rotation that
 takes NED axes onto body axes, i.e. the active rotation body -> NED.  This is
 exactly the orientation of ``base_link_frd`` in ``ned`` as a ROS
 ``geometry_msgs/Quaternion`` expects (field order x, y, z, w there).
+
+Two forms of the same math: the functions returning ``numpy`` arrays (the public boundary,
+tests, set-up code) and, for the per-step hot paths, ``*_f`` variants in plain Python floats
+(``math`` only) that return tuples: a matrix as a tuple of three row tuples, a vector as a
+3-tuple.  The array functions are built from the float ones (``np.array(X_f(...))``), so both
+forms hold the same numbers.  ``mat_vec`` / ``mat_T_vec`` apply such a tuple matrix (or its
+transpose) to a 3-vector, summing left to right.
 """
 import math
 
@@ -37,6 +44,29 @@ def wrap_pi(a):
 def wrap_2pi(a):
     """Wrap an angle [rad] to [0, 2 pi)."""
     return a % (2.0 * math.pi)
+
+
+def _as_floats(v):
+    """A short vector as Python floats (``ndarray.tolist()`` is the fast exact path)."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
+def mat_vec(T, v):
+    """T v for a tuple-of-rows 3x3 matrix ``T`` and a 3-vector ``v`` (plain floats)."""
+    (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = T
+    a, b, c = _as_floats(v)
+    return (t00 * a + t01 * b + t02 * c,
+            t10 * a + t11 * b + t12 * c,
+            t20 * a + t21 * b + t22 * c)
+
+
+def mat_T_vec(T, v):
+    """T^T v for a tuple-of-rows 3x3 matrix ``T`` and a 3-vector ``v`` (plain floats)."""
+    (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = T
+    a, b, c = _as_floats(v)
+    return (t00 * a + t10 * b + t20 * c,
+            t01 * a + t11 * b + t21 * c,
+            t02 * a + t12 * b + t22 * c)
 
 
 def rot_x(a):
@@ -66,14 +96,34 @@ def T_BO(psi, theta, phi):
     ])
 
 
+def T_yz_f(b, a):
+    """R_y(b) R_z(a) in plain floats (tuple of rows), multiplied out::
+
+        [[cb ca, cb sa, -sb], [-sa, ca, 0], [sb ca, sb sa, cb]]
+    """
+    ca, sa = math.cos(a), math.sin(a)
+    cb, sb = math.cos(b), math.sin(b)
+    return ((cb * ca, cb * sa, -sb), (-sa, ca, 0.0), (sb * ca, sb * sa, cb))
+
+
+def T_BprimeO_f(psi, theta):
+    """T_BprimeO in plain floats (tuple of rows)."""
+    return T_yz_f(theta, psi)
+
+
 def T_BprimeO(psi, theta):
-    """NED -> B' (heading and pitch only), used in eq. (4)."""
-    return rot_y(theta) @ rot_z(psi)
+    """NED -> B' (heading and pitch only), used in eq. (4): R_y(Theta) R_z(Psi)."""
+    return np.array(T_yz_f(theta, psi))
+
+
+def T_KO_f(chi, gamma):
+    """T_KO in plain floats (tuple of rows)."""
+    return T_yz_f(gamma, chi)
 
 
 def T_KO(chi, gamma):
     """NED -> kinematic frame: R_y(gamma) R_z(chi)."""
-    return rot_y(gamma) @ rot_z(chi)
+    return np.array(T_yz_f(gamma, chi))
 
 
 def T_OK(chi, gamma):
@@ -112,21 +162,35 @@ def quat_from_euler(psi, theta, phi):
     ])
 
 
-def T_BO_from_quat(q):
-    """NED -> body matrix from a quaternion (w, x, y, z) (normalised here)."""
-    w, x, y, z = q
+def T_BO_from_quat_f(q):
+    """NED -> body matrix from a quaternion (w, x, y, z) (normalised here), plain floats
+    (tuple of rows)."""
+    w, x, y, z = _as_floats(q)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array([
-        [w * w + x * x - y * y - z * z, 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)],
-        [2.0 * (x * y - w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z + w * x)],
-        [2.0 * (x * z + w * y), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z],
-    ])
+    return ((w * w + x * x - y * y - z * z, 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)),
+            (2.0 * (x * y - w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z + w * x)),
+            (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), w * w - x * x - y * y + z * z))
+
+
+def T_BO_from_quat(q):
+    """NED -> body matrix from a quaternion (w, x, y, z) (normalised here)."""
+    return np.array(T_BO_from_quat_f(q))
+
+
+def body_to_ned_f(q, v_b):
+    """T_OB v_b = T_BO(q)^T v_b in plain floats (e.g. the kinematic velocity in NED)."""
+    return mat_T_vec(T_BO_from_quat_f(q), v_b)
+
+
+def ned_to_body_f(q, v_ned):
+    """T_BO(q) v_ned in plain floats."""
+    return mat_vec(T_BO_from_quat_f(q), v_ned)
 
 
 def euler_from_quat(q):
     """(psi, theta, phi) [rad] from a quaternion (w, x, y, z)."""
-    w, x, y, z = q
+    w, x, y, z = _as_floats(q)
     n2 = w * w + x * x + y * y + z * z
     phi = math.atan2(2.0 * (y * z + w * x), w * w - x * x - y * y + z * z)
     s = max(-1.0, min(1.0, 2.0 * (w * y - x * z) / n2))
@@ -137,7 +201,10 @@ def euler_from_quat(q):
 
 def kinematic_angles(v_ned):
     """(V_K, chi_K, gamma_K) from the NED kinematic velocity [m/s]."""
-    vn, ve, vd = float(v_ned[0]), float(v_ned[1]), float(v_ned[2])
+    if isinstance(v_ned, np.ndarray):
+        vn, ve, vd = v_ned.tolist()[:3]
+    else:
+        vn, ve, vd = float(v_ned[0]), float(v_ned[1]), float(v_ned[2])
     vh = math.hypot(vn, ve)
     return math.sqrt(vh * vh + vd * vd), math.atan2(ve, vn), math.atan2(-vd, vh)
 

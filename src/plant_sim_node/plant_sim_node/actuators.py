@@ -35,6 +35,9 @@ class ServoBank:
         self.limits = p.surface_limits_rad()
         self.lever_gain = p.throttle_lever_gain_ps
         self.lever_rate_max = p.throttle_rate_max_ps
+        # the stops as plain floats, for the three-surfaces-at-once forms below
+        (self._e_lo, self._e_hi), (self._a_lo, self._a_hi), (self._r_lo, self._r_hi) = (
+            (float(lo), float(hi)) for lo, hi in self.limits)
 
     def surface_accel(self, i, pos, rate, cmd):
         """d_ddot [rad/s^2] of surface i (0 elevator, 1 aileron, 2 rudder)."""
@@ -58,3 +61,46 @@ class ServoBank:
         r = self.lever_gain * (clamp(cmd, 0.0, 1.0) - lever)
         rm = self.lever_rate_max
         return -rm if r < -rm else (rm if r > rm else r)
+
+    # ------------------------------------------------------------------ hot path
+    # The same formulas as surface_position / surface_accel / lever_rate above, written out
+    # for all surfaces (levers) in one call: the plant's derivative evaluates them four times
+    # per step, where a Python call per surface costs more than the arithmetic.
+
+    def positions(self, de, da, dr):
+        """(elevator, aileron, rudder) positions acting on the aircraft [rad] (at the stops
+        at most): surface_position for the three surfaces."""
+        lo, hi = self._e_lo, self._e_hi
+        de = lo if de < lo else (hi if de > hi else de)
+        lo, hi = self._a_lo, self._a_hi
+        da = lo if da < lo else (hi if da > hi else da)
+        lo, hi = self._r_lo, self._r_hi
+        dr = lo if dr < lo else (hi if dr > hi else dr)
+        return de, da, dr
+
+    def command_rates(self, x, u):
+        """(elevator, aileron, rudder accelerations [rad/s^2], left, right lever rates [1/s])
+        for the plant state vector ``x`` (its actuator entries 13..20, see
+        ``dynamics.STATE_NAMES``) and the command ``u`` = (elevator, aileron, rudder,
+        throttle_left, throttle_right): surface_accel and lever_rate of every channel."""
+        k, rm, tzw = self.k_rate, self.rate_max, self.two_zw
+        c = u[0]
+        lo, hi = self._e_lo, self._e_hi
+        rc = k * ((lo if c < lo else (hi if c > hi else c)) - x[13])
+        e_dd = tzw * ((-rm if rc < -rm else (rm if rc > rm else rc)) - x[14])
+        c = u[1]
+        lo, hi = self._a_lo, self._a_hi
+        rc = k * ((lo if c < lo else (hi if c > hi else c)) - x[15])
+        a_dd = tzw * ((-rm if rc < -rm else (rm if rc > rm else rc)) - x[16])
+        c = u[2]
+        lo, hi = self._r_lo, self._r_hi
+        rc = k * ((lo if c < lo else (hi if c > hi else c)) - x[17])
+        r_dd = tzw * ((-rm if rc < -rm else (rm if rc > rm else rc)) - x[18])
+        g, lrm = self.lever_gain, self.lever_rate_max
+        c = u[3]
+        r = g * ((0.0 if c < 0.0 else (1.0 if c > 1.0 else c)) - x[19])
+        l_d = -lrm if r < -lrm else (lrm if r > lrm else r)
+        c = u[4]
+        r = g * ((0.0 if c < 0.0 else (1.0 if c > 1.0 else c)) - x[20])
+        r_d = -lrm if r < -lrm else (lrm if r > lrm else r)
+        return e_dd, a_dd, r_dd, l_d, r_d

@@ -94,10 +94,18 @@ class AeroModel:
         """
         inv2V = 0.5 / V
         ca, sa = math.cos(alpha), math.sin(alpha)
-        ph = (p * ca + r * sa) * self.b * inv2V        # stability-axis roll rate
+        b = self.b
+        ph = (p * ca + r * sa) * b * inv2V        # stability-axis roll rate
         qh = q * self.c * inv2V
-        rh = (r * ca - p * sa) * self.b * inv2V        # stability-axis yaw rate
-        CLst, s = self.lift_static(alpha)
+        rh = (r * ca - p * sa) * b * inv2V        # stability-axis yaw rate
+        # CL_st, sigma: lift_static / stall_sigma written out (this runs four times a step)
+        M, a0 = self.M, self.a0
+        e1 = -M * (alpha - a0)
+        e1 = math.exp(_EXP_MAX if e1 > _EXP_MAX else e1)
+        e2 = M * (alpha + a0)
+        e2 = math.exp(_EXP_MAX if e2 > _EXP_MAX else e2)
+        s = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
+        CLst = (1.0 - s) * (self.CL0 + self.CLa * alpha) + s * self.CLps * math.sin(2.0 * alpha)
         CL = CLst + self.CLq * qh + self.CLde * de
         CD = (self.CD0 + self.k * CL * CL + self.CDb2 * beta * beta + self.CDde2 * de * de
               + s * self.CDps * sa * sa)

@@ -41,8 +41,16 @@ STATE_NAMES = ('north', 'east', 'down', 'u', 'v', 'w', 'q0', 'q1', 'q2', 'q3', '
                'lever_left', 'lever_right', 'power_left', 'power_right')
 N_STATES = len(STATE_NAMES)
 IDX = {n: i for i, n in enumerate(STATE_NAMES)}
+#: indices of the x_dot entries that depend on the command (PlantModel.command_rates)
+U_IDX = (IDX['elevator_rate'], IDX['aileron_rate'], IDX['rudder_rate'], IDX['lever_left'],
+         IDX['lever_right'])
 
 _ZERO3 = (0.0, 0.0, 0.0)
+
+
+def _float3(v):
+    """A wind sample's 3-vector as a tuple of Python floats."""
+    return tuple(v.tolist()) if isinstance(v, np.ndarray) else tuple(float(c) for c in v)
 
 
 class PlantModel:
@@ -77,40 +85,45 @@ class PlantModel:
         self.c8 = (Ixx * (Ixx - Iyy) + Ixz * Ixz) / Gm
         self.c9 = Ixx / Gm
 
+    def command_rates(self, x, u):
+        """The entries of ``x_dot`` that depend on the command ``u``: (elevator, aileron,
+        rudder accelerations, left, right lever rates), at indices ``U_IDX`` of the state.
+        Everything else in ``x_dot`` is a function of ``x`` and the wind alone."""
+        return self.servo.command_rates(x, u)
+
     def deriv(self, x, u, wind_ned=_ZERO3, gust_b=_ZERO3, gust_pqr=_ZERO3, aux=False):
         """State derivative (list) for state ``x`` and command ``u`` =
         (elevator, aileron, rudder, throttle_left, throttle_right).  With ``aux=True`` returns
-        ``(x_dot, info)`` where info holds the air data, forces and thrusts."""
+        ``(x_dot, info)`` where info holds the air data, forces and thrusts.
+
+        Plain floats throughout (RK4 evaluates this four times per step)."""
         (pn, pe, pd, ub, vb, wb, q0, q1, q2, q3, P, Q, R,
          de, ded, da, dad, dr, drd, lvl, lvr, pwl, pwr) = x
         (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = \
-            frames.T_BO_from_quat((q0, q1, q2, q3)).tolist()
+            frames.T_BO_from_quat_f((q0, q1, q2, q3))
         wn, we, wd = wind_ned
         wbx = t00 * wn + t01 * we + t02 * wd
         wby = t10 * wn + t11 * we + t12 * wd
         wbz = t20 * wn + t21 * we + t22 * wd
-        ua = ub - wbx - gust_b[0]
-        va = vb - wby - gust_b[1]
-        wa = wb - wbz - gust_b[2]
+        gu, gv, gw = gust_b
+        ua = ub - wbx - gu
+        va = vb - wby - gv
+        wa = wb - wbz - gw
         Vxz2 = ua * ua + wa * wa
         Va = math.sqrt(Vxz2 + va * va)
         Tk, p_st, rho, a_snd = isa.atmosphere(-pd)
         m = self.m
-        sv = self.servo
-        de_e = sv.surface_position(0, de)
-        da_e = sv.surface_position(1, da)
-        dr_e = sv.surface_position(2, dr)
+        de_e, da_e, dr_e = self.servo.positions(de, da, dr)
         prop = self.prop
-        TL = prop.thrust(pwl, Va, rho)
-        TR = prop.thrust(pwr, Va, rho)
+        TL, TR = prop.thrusts(pwl, pwr, Va, rho)
 
         aero = self.aero
         if Va > V_AERO_MIN:
             alpha = math.atan2(wa, ua)
             beta = math.asin(va / Va)
+            gp, gq, gr = gust_pqr
             CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
-                alpha, beta, Va, P - gust_pqr[0], Q - gust_pqr[1], R - gust_pqr[2],
-                de_e, da_e, dr_e)
+                alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e)
             qbar = 0.5 * rho * Va * Va
             qS = qbar * aero.S
             ca, sa = math.cos(alpha), math.sin(alpha)
@@ -165,12 +178,10 @@ class PlantModel:
         q2d = 0.5 * (q0 * Q - q1 * R + q3 * P) + kq * q2
         q3d = 0.5 * (q0 * R + q1 * Q - q2 * P) + kq * q3
 
+        e_dd, a_dd, r_dd, l_d, r_d = self.servo.command_rates(x, u)
+        pl_d, pr_d = prop.power_state_rates(pwl, pwr, lvl, lvr)
         xd = [ndot, edot, ddot, udot, vdot, wdot, q0d, q1d, q2d, q3d, pdot, qdot, rdot,
-              ded, sv.surface_accel(0, de, ded, u[0]),
-              dad, sv.surface_accel(1, da, dad, u[1]),
-              drd, sv.surface_accel(2, dr, drd, u[2]),
-              sv.lever_rate(lvl, u[3]), sv.lever_rate(lvr, u[4]),
-              prop.power_state_rate(pwl, lvl), prop.power_state_rate(pwr, lvr)]
+              ded, e_dd, dad, a_dd, drd, r_dd, l_d, r_d, pl_d, pr_d]
         if not aux:
             return xd
         info = {
@@ -181,6 +192,16 @@ class PlantModel:
             'T_BO': ((t00, t01, t02), (t10, t11, t12), (t20, t21, t22)),
         }
         return xd, info
+
+    def airspeed(self, x, wind_ned=_ZERO3, gust_b=_ZERO3):
+        """True airspeed [m/s] of state ``x`` in the wind sample: ``info['tas_mps']`` of
+        :meth:`deriv` (the same arithmetic) without the rest of the derivative."""
+        (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = frames.T_BO_from_quat_f(x[6:10])
+        wn, we, wd = wind_ned
+        ua = x[3] - (t00 * wn + t01 * we + t02 * wd) - gust_b[0]
+        va = x[4] - (t10 * wn + t11 * we + t12 * wd) - gust_b[1]
+        wa = x[5] - (t20 * wn + t21 * we + t22 * wd) - gust_b[2]
+        return math.sqrt(ua * ua + wa * wa + va * va)
 
 
 class Plant:
@@ -205,12 +226,13 @@ class Plant:
         self._k = 0
         self._cmd = (0.0, 0.0, 0.0, 0.0, 0.0)
         self._ws = (_ZERO3, _ZERO3, _ZERO3)
-        self._info = None
+        self._info = None   # deriv's aux info at (x, last command, wind sample), or None
+        self._xd = None     # ... and its x_dot (k1 of the next step but for the command)
 
     # ---------------------------------------------------------------- set-up
     def set_mass(self, mass_kg):
         self.model.set_mass(mass_kg)
-        self._info = None
+        self._info = self._xd = None
 
     @property
     def mass_kg(self):
@@ -221,8 +243,7 @@ class Plant:
             self._ws = (_ZERO3, _ZERO3, _ZERO3)
             return
         w, g, gr = self.wind.sample(self.t_s, -self._x[2], tas_mps)
-        self._ws = (tuple(float(v) for v in w), tuple(float(v) for v in g),
-                    tuple(float(v) for v in gr))
+        self._ws = (_float3(w), _float3(g), _float3(gr))
 
     def reset(self, trim_point, pos_ned=(0.0, 0.0, -1000.0), psi=0.0, align_course_with_gust=False):
         """Start from a trim point at ``pos_ned`` with heading ``psi`` [rad], t_s = 0.
@@ -262,7 +283,7 @@ class Plant:
         w_b = T @ np.asarray(wind_ned, dtype=float)
         for i in range(3):
             x[3 + i] += float(w_b[i]) + gust_b[i]
-        self._info = None
+        self._info = self._xd = None
 
     def set_state(self, x):
         """Overwrite the full state vector (length N_STATES)."""
@@ -270,33 +291,41 @@ class Plant:
         if len(x) != N_STATES or not all(math.isfinite(v) for v in x):
             raise ValueError(f'state vector must hold {N_STATES} finite numbers')
         self._x = x
-        self._info = None
+        self._info = self._xd = None
 
     # ---------------------------------------------------------------- stepping
     def step(self, cmd):
         """Advance one step dt holding ``cmd`` (ActuatorCommand) and the current wind sample."""
         u = (float(cmd.elevator), float(cmd.aileron), float(cmd.rudder),
              float(cmd.throttle_left), float(cmd.throttle_right))
-        if not all(math.isfinite(v) for v in u):
+        isf = math.isfinite
+        if not (isf(u[0]) and isf(u[1]) and isf(u[2]) and isf(u[3]) and isf(u[4])):
             raise ValueError(f'actuator command must be finite, got {u}')
-        f = self.model.deriv
+        model = self.model
+        f = model.deriv
         wn, gb, gr = self._ws
         h = self.dt
         h2 = 0.5 * h
         x = self._x
-        k1 = f(x, u, wn, gb, gr)
+        if self._xd is not None:
+            # the outputs of this step evaluated f at (x, last command, this wind sample):
+            # k1 differs from that x_dot only in the command's entries
+            k1 = self._xd
+            k1[14], k1[16], k1[18], k1[19], k1[20] = model.command_rates(x, u)
+        else:
+            k1 = f(x, u, wn, gb, gr)
         k2 = f([a + h2 * b for a, b in zip(x, k1)], u, wn, gb, gr)
         k3 = f([a + h2 * b for a, b in zip(x, k2)], u, wn, gb, gr)
         k4 = f([a + h * b for a, b in zip(x, k3)], u, wn, gb, gr)
         h6 = h / 6.0
-        self._x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                   for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        x = self._x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
+                       for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
         self._cmd = u
         self._k += 1
-        self._info = None
+        self._info = self._xd = None
         if self.wind is not None:
-            self._sample_wind(self._aux()['tas_mps'])
-            self._info = None
+            # the wind model's airspeed: at the new state in the previous wind sample
+            self._sample_wind(model.airspeed(x, wn, gb))
 
     def run(self, cmd, duration_s):
         """Step ``round(duration_s / dt)`` times with a constant command."""
@@ -307,7 +336,7 @@ class Plant:
     def _aux(self):
         if self._info is None:
             wn, gb, gr = self._ws
-            self._info = self.model.deriv(self._x, self._cmd, wn, gb, gr, aux=True)[1]
+            self._xd, self._info = self.model.deriv(self._x, self._cmd, wn, gb, gr, aux=True)
         return self._info
 
     @property
@@ -322,13 +351,13 @@ class Plant:
     def state(self):
         x = self._x
         info = self._aux()
-        T = info['T_BO']
-        vb = x[3:6]
-        v_ned = np.array([T[0][i] * vb[0] + T[1][i] * vb[1] + T[2][i] * vb[2] for i in range(3)])
-        q = np.array(x[6:10])
-        q = q / math.sqrt(float(q @ q))
-        return AircraftState(t_s=self.t_s, pos_ned=np.array(x[0:3]), vel_ned=v_ned, quat=q,
-                             omega_b=np.array(x[10:13]), f_b=np.array(info['f_b']))
+        v_ned = frames.mat_T_vec(info['T_BO'], x[3:6])
+        q0, q1, q2, q3 = x[6:10]
+        n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
+        q = (q0 / n, q1 / n, q2 / n, q3 / n)
+        return AircraftState(t_s=self.t_s, pos_ned=np.array(x[0:3]), vel_ned=np.array(v_ned),
+                             quat=np.array(q), omega_b=np.array(x[10:13]),
+                             f_b=np.array(info['f_b']), euler=frames.euler_from_quat(q))
 
     @property
     def air_data(self):
@@ -342,10 +371,9 @@ class Plant:
     @property
     def actuators(self):
         """Actual surface positions (at the stops at most) and throttle lever positions."""
-        x, sv = self._x, self.model.servo
-        return ActuatorCommand(elevator=sv.surface_position(0, x[13]),
-                               aileron=sv.surface_position(1, x[15]),
-                               rudder=sv.surface_position(2, x[17]),
+        x = self._x
+        de, da, dr = self.model.servo.positions(x[13], x[15], x[17])
+        return ActuatorCommand(elevator=de, aileron=da, rudder=dr,
                                throttle_left=clamp(x[19], 0.0, 1.0),
                                throttle_right=clamp(x[20], 0.0, 1.0))
 

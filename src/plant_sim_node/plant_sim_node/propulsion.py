@@ -42,6 +42,23 @@ class Propulsion:
         """dT/d(power_state) [N] (thrust is linear in the power state)."""
         return self.eta * self.power_available(rho) / math.sqrt(V * V + self.Vs2)
 
+    def thrusts(self, power_left, power_right, V, rho):
+        """(left, right) thrust [N]: ``thrust`` of both engines, the power available and the
+        propeller speed term computed once."""
+        r = rho / self.rho_crit
+        pa = self.P_max if r >= 1.0 else self.P_max * r ** self.n
+        sq = math.sqrt(V * V + self.Vs2)
+        eta = self.eta
+        return (0.0 if power_left <= 0.0 else eta * power_left * pa / sq,
+                0.0 if power_right <= 0.0 else eta * power_right * pa / sq)
+
+    def power_state_rates(self, power_left, power_right, lever_left, lever_right):
+        """(left, right) d(power_state)/dt [1/s]: ``power_state_rate`` of both engines."""
+        tau = self.tau
+        ll = 0.0 if lever_left < 0.0 else (1.0 if lever_left > 1.0 else lever_left)
+        lr = 0.0 if lever_right < 0.0 else (1.0 if lever_right > 1.0 else lever_right)
+        return (ll - power_left) / tau, (lr - power_right) / tau
+
     def power_state_rate(self, power_state, lever):
         """d(power_state)/dt [1/s] for a lever position 0..1."""
         lv = 0.0 if lever < 0.0 else (1.0 if lever > 1.0 else lever)
