@@ -167,6 +167,8 @@ def T_BO_from_quat_f(q):
     (tuple of rows)."""
     w, x, y, z = _as_floats(q)
     n = math.sqrt(w * w + x * x + y * y + z * z)
+    if n == 0.0:
+        n = math.nan            # a zero quaternion gives NaN (as numpy's 0 / 0), not an error
     w, x, y, z = w / n, x / n, y / n, z / n
     return ((w * w + x * x - y * y - z * z, 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)),
             (2.0 * (x * y - w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z + w * x)),
@@ -192,6 +194,8 @@ def euler_from_quat(q):
     """(psi, theta, phi) [rad] from a quaternion (w, x, y, z)."""
     w, x, y, z = _as_floats(q)
     n2 = w * w + x * x + y * y + z * z
+    if n2 == 0.0:
+        n2 = math.nan           # a zero quaternion gives NaN (as numpy's 0 / 0), not an error
     phi = math.atan2(2.0 * (y * z + w * x), w * w - x * x - y * y + z * z)
     s = max(-1.0, min(1.0, 2.0 * (w * y - x * z) / n2))
     theta = math.asin(s)

@@ -55,18 +55,17 @@ def _floats(v):
 
 def state_to_wire(state: AircraftState):
     """(pos_ned, quat (w, x, y, z), v_body, omega_b, f_b) as the Odometry/Imu fields carry them."""
-    T_BO = frames.T_BO_from_quat(state.quat)
-    v_b = T_BO @ np.asarray(state.vel_ned)
-    return (_floats(state.pos_ned), _floats(state.quat), _floats(v_b), _floats(state.omega_b),
-            _floats(state.f_b))
+    quat = _floats(state.quat)
+    v_b = frames.ned_to_body_f(quat, _floats(state.vel_ned))
+    return (_floats(state.pos_ned), quat, v_b, _floats(state.omega_b), _floats(state.f_b))
 
 
 def wire_to_state(t_s, pos, quat, v_b, omega_b, f_b) -> AircraftState:
     """AircraftState from the wire form (velocity back to NED: T_BO^T v_body)."""
-    quat = np.array(quat[:4])
-    T_BO = frames.T_BO_from_quat(quat)
-    v_ned = T_BO.T @ np.array(v_b[:3])
-    return AircraftState(t_s, np.array(pos[:3]), v_ned, quat, np.array(omega_b[:3]), np.array(f_b[:3]))
+    q = tuple(quat[:4])
+    v_ned = frames.body_to_ned_f(q, v_b[:3])
+    return AircraftState(t_s, np.array(pos[:3]), np.array(v_ned), np.array(q),
+                         np.array(omega_b[:3]), np.array(f_b[:3]), euler=frames.euler_from_quat(q))
 
 
 def stamp_s(stamp_ns):

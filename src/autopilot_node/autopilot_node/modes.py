@@ -80,11 +80,19 @@ def _pos(cfg, names):
             raise ValueError(f'{type(cfg).__name__}.{n} must be finite and > 0, got {v!r}')
 
 
+def specific_force_K_f(state, chi_K=None, gamma_K=None):
+    """Measured specific force in the kinematic frame [m/s^2]: T_KO T_OB f_B, a tuple of
+    floats.  f_K[0] is f_x,K = V_dot + g sin(gamma_K) ((T - D)/m along the velocity, no wind).
+    ``chi_K``, ``gamma_K``: the kinematic angles of ``state`` when the caller has them."""
+    if chi_K is None or gamma_K is None:
+        _, chi_K, gamma_K = frames.kinematic_angles(state.vel_ned)
+    f_O = frames.body_to_ned_f(state.quat, state.f_b)
+    return frames.mat_vec(frames.T_KO_f(chi_K, gamma_K), f_O)
+
+
 def specific_force_K(state):
-    """Measured specific force in the kinematic frame [m/s^2]: T_KO T_OB f_B.  f_K[0] is
-    f_x,K = V_dot + g sin(gamma_K) ((T - D)/m along the velocity, no wind)."""
-    _, chi, gam = frames.kinematic_angles(state.vel_ned)
-    return frames.T_KO(chi, gam) @ (frames.T_BO_from_quat(state.quat).T @ np.asarray(state.f_b))
+    """:func:`specific_force_K_f` as an array."""
+    return np.array(specific_force_K_f(state))
 
 
 # ------------------------------------------------------------------ heading hold
@@ -168,7 +176,7 @@ def altitude_hold_command(ctrl, state, alt_target_m, dt, fy_g=0.0, gamma_min=-ma
     heading hold (``fy_g``; 0 = wings level)."""
     V, chi, gam = frames.kinematic_angles(state.vel_ned)
     traj = level_trajectory(state.t_s, state.pos_ned, state.vel_ned, alt_target_m)
-    df_x = float(specific_force_K(state)[0]) - G0 * math.sin(gam)      # eq. (26)
+    df_x = specific_force_K_f(state, chi, gam)[0] - G0 * math.sin(gam)      # eq. (26)
     u = ctrl.step(traj, V, chi, gam, df_x, dt, gamma_min=gamma_min, gamma_max=gamma_max)
     _fin('fy_g', fy_g)
     return np.array((_NAN, float(fy_g), float(u[2])))
@@ -351,9 +359,10 @@ class EnergyProtection:
         """(gamma_min, gamma_max) [rad] for calibrated airspeed ``cas`` [m/s], true speed
         ``V_tas``, the present lever ``throttle`` and the measured along-path specific
         force ``f_x_K`` (measured estimator; None: the model is used) ."""
-        _fin('cas', cas)
-        _fin('V_tas', V_tas)
-        _fin('throttle', throttle)
+        if not (math.isfinite(cas) and math.isfinite(V_tas) and math.isfinite(throttle)):
+            _fin('cas', cas)
+            _fin('V_tas', V_tas)
+            _fin('throttle', throttle)
         c = self.cfg
         V = max(V_tas, 1.0)
         th = min(max(throttle, c.throttle_idle), c.throttle_max)

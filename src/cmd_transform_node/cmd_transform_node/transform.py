@@ -88,9 +88,23 @@ class TransformResult:
 _FY_ZERO = 1e-9   # |f_y,B'/g| below this counts as no lateral demand
 
 
-def _finite_or(x, default):
-    x = float(x)
-    return default if math.isnan(x) else x
+_INF = (math.inf, -math.inf)
+
+
+def _components(u):
+    """The three components of u_ol_nrm_K as Python floats (ValueError unless exactly 3)."""
+    if isinstance(u, np.ndarray):
+        v = u.astype(float, copy=False).reshape(-1).tolist()
+    elif isinstance(u, (tuple, list)) and len(u) == 3:
+        try:
+            v = [float(c) for c in u]
+        except TypeError:
+            v = np.asarray(u, dtype=float).reshape(-1).tolist()
+    else:
+        v = np.asarray(u, dtype=float).reshape(-1).tolist()
+    if len(v) != 3:
+        raise ValueError(f'u_ol_nrm_K must have 3 components, got shape ({len(v)},)')
+    return v
 
 
 def transform(u_ol_nrm_K, gamma_K, chi_K, psi, theta, phi_curr, config=None):
@@ -102,22 +116,24 @@ def transform(u_ol_nrm_K, gamma_K, chi_K, psi, theta, phi_curr, config=None):
     phi_curr        measured roll angle [rad] (Phi_curr of eqs. 8-10)
     """
     cfg = config if config is not None else CommandTransformConfig()
-    for name, v in (('gamma_K', gamma_K), ('chi_K', chi_K), ('psi', psi), ('theta', theta),
-                    ('phi_curr', phi_curr)):
-        if not math.isfinite(float(v)):
-            raise ValueError(f'command transformation: non-finite {name} = {v}')
-    u = np.asarray(u_ol_nrm_K, dtype=float).reshape(-1)
-    if u.shape != (3,):
-        raise ValueError(f'u_ol_nrm_K must have 3 components, got shape {u.shape}')
-    if np.any(np.isinf(u)):
-        raise ValueError(f'command transformation: infinite curvature command {u.tolist()}')
-    fy_free = math.isnan(u[1])
-    u_K = np.array([_finite_or(u[0], 0.0), _finite_or(u[1], 0.0), _finite_or(u[2], 0.0)])
+    gamma_K, chi_K, psi, theta, phi_curr = (float(gamma_K), float(chi_K), float(psi),
+                                            float(theta), float(phi_curr))
+    if not math.isfinite(gamma_K + chi_K + psi + theta + phi_curr):
+        for name, v in (('gamma_K', gamma_K), ('chi_K', chi_K), ('psi', psi), ('theta', theta),
+                        ('phi_curr', phi_curr)):
+            if not math.isfinite(v):
+                raise ValueError(f'command transformation: non-finite {name} = {v}')
+    u = _components(u_ol_nrm_K)
+    u0, u1, u2 = u
+    if u0 in _INF or u1 in _INF or u2 in _INF:
+        raise ValueError(f'command transformation: infinite curvature command {list(u)}')
+    fy_free = u1 != u1                          # NaN f_y: no lateral demand
+    u_K = (0.0 if u0 != u0 else u0, 0.0 if fy_free else u1, 0.0 if u2 != u2 else u2)
 
     # eq. (4): K -> O, add gravity (normalized: -[0,0,1]_O), O -> B'
-    u_O = frames.T_OK(float(chi_K), float(gamma_K)) @ u_K - np.array([0.0, 0.0, 1.0])
-    u_Bp = frames.T_BprimeO(float(psi), float(theta)) @ u_O
-    fy_Bp, fz_Bp = float(u_Bp[1]), float(u_Bp[2])
+    uOx, uOy, uOz = frames.mat_T_vec(frames.T_KO_f(chi_K, gamma_K), u_K)     # T_OK = T_KO^T
+    u_Bp = frames.mat_vec(frames.T_BprimeO_f(psi, theta), (uOx, uOy, uOz - 1.0))
+    fy_Bp, fz_Bp = u_Bp[1], u_Bp[2]
 
     # eqs. (6)-(7), two-argument form
     if fy_free or abs(fy_Bp) < _FY_ZERO:
@@ -130,11 +146,11 @@ def transform(u_ol_nrm_K, gamma_K, chi_K, psi, theta, phi_curr, config=None):
     phi_cmd = min(max(phi_raw, -bmax), bmax)
 
     # eqs. (8)-(10) with the measured roll angle and a guarded cosine
-    c = max(math.cos(float(phi_curr)), cfg.cos_phi_min)
+    c = max(math.cos(phi_curr), cfg.cos_phi_min)
     fz_B = fz_Bp / c
     nz_raw = -fz_B
     nz_cmd = min(max(nz_raw, cfg.nz_min), cfg.nz_max)
-    return TransformResult(phi_cmd, nz_cmd, phi_raw, nz_raw, u_Bp,
+    return TransformResult(phi_cmd, nz_cmd, phi_raw, nz_raw, np.array(u_Bp),
                            phi_cmd != phi_raw, nz_cmd != nz_raw)
 
 

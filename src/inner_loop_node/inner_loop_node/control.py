@@ -22,6 +22,7 @@ table).  The elevator integrator stops integrating while the elevator is
 saturated in the direction the integrator would drive it (conditional integration).
 See docs/inner_loop.md for the design and for the deviation from the printed eq. (12).
 """
+from bisect import bisect_right
 from dataclasses import dataclass
 import math
 
@@ -65,6 +66,15 @@ class GainSchedule:
         self.table = {k: np.asarray(table[k], dtype=float) for k in TABLE_KEYS}
         self.meta = dict(meta or {})
         self._cas_mps = self.cas_kt * KT_TO_MPS
+        # the interpolation precomputed in floats: breakpoints, and per breakpoint the value
+        # and the slope to the next one of every key (in TABLE_KEYS order)
+        self._x = self._cas_mps.tolist()
+        cols = [self.table[k].tolist() for k in TABLE_KEYS]
+        x = self._x
+        self._rows = [tuple(c[j] for c in cols) for j in range(len(x))]
+        self._slopes = [tuple((c[j + 1] - c[j]) / (x[j + 1] - x[j]) for c in cols)
+                        for j in range(len(x) - 1)]
+        self._finite = all(math.isfinite(g) for r in self._rows + self._slopes for g in r)
 
     @classmethod
     def from_dict(cls, d):
@@ -111,13 +121,28 @@ class GainSchedule:
     def __len__(self):
         return len(self.cas_kt)
 
-    def at(self, cas_mps):
-        """Gains at calibrated airspeed [m/s], linear interpolation, clamped."""
+    def values_at(self, cas_mps):
+        """The gains at calibrated airspeed [m/s] as a tuple of floats in :data:`TABLE_KEYS`
+        order: linear interpolation, clamped outside the table (``numpy.interp``'s arithmetic:
+        ``slope (v - x_j) + y_j`` on the interval ``x_j <= v < x_j+1``, ``y_j`` at a
+        breakpoint)."""
         v = float(cas_mps)
         if not math.isfinite(v):
             raise ValueError(f'gain schedule: non-finite airspeed {cas_mps}')
-        x = self._cas_mps
-        g = {k: float(np.interp(v, x, t)) for k, t in self.table.items()}
+        x = self._x
+        j = bisect_right(x, v) - 1
+        if j < 0:
+            return self._rows[0]
+        if j >= len(x) - 1 or x[j] == v:
+            return self._rows[j]
+        if not self._finite:          # non-finite table entries: numpy.interp's NaN rules
+            return tuple(float(np.interp(v, self._cas_mps, self.table[k])) for k in TABLE_KEYS)
+        d = v - x[j]
+        return tuple([k * d + y for k, y in zip(self._slopes[j], self._rows[j])])
+
+    def at(self, cas_mps):
+        """Gains at calibrated airspeed [m/s], linear interpolation, clamped."""
+        g = dict(zip(TABLE_KEYS, self.values_at(cas_mps)))
         K = np.array([[g['k_a_ny'], g['k_a_p'], g['k_a_r'], g['k_a_phi']],
                       [g['k_r_ny'], g['k_r_p'], g['k_r_r'], g['k_r_phi']]])
         F = np.array([g['f_a_phi'], g['f_r_phi']])
@@ -178,24 +203,54 @@ _PHI_COMP_MAX = math.radians(70.0)  # |Phi| used in tan/cos of the compensation
 _COS_MIN = math.cos(_PHI_COMP_MAX)
 
 
+#: the treated signals in the order :func:`_signals` returns them
+SIGNAL_KEYS = ('nz', 'ny', 'phi', 'theta', 'nz_offset', 'dnz', 'dp', 'dq', 'dr', 'psi_dot')
+
+
+def _floats(v):
+    return v.tolist() if isinstance(v, np.ndarray) else [float(c) for c in v]
+
+
+def _signals(state, air):
+    """:func:`treated_signals` as a tuple of floats in :data:`SIGNAL_KEYS` order."""
+    theta, phi = float(state.theta), float(state.phi)
+    p, q, r = _floats(state.omega_b)[:3]
+    V = float(air.tas_mps)
+    V = _V_MIN if _V_MIN > V else V                               # max(V, _V_MIN)
+    phc = -_PHI_COMP_MAX if -_PHI_COMP_MAX > phi else phi         # min(max(phi, -M), M)
+    phc = _PHI_COMP_MAX if _PHI_COMP_MAX < phc else phc
+    psi_dot = G0 * math.tan(phc) / V
+    sT, cT = math.sin(theta), math.cos(theta)
+    sP, cP = math.sin(phc), math.cos(phc)
+    cP = _COS_MIN if _COS_MIN > cP else cP
+    f_b = _floats(state.f_b)
+    nz = -f_b[2] / G0
+    ny = f_b[1] / G0
+    off = cT / cP
+    return (nz, ny, phi, theta, off, nz - off, p + psi_dot * sT, q - psi_dot * sP * cT,
+            r - psi_dot * cP * cT, psi_dot)
+
+
 def treated_signals(state, air):
     """Turn-compensated feedback signals (eqs. 11-14, kinematically consistent eq. 12).
 
     Returns dict with dnz_offset (= cos T / cos P), dnz, dp, dq, dr, ny, nz, phi, theta.
     """
-    theta, phi = float(state.theta), float(state.phi)
-    p, q, r = (float(x) for x in state.omega_b)
-    V = max(float(air.tas_mps), _V_MIN)
-    phc = min(max(phi, -_PHI_COMP_MAX), _PHI_COMP_MAX)
-    psi_dot = G0 * math.tan(phc) / V
-    sT, cT = math.sin(theta), math.cos(theta)
-    sP, cP = math.sin(phc), max(math.cos(phc), _COS_MIN)
-    nz = -float(state.f_b[2]) / G0
-    ny = float(state.f_b[1]) / G0
-    off = cT / cP
-    return {'nz': nz, 'ny': ny, 'phi': phi, 'theta': theta, 'nz_offset': off,
-            'dnz': nz - off, 'dp': p + psi_dot * sT, 'dq': q - psi_dot * sP * cT,
-            'dr': r - psi_dot * cP * cT, 'psi_dot': psi_dot}
+    return dict(zip(SIGNAL_KEYS, _signals(state, air)))
+
+
+def _lon_unsat(g, s, x_int, nz_cmd):
+    """Elevator before its limits (eq. 15 law): gains ``g`` (GainSchedule.values_at), signals
+    ``s`` (_signals), the integrator state ``x_int``."""
+    ff = g[0] + g[4] * (nz_cmd - math.cos(s[3]))                # de_trim + n_u (nz_cmd - cos T)
+    return ff - g[1] * s[5] - g[2] * s[7] - g[3] * x_int         # - k_nz dnz - k_q dq - k_i x
+
+
+def _lat_unbiased(g, s, phi_cmd):
+    """(aileron, rudder) = trims - K_y [ny, dp, dr, phi] + F phi_cmd, before the bias."""
+    ny, dp, dr, phi = s[1], s[6], s[8], s[2]
+    return (g[5] - (g[7] * ny + g[8] * dp + g[9] * dr + g[10] * phi) + g[15] * phi_cmd,
+            g[6] - (g[11] * ny + g[12] * dp + g[13] * dr + g[14] * phi) + g[16] * phi_cmd)
 
 
 class InnerLoop:
@@ -215,19 +270,19 @@ class InnerLoop:
         self.limits = (limits or InnerLoopLimits()).validate()
         self._bias_decay = math.exp(-self.dt / bumpless_tau_s) if bumpless_tau_s > 0 else 0.0
         self.x_int = 0.0
-        self.lat_bias = np.zeros(2)
+        self._bias = (0.0, 0.0)
         self.elevator_saturated = False
         self.last = {}
         self._initialized = False
 
-    # -- internals ---------------------------------------------------------
-    def _lon_unsat(self, g, s, nz_cmd):
-        ff = g.elevator_trim + g.n_u * (nz_cmd - math.cos(s['theta']))
-        return ff - g.k_nz * s['dnz'] - g.k_q * s['dq'] - g.k_i * self.x_int
+    @property
+    def lat_bias(self):
+        """The lateral reset bias (aileron, rudder) [rad] that fades with bumpless_tau_s."""
+        return np.array(self._bias)
 
-    def _lat_unbiased(self, g, s, phi_cmd):
-        y = np.array([s['ny'], s['dp'], s['dr'], s['phi']])
-        return np.array([g.aileron_trim, g.rudder_trim]) - g.K_lat @ y + g.F_lat * phi_cmd
+    @lat_bias.setter
+    def lat_bias(self, v):
+        self._bias = tuple(_floats(v)[:2])
 
     @staticmethod
     def _check(phi_cmd, nz_cmd, throttle_cmd):
@@ -241,42 +296,49 @@ class InnerLoop:
         given state.  The elevator integrator is preset; the lateral difference is a
         bias that fades with ``bumpless_tau_s``.  Commands default to the state's
         roll angle and measured load factor."""
-        g = self.schedule.at(air.cas_mps)
-        s = treated_signals(state, air)
-        phi_cmd = s['phi'] if phi_cmd is None else float(phi_cmd)
-        nz_cmd = s['nz'] if nz_cmd is None else float(nz_cmd)
-        self.x_int = 0.0
-        de0 = self._lon_unsat(g, s, nz_cmd)
-        self.x_int = (de0 - float(trim_command.elevator)) / g.k_i
-        self.lat_bias = (np.array([float(trim_command.aileron), float(trim_command.rudder)])
-                         - self._lat_unbiased(g, s, phi_cmd))
+        g = self.schedule.values_at(air.cas_mps)
+        s = _signals(state, air)
+        phi_cmd = s[2] if phi_cmd is None else float(phi_cmd)
+        nz_cmd = s[0] if nz_cmd is None else float(nz_cmd)
+        de0 = _lon_unsat(g, s, 0.0, nz_cmd)
+        self.x_int = (de0 - float(trim_command.elevator)) / g[3]
+        a0, r0 = _lat_unbiased(g, s, phi_cmd)
+        self._bias = (float(trim_command.aileron) - a0, float(trim_command.rudder) - r0)
         self.elevator_saturated = False
         self._initialized = True
 
     def step(self, phi_cmd_rad, nz_cmd, state, air, throttle_cmd):
         """One control step; returns the :class:`ActuatorCommand` (throttle to both levers)."""
-        self._check(phi_cmd_rad, nz_cmd, throttle_cmd)
+        phi_cmd, nz_cmd, throttle_cmd = float(phi_cmd_rad), float(nz_cmd), float(throttle_cmd)
+        if not (math.isfinite(phi_cmd) and math.isfinite(nz_cmd) and math.isfinite(throttle_cmd)):
+            self._check(phi_cmd, nz_cmd, throttle_cmd)
         lim = self.limits
-        g = self.schedule.at(air.cas_mps)
-        s = treated_signals(state, air)
+        cas = float(air.cas_mps)
+        g = self.schedule.values_at(cas)
+        s = _signals(state, air)
         # longitudinal
-        de_u = self._lon_unsat(g, s, float(nz_cmd))
+        de_u = _lon_unsat(g, s, self.x_int, nz_cmd)
         de = min(max(de_u, lim.elevator_min), lim.elevator_max)
-        err = s['nz'] - float(nz_cmd)
-        push = -g.k_i * err        # sign of the change of de the integrator would make
+        err = s[0] - nz_cmd
+        push = -g[3] * err         # sign of the change of de the integrator would make
         sat_hi = de_u >= lim.elevator_max and push > 0.0
         sat_lo = de_u <= lim.elevator_min and push < 0.0
         self.elevator_saturated = de != de_u
         if not (sat_hi or sat_lo):
             self.x_int += err * self.dt
         # lateral
-        u_lat = self._lat_unbiased(g, s, float(phi_cmd_rad)) + self.lat_bias
-        self.lat_bias = self.lat_bias * self._bias_decay
-        da = min(max(float(u_lat[0]), -lim.aileron_max), lim.aileron_max)
-        dr = min(max(float(u_lat[1]), -lim.rudder_max), lim.rudder_max)
-        th = min(max(float(throttle_cmd), lim.throttle_min), lim.throttle_max)
-        self.last = dict(s, elevator_unsat=de_u, aileron_unsat=float(u_lat[0]),
-                         rudder_unsat=float(u_lat[1]), x_int=self.x_int, nz_err=err,
-                         cas_mps=float(air.cas_mps))
+        a_u, r_u = _lat_unbiased(g, s, phi_cmd)
+        ba, br = self._bias
+        a_u += ba
+        r_u += br
+        k = self._bias_decay
+        self._bias = (ba * k, br * k)
+        da = min(max(a_u, -lim.aileron_max), lim.aileron_max)
+        dr = min(max(r_u, -lim.rudder_max), lim.rudder_max)
+        th = min(max(throttle_cmd, lim.throttle_min), lim.throttle_max)
+        last = dict(zip(SIGNAL_KEYS, s))
+        last.update(elevator_unsat=de_u, aileron_unsat=a_u, rudder_unsat=r_u, x_int=self.x_int,
+                    nz_err=err, cas_mps=cas)
+        self.last = last
         return ActuatorCommand(elevator=de, aileron=da, rudder=dr,
                                throttle_left=th, throttle_right=th)

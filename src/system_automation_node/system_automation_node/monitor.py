@@ -51,6 +51,10 @@ def worst(levels):
 def _as_list(values):
     if isinstance(values, (int, float)):
         return [float(values)]
+    try:
+        return [float(v) for v in values]
+    except (TypeError, ValueError):
+        pass
     out = []
     for v in values:
         try:
@@ -124,7 +128,20 @@ class SignalMonitor:
             b = hi_l[i] if hi_l is not None else self.hi
             if not a < b:
                 raise ValueError(f'{key}: need lo < hi, got lo={a}, hi={b} (component {i})')
+        # for check(): the number of components the bounds fix (None: any), and the bounds as
+        # lists of that length (built per length of the values when both bounds are scalars)
+        self._n_fixed = len(lo_l or hi_l) if (lo_l or hi_l) else None
+        self._bounds_by_n = {}
         self.reset()
+
+    def _bound_lists(self, n):
+        """(lo list, hi list) for n components (scalar bounds repeated)."""
+        b = self._bounds_by_n.get(n)
+        if b is None:
+            lo = self.lo if isinstance(self.lo, list) else [self.lo] * n
+            hi = self.hi if isinstance(self.hi, list) else [self.hi] * n
+            b = self._bounds_by_n[n] = (lo, hi)
+        return b
 
     def reset(self):
         self.t_last = None           # stamp of the last sample taken
@@ -157,9 +174,10 @@ class SignalMonitor:
         if len(a) != len(b):
             return False
         tol = self.frozen_tol
+        isf = math.isfinite
         for x, y in zip(a, b):
-            if not (math.isfinite(x) and math.isfinite(y)):
-                if not (x == y or (math.isnan(x) and math.isnan(y))):
+            if not (isf(x) and isf(y)):
+                if not (x == y or (x != x and y != y)):       # inf == inf, NaN and NaN
                     return False
             elif abs(x - y) > tol:
                 return False
@@ -177,17 +195,21 @@ class SignalMonitor:
             return ERROR, 'no data received'
         if self.backwards:
             return ERROR, 'stamp went backwards'
-        for i, v in enumerate(self.values):
-            if not math.isfinite(v):
-                return ERROR, f'non-finite value {v} (component {i})'
-        if isinstance(self.lo, list) and len(self.lo) != len(self.values) or \
-                isinstance(self.hi, list) and len(self.hi) != len(self.values):
-            n = len(self.lo if isinstance(self.lo, list) else self.hi)
-            return ERROR, f'expected {n} components, got {len(self.values)}'
-        lo_l = self.lo if isinstance(self.lo, list) else [self.lo] * len(self.values)
-        hi_l = self.hi if isinstance(self.hi, list) else [self.hi] * len(self.values)
-        for i, (v, lo, hi) in enumerate(zip(self.values, lo_l, hi_l)):
+        values = self.values
+        isf = math.isfinite
+        for v in values:
+            if not isf(v):
+                i = next(i for i, v in enumerate(values) if not isf(v))
+                return ERROR, f'non-finite value {values[i]} (component {i})'
+        n = len(values)
+        if self._n_fixed is not None and n != self._n_fixed:
+            return ERROR, f'expected {self._n_fixed} components, got {n}'
+        lo_l, hi_l = self._bound_lists(n)
+        for v, lo, hi in zip(values, lo_l, hi_l):
             if v < lo or v > hi:
+                i = next(i for i, (v, lo, hi) in enumerate(zip(values, lo_l, hi_l))
+                         if v < lo or v > hi)
+                v, lo, hi = values[i], lo_l[i], hi_l[i]
                 return ERROR, f'value {v:.6g} out of range [{lo:.6g}, {hi:.6g}] (component {i})'
         age = t - self.t_last
         if age > self.stale_after_s:
@@ -210,6 +232,7 @@ class Monitor:
 
     def __init__(self, monitors=()):
         self.monitors = {}
+        self._sorted = None
         for m in monitors:
             self.add(m)
 
@@ -217,7 +240,15 @@ class Monitor:
         if m.name in self.monitors:
             raise ValueError(f'signal {m.name!r} is monitored twice')
         self.monitors[m.name] = m
+        self._sorted = None
         return m
+
+    def _names(self):
+        """The signal names sorted (cached while the set of names is the same)."""
+        key = tuple(self.monitors)
+        if self._sorted is None or self._sorted[0] != key:
+            self._sorted = (key, sorted(key))
+        return self._sorted[1]
 
     @classmethod
     def from_params(cls, params, prefix='signals'):
@@ -256,7 +287,8 @@ class Monitor:
 
     def check(self, t_s):
         """[(name, level, reason)] of every signal, sorted by name."""
-        return [(n, *self.monitors[n].check(t_s)) for n in sorted(self.monitors)]
+        mons = self.monitors
+        return [(n, *mons[n].check(t_s)) for n in self._names()]
 
     def group_check(self, t_s, group):
         """(worst level, '; '-joined reasons of the failing signals) of one group."""
