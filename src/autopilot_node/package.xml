@@ -6,14 +6,17 @@
   <description>Auto-flight system: autothrust, heading hold, flight level change, energy protection.</description>
   <maintainer email="autoflight@example.org">Autoflight developers</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>rclpy</exec_depend>
   <exec_depend>autoflight_common</exec_depend>
   <exec_depend>traj_ctrl_node</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <test_depend>cmd_transform_node</test_depend>
+  <test_depend>inner_loop_node</test_depend>
+  <test_depend>plant_sim_node</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -1,4 +1,5 @@
-"""The ``autoflight`` command: run experiments on the node graph and design tools.
+"""The ``autoflight`` command: run experiments on the node graph (and the design tools of
+other packages, see ``PLUGIN_GROUP``).
 
 Exit codes: 0 done, 2 bad input (one-line message naming the problem), 1 failure in flight.
 """
@@ -75,17 +76,44 @@ def build_parser():
     i = sub.add_parser('info', add_help=False, help='print topics, types, counts and duration of a bag')
     i.add_argument('rest', nargs=argparse.REMAINDER)
 
-    d = sub.add_parser('design-inner-loop', add_help=False,
-                       help='design the gain-scheduled inner loop from the plant linearization '
-                            '(options: see autoflight design-inner-loop --help)')
-    d.add_argument('rest', nargs=argparse.REMAINDER)
+    for name, ep in sorted(plugin_commands().items()):
+        d = sub.add_parser(name, add_help=False,
+                           help=f'{PLUGIN_HELP.get(name, "")}(from {_package_of(ep)}; '
+                                f'options: see autoflight {name} --help)')
+        d.add_argument('rest', nargs=argparse.REMAINDER)
     return p
+
+
+#: entry-point group through which other packages add subcommands to ``autoflight``: the
+#: design tools (package autoflight_design: ``design-inner-loop``) are not part of the flying
+#: graph, so this package does not depend on them; each entry point is ``main(argv) -> exit code``
+PLUGIN_GROUP = 'autoflight.commands'
+#: the packages that provide the known plugin commands (for the message when one is missing)
+PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
+PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
+
+
+def plugin_commands():
+    """{name: entry point} of the installed ``autoflight`` subcommands of other packages."""
+    from importlib.metadata import entry_points
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP)}
+
+
+def _package_of(ep):
+    return ep.value.split(':')[0].split('.')[0]
 
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == 'design-inner-loop':
-        return design_inner_loop(argv[1:])
+    if argv and not argv[0].startswith('-'):
+        plugins = plugin_commands()
+        if argv[0] in plugins:
+            return plugins[argv[0]].load()(argv[1:])
+        if argv[0] in PLUGIN_PACKAGES:
+            pkg = PLUGIN_PACKAGES[argv[0]]
+            print(f'autoflight: error: {argv[0]} is a command of the package {pkg}, which is not '
+                  f'installed (colcon build --packages-up-to {pkg})', file=sys.stderr)
+            return 2
     if argv and argv[0] == 'record':
         from .recorder_node import record_main
         return record_main(argv[1:])
@@ -164,33 +192,6 @@ def main(argv=None):
             print(f'autoflight: failure in flight: {e}', file=sys.stderr)
             return 1
         raise
-
-
-def design_inner_loop(argv):
-    """Forward to inner_loop_node.design, defaulting --config/--out to the source tree's config."""
-    from inner_loop_node import design
-    from . import config
-    argv = list(argv)
-    if '-h' not in argv and '--help' not in argv:
-        aircraft = 'da42'
-        if '--aircraft' in argv and argv.index('--aircraft') + 1 < len(argv):
-            aircraft = argv[argv.index('--aircraft') + 1]
-        src = config.source_config_dir()
-        if '--config' not in argv:
-            cfg = src / f'{aircraft}.yaml'
-            if not cfg.is_file():
-                cfg = config.share_dir() / 'config' / f'{aircraft}.yaml'
-            if not cfg.is_file():
-                print(f'autoflight: error: --aircraft: no configuration {aircraft}.yaml', file=sys.stderr)
-                return 2
-            argv += ['--config', str(cfg)]
-        if '--out' not in argv:
-            argv += ['--out', str(src / f'{aircraft}_inner_loop.yaml')]
-    try:
-        return design.main(argv)
-    except (ValueError, OSError) as e:
-        print(f'autoflight: error: {e}', file=sys.stderr)
-        return 2
 
 
 if __name__ == '__main__':

@@ -19,7 +19,9 @@ load factor, the speed dynamics are approximately first order,
 ``dV/dt = -a dV + b dthrottle`` (a = -X_V of the linear longitudinal model,
 b = X_throttle), with the engine spool-up lag ``tau_e`` in series.  A PI then
 gives ``s^2 + (a + b kp) s + b ki = 0``; :func:`design_gains` places it at
-``omega`` with damping ``zeta`` (slow compared with the engine lag).
+``omega`` with damping ``zeta`` (slow compared with the engine lag).  The speed model
+``(a, b)`` itself comes from the plant's linearization: ``autoflight_design.autothrust``
+(``speed_dynamics``, ``design_from_linear``), printed by ``autoflight design-inner-loop``.
 """
 import math
 
@@ -36,30 +38,6 @@ def design_gains(a, b, omega=0.35, zeta=0.9):
     kp = max((2.0 * zeta * omega - a) / b, 0.0)
     ki = omega * omega / b
     return kp, ki
-
-
-def speed_dynamics(A, B, C):
-    """First-order speed model (a, b) from the longitudinal linear model.
-
-    A, B, C of ``LinearModel.longitudinal()``: states [V, alpha, q, theta], inputs
-    [elevator, throttle], outputs [nz, q, alpha, V].  With the inner loop holding the
-    load factor (dnz = 0, short period settled, flight-path angle frozen so that
-    dtheta = dalpha) the angle of attack follows the speed, dalpha = k dV with
-    k = -(dnz/dV) / (dnz/dalpha), and
-
-        dV' = (A_VV + (A_Valpha + A_Vtheta) k) dV + B_Vthrottle dthrottle = -a dV + b dthrottle.
-    """
-    k = -C[0][0] / C[0][1]
-    a = -(A[0][0] + (A[0][1] + A[0][3]) * k)
-    return float(a), float(B[0][1])
-
-
-def design_from_linear(A, B, C, omega=0.3, zeta=0.9, tas_per_cas=1.0):
-    """(kp, ki) per m/s of *calibrated* airspeed error from the longitudinal linear model
-    (:func:`speed_dynamics`); ``tas_per_cas`` = dTAS/dCAS at the design point."""
-    a, b = speed_dynamics(A, B, C)
-    kp, ki = design_gains(a, b, omega, zeta)
-    return kp * tas_per_cas, ki * tas_per_cas
 
 
 class Autothrust:

@@ -65,7 +65,7 @@ def autothrust_gains(params, cas_kt=90.0, omega=0.3, zeta=0.9):
     """Autothrust PI gains from the linear speed dynamics at cas_kt (per m/s of CAS error)."""
     from autoflight_common import isa
     from autoflight_common.units import KT_TO_MPS
-    from autopilot_node.autothrust import design_from_linear
+    from autoflight_design.autothrust import design_from_linear
     from plant_sim_node.linearize import linearize
     from plant_sim_node.trim import trim_level
     tas = isa.tas_from_cas(cas_kt * KT_TO_MPS, ALT_M)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 pytest.importorskip('plant_sim_node.linearize')
-pytest.importorskip('inner_loop_node.design')
 
 from autoflight_common import isa  # noqa: E402
 from autoflight_common.units import KT_TO_MPS  # noqa: E402
-from autopilot_node.autothrust import Autothrust, design_from_linear, speed_dynamics  # noqa: E402
+from autopilot_node.autothrust import Autothrust  # noqa: E402
+from autoflight_design.autothrust import design_from_linear, speed_dynamics  # noqa: E402
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', '..'))
 ALT = 1000.0
@@ -18,7 +18,7 @@ ALT = 1000.0
 
 @pytest.fixture(scope='module')
 def setup():
-    from inner_loop_node import design as D
+    from autoflight_design import inner_loop as D
     from plant_sim_node.aircraft import load_aircraft
     from plant_sim_node.linearize import linearize
     from plant_sim_node.trim import trim_level

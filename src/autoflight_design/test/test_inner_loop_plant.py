@@ -11,7 +11,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from inner_loop_testutil import (ALT_M, GAINS_YAML, autothrust_gains, load_params,  # noqa: E402
                                  repo_path, run_closed_loop, step_metrics)
 
-from inner_loop_node import design as D  # noqa: E402
+from autoflight_design import inner_loop as D  # noqa: E402
 from inner_loop_node.control import GainSchedule  # noqa: E402
 
 pytest.importorskip('plant_sim_node.linearize')

@@ -1,0 +1,20 @@
+# rosdep keys of this workspace's Python dependencies that rosdistro's rosdep/python.yaml does
+# not define (the others, python3-numpy, ..., are rosdistro's). To use them with rosdep:
+#   echo "yaml file://$PWD/rosdep.yaml" | sudo tee /etc/ros/rosdep/sources.list.d/50-autoflight.list
+#   rosdep update && rosdep install --from-paths src --ignore-src
+# (make build installs everything from requirements.txt with pip instead; tests/test_manifests.py
+# checks that the package.xml files declare what the code imports under these keys)
+python3-jsbsim-pip:
+  debian:
+    pip:
+      packages: [jsbsim]
+  ubuntu:
+    pip:
+      packages: [jsbsim]
+python3-mcap-pip:
+  debian:
+    pip:
+      packages: [mcap]
+  ubuntu:
+    pip:
+      packages: [mcap]
