@@ -4,6 +4,7 @@ other packages, see ``PLUGIN_GROUP``).
 Exit codes: 0 done, 2 bad input (one-line message naming the problem), 1 failure in flight.
 """
 import argparse
+import functools
 import sys
 
 
@@ -77,6 +78,8 @@ def build_parser():
     i.add_argument('rest', nargs=argparse.REMAINDER)
 
     for name, ep in sorted(plugin_commands().items()):
+        if name in BUILTIN_COMMANDS:
+            continue
         d = sub.add_parser(name, add_help=False,
                            help=f'{PLUGIN_HELP.get(name, "")}(from {_package_of(ep)}; '
                                 f'options: see autoflight {name} --help)')
@@ -91,8 +94,11 @@ PLUGIN_GROUP = 'autoflight.commands'
 #: the packages that provide the known plugin commands (for the message when one is missing)
 PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
 PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
+#: the commands of this package (no plugin replaces them)
+BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info')
 
 
+@functools.lru_cache(maxsize=None)
 def plugin_commands():
     """{name: entry point} of the installed ``autoflight`` subcommands of other packages."""
     from importlib.metadata import entry_points
@@ -105,7 +111,7 @@ def _package_of(ep):
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and not argv[0].startswith('-'):
+    if argv and not argv[0].startswith('-') and argv[0] not in BUILTIN_COMMANDS:
         plugins = plugin_commands()
         if argv[0] in plugins:
             return plugins[argv[0]].load()(argv[1:])

@@ -1,5 +1,7 @@
 """Subcommands of other packages (entry-point group ``autoflight.commands``): dispatched with
 their arguments, and a one-line error naming the package when a known one is not installed."""
+import pytest
+
 from autoflight_bringup import cli
 
 
@@ -27,3 +29,11 @@ def test_missing_known_plugin_names_its_package(monkeypatch, capsys):
     assert err == ('autoflight: error: design-inner-loop is a command of the package '
                    'autoflight_design, which is not installed '
                    '(colcon build --packages-up-to autoflight_design)')
+
+
+def test_plugin_does_not_replace_a_builtin_command(monkeypatch):
+    ep = _EP('fly', lambda argv: 7)
+    monkeypatch.setattr(cli, 'plugin_commands', lambda: {'fly': ep})
+    with pytest.raises(SystemExit) as e:   # the built-in fly: its plan argument is missing
+        cli.main(['fly'])
+    assert e.value.code == 2
