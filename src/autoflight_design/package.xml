@@ -13,7 +13,9 @@
   <exec_depend>plant_sim_node</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <test_depend>traj_ctrl_node</test_depend>
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

@@ -12,7 +12,6 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-sympy</exec_depend>
   <test_depend>traj_gen_node</test_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

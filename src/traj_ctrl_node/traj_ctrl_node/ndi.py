@@ -2,7 +2,7 @@
 
 ROS-free, plain ``math`` in the hot path (``step`` is called at 50-100 Hz in a fast-time sim).
 The derivation, the conventions and the differences from the printed paper are in docs/ndi.md;
-the symbolic check is ``traj_ctrl_node.derivation`` (needs sympy, offline only).
+the symbolic check is ``autoflight_design.ndi_derivation`` (needs sympy, offline only).
 
 Error model (rows y, z of the T-frame second derivative of r^FR_T with dx = dx_dot = 0)::
 

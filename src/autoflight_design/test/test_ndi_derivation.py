@@ -1,8 +1,8 @@
 """The symbolic derivation (needs sympy, not in the project venv: skipped there).
 
 Run with any Python that has sympy, e.g.
-PYTHONPATH=src/autoflight_common:src/traj_ctrl_node /tmp/symvenv/bin/python -m pytest -q \
-    src/traj_ctrl_node/test/test_derivation.py
+PYTHONPATH=src/autoflight_common:src/traj_ctrl_node:src/autoflight_design /tmp/symvenv/bin/python \
+    -m pytest -q src/autoflight_design/test/test_ndi_derivation.py
 """
 import math
 
@@ -10,7 +10,7 @@ import pytest
 
 sp = pytest.importorskip('sympy')
 
-from traj_ctrl_node import derivation  # noqa: E402
+from autoflight_design import ndi_derivation as derivation  # noqa: E402
 from traj_ctrl_node.ndi import G_matrix, f_vector  # noqa: E402
 
 

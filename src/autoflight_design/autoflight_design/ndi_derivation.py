@@ -1,10 +1,11 @@
 """Symbolic derivation of the trajectory error dynamics (paper Sect. 3.2-3.3, eqs. 29-49).
 
-Offline tool, NOT a runtime dependency: it needs sympy, which is not in the project venv.
+Offline tool, NOT a runtime dependency of the trajectory controller (``traj_ctrl_node.ndi``
+flies the closed forms derived here): it needs sympy, which is not in the project venv.
 Run it from any environment with sympy, e.g.::
 
     python3.11 -m venv /tmp/symvenv && /tmp/symvenv/bin/pip install sympy numpy
-    PYTHONPATH=src/traj_ctrl_node /tmp/symvenv/bin/python -m traj_ctrl_node.derivation
+    PYTHONPATH=src/autoflight_design /tmp/symvenv/bin/python -m autoflight_design.ndi_derivation
 
 It prints G, f and the checks quoted in docs/ndi.md.  The elementary rotations below are the
 symbolic twins of ``autoflight_common.frames.rot_y/rot_z`` (same passive convention); the
