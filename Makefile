@@ -51,6 +51,7 @@ demo: build
 
 test: build
 	@$(ACTIVATE)
+	ruff check src tests benchmarks
 	python -m pytest $(PYTEST_ARGS)
 
 bench: build

@@ -16,7 +16,9 @@ SETTINGS = settings(max_examples=150, deadline=None,
 
 
 def _state(vals):
-    pos = np.array(vals[0:3]); q = np.array(vals[3:7]); v = np.array(vals[7:10])
+    pos = np.array(vals[0:3])
+    q = np.array(vals[3:7])
+    v = np.array(vals[7:10])
     n = np.linalg.norm(q)
     q = q / n if math.isfinite(n) and n > 1e-6 else np.array([1.0, 0.0, 0.0, 0.0])
     return AircraftState(t_s=1.0, pos_ned=pos, quat=q, vel_ned=v, omega_b=np.array(vals[10:13]),

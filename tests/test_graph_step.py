@@ -47,8 +47,8 @@ def test_nz_step_as_processes_meets_bounds(tmp_path):
 
 def test_lockstep_is_deterministic(tmp_path):
     """Two runs through the graph give identical trajectories (lockstep, no wall-clock effects)."""
-    a = run_step('roll', 20.0, 100.0, duration_s=3.0, nodes='single', out_dir=str(tmp_path / 'a'))
-    b = run_step('roll', 20.0, 100.0, duration_s=3.0, nodes='processes', out_dir=str(tmp_path / 'b'))
+    run_step('roll', 20.0, 100.0, duration_s=3.0, nodes='single', out_dir=str(tmp_path / 'a'))
+    run_step('roll', 20.0, 100.0, duration_s=3.0, nodes='processes', out_dir=str(tmp_path / 'b'))
     ra, rb = _read(tmp_path / 'a' / 'timeseries.csv'), _read(tmp_path / 'b' / 'timeseries.csv')
     assert len(ra) == len(rb)
     for x, y in zip(ra, rb):

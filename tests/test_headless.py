@@ -146,7 +146,7 @@ def test_parameter_files_merge_per_dotted_name(tmp_path):
 
 def test_headless_loop_is_ros_free():
     """The loop and every step object run without importing rclpy or any message package."""
-    code = f'''
+    code = '''
 import sys
 for m in ('rclpy', 'nav_msgs', 'sensor_msgs', 'geometry_msgs'):
     sys.modules[m] = None            # any import of these now fails

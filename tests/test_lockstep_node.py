@@ -80,7 +80,7 @@ def test_a_long_wait_is_said_once_with_the_missing_inputs_and_their_publishers(r
     """After wait_log_s (5 s) of wall time on one stamp: one line naming the stamp, the inputs
     there, and each missing one with its topic and whether it has a publisher at all."""
     node = _Waiter(context=rclpy_context)
-    pub = node.create_publisher(Odometry, '/t/odom', 10)
+    _pub = node.create_publisher(Odometry, '/t/odom', 10)
     try:
         _until(lambda: node._subs[0].get_publisher_count() == 1)
         log = _FakeLog()

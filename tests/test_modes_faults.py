@@ -163,11 +163,11 @@ def test_the_first_mode_command_is_re_sent_with_the_first_state(tmp_path, rclpy_
     ex = make_executor_for(rclpy_context)
     g = Graph(['plant_sim_node', 'system_automation_node'], files + [over], mode='single')
     got = []
-    listener = rclpy_node = None
+    rclpy_node = None
     try:
         import rclpy
         rclpy_node = rclpy.create_node('mode_cmd_listener', context=rclpy_context)
-        listener = rclpy_node.create_subscription(
+        _listener = rclpy_node.create_subscription(
             JointState, '/autoflight/mode_cmd', lambda m: got.append(stamp_to_ns(m.header.stamp)),
             qos.STREAM)
         rclpy_node.create_publisher(JointState, '/actuator_cmd', qos.STREAM)  # never publishes

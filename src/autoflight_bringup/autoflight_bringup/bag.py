@@ -75,7 +75,7 @@ def _share_dirs(package):
     try:
         from ament_index_python.packages import get_package_share_directory
         dirs.append(get_package_share_directory(package))
-    except Exception:  # noqa: BLE001 - ament_index missing or package not indexed
+    except Exception:
         pass
     prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
     prefixes.append(sys.prefix)
@@ -107,7 +107,7 @@ def msg_dependencies(text, package):
     return sorted(deps)
 
 
-def message_definition(type_name, _cache={}):  # noqa: B006 - deliberate module-level cache
+def message_definition(type_name, _cache={}):
     """The ``ros2msg`` schema text rosbag2_storage_mcap stores for a type.
 
     The type's .msg text, then for each dependency (depth-first, each once, sorted per message)
@@ -415,7 +415,7 @@ def verify(bag_dir, info=None):
     for path in mcap_files(bag_dir, info):
         try:
             s = mcap_summary(path)
-        except (OSError, BagError, Exception) as e:  # noqa: BLE001 - report any unreadable file
+        except (OSError, BagError, Exception) as e:
             problems.append(f'{os.path.basename(path)}: {e}')
             continue
         total += s['message_count']

@@ -194,7 +194,7 @@ def main(argv=None):
             progress.close()
         print(f'autoflight: error: {e}', file=sys.stderr)
         return 2
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         if progress is not None:
             progress.close()
         from .graph import GraphError

@@ -15,7 +15,7 @@ def share_dir() -> Path:
     try:
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory(PACKAGE))
-    except Exception:  # noqa: BLE001 - not installed / no ament index: use the source tree
+    except Exception:
         return Path(__file__).resolve().parents[1]
 
 

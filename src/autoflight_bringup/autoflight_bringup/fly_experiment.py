@@ -500,7 +500,7 @@ def finalize(out_dir, log, res, latest, error=None):
     outputs.write_json(os.path.join(out_dir, 'metrics.json'), res)
     try:
         plot_fly(log.rows, path_pts, os.path.join(out_dir, 'plots'), res)
-    except Exception as e:  # noqa: BLE001 - plots must never lose the recorded results
+    except Exception as e:
         res['plot_error'] = str(e)
         outputs.write_json(os.path.join(out_dir, 'metrics.json'), res)
     return res

@@ -52,7 +52,7 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-from .errors import GraphError  # noqa: E402,F401 - re-exported (ROS-free, for headless.py)
+from .errors import GraphError  # noqa: E402 - re-exported (ROS-free, for headless.py)
 from . import domain as domains  # noqa: E402
 
 
@@ -490,7 +490,7 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
             sup.destroy_node()
         try:
             executor.shutdown()
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
         rclpy.try_shutdown(context=context)
 

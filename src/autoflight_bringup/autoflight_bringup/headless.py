@@ -148,7 +148,7 @@ class HeadlessGraph:
                 self.plant.step_msg(self.bus.get('actuator_cmd', {}).get(ns))
         except (KeyboardInterrupt, GraphError):
             raise
-        except Exception as e:  # noqa: BLE001 - like a node that dies: failure in flight
+        except Exception as e:
             raise GraphError(f'headless step at t={self.plant.stamp_ns * 1e-9:.2f} s failed: '
                              f'{type(e).__name__}: {e}') from e
         finally:

@@ -265,7 +265,7 @@ class RecorderNode(Node):
                     if self.use_sim_time_log:
                         t = self.get_clock().now().nanoseconds
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
-        except Exception:  # noqa: BLE001 - the context may be gone; keep what was written
+        except Exception:
             return
 
     def _write_metadata(self):
@@ -281,7 +281,7 @@ class RecorderNode(Node):
             self._drain(sub, *self._channels[topic])   # what arrived but was not taken yet
             try:
                 self.destroy_subscription(sub)
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         self.subscriptions_by_topic = {}
         self.writer.close()
@@ -342,7 +342,7 @@ def record_main(argv=None, prog='autoflight record'):
     except bag.BagError as e:
         print(f'{prog}: error: {e}', file=sys.stderr)
         code = 2
-    except Exception as e:  # noqa: BLE001 - one line, never a bare traceback
+    except Exception as e:
         print(f'{prog}: fatal: {type(e).__name__}: {e}', file=sys.stderr)
         code = 1
     finally:
@@ -351,19 +351,19 @@ def record_main(argv=None, prog='autoflight record'):
                 node.close()
                 n = node.message_count
                 print(f'{prog}: {n} messages in {node.out_dir}', file=sys.stderr)
-            except Exception as e:  # noqa: BLE001
+            except Exception as e:
                 print(f'{prog}: error closing the bag: {e}', file=sys.stderr)
                 code = code or 1
             try:
                 if executor is not None:
                     executor.remove_node(node)
                 node.destroy_node()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         if executor is not None:
             try:
                 executor.shutdown()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         rclpy.try_shutdown(context=context)
         for sig, handler in previous.items():

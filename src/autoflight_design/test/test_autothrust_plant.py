@@ -7,10 +7,10 @@ import pytest
 
 pytest.importorskip('plant_sim_node.linearize')
 
-from autoflight_common import isa  # noqa: E402
-from autoflight_common.units import KT_TO_MPS  # noqa: E402
-from autopilot_node.autothrust import Autothrust  # noqa: E402
-from autoflight_design.autothrust import design_from_linear, speed_dynamics  # noqa: E402
+from autoflight_common import isa
+from autoflight_common.units import KT_TO_MPS
+from autopilot_node.autothrust import Autothrust
+from autoflight_design.autothrust import design_from_linear, speed_dynamics
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', '..'))
 ALT = 1000.0

@@ -10,7 +10,7 @@ import scipy.signal
 from autoflight_design import inner_loop as D
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from inner_loop_testutil import THETA0, V0, lat_model, lon_model, step_metrics  # noqa: E402
+from inner_loop_testutil import THETA0, V0, lat_model, lon_model, step_metrics
 
 
 @pytest.fixture(scope='module')

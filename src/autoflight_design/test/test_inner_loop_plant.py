@@ -8,11 +8,11 @@ import pytest
 import yaml
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from inner_loop_testutil import (ALT_M, GAINS_YAML, autothrust_gains, load_params,  # noqa: E402
+from inner_loop_testutil import (ALT_M, GAINS_YAML, autothrust_gains, load_params,
                                  repo_path, run_closed_loop, step_metrics)
 
-from autoflight_design import inner_loop as D  # noqa: E402
-from inner_loop_node.control import GainSchedule  # noqa: E402
+from autoflight_design import inner_loop as D
+from inner_loop_node.control import GainSchedule
 
 pytest.importorskip('plant_sim_node.linearize')
 G = 9.80665

@@ -1,5 +1,4 @@
 """Autothrust PI: limits, rate limit, anti-windup, bumpless reset, gain design."""
-import math
 
 import numpy as np
 import pytest
@@ -48,7 +47,8 @@ def test_anti_windup_long_saturation_recovers_without_big_overshoot():
     at = Autothrust(kp, ki, rate_limit_ps=0.5)
     at.reset(0.5)
     # unreachable command for 100 s (needs more than full throttle), then back to 47 m/s
-    cmd = lambda t: 80.0 if t < 100.0 else 47.0
+    def cmd(t):
+        return 80.0 if t < 100.0 else 47.0
     r = _speed_plant(at, 46.0, cmd, 160.0)
     t, V, th = r.T
     sat = (t > 20.0) & (t < 100.0)

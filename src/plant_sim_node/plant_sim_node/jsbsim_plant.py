@@ -31,7 +31,6 @@ See docs/plants.md for the choices made here. In short:
   rpm: JSBSim's steady-state search marches with 0.5-s steps, which makes the governor collapse
   (JSBSim issue #1440). In flight the governor is on again.
 """
-from dataclasses import dataclass
 import math
 import os
 import xml.etree.ElementTree as ET

@@ -216,7 +216,7 @@ def _tables(params, speeds_kt=(70.0, 90.0, 120.0, 150.0), alt_m=1000.0):
             f'{ph["eigenvalue"]:.4f} | {ph["period_s"] or float("nan"):.1f} | {ph["zeta"]:.3f} | '
             f'{rs["eigenvalue"].real:.2f} | {rs["tau_s"]:.3f} | {dr["eigenvalue"]:.3f} | '
             f'{dr["wn"]:.2f} | {dr["zeta"]:.3f} | {sl["eigenvalue"].real:.4f} | {t2} |')
-    lines += ['', f'Modes (linearisation at the trims above)', '',
+    lines += ['', 'Modes (linearisation at the trims above)', '',
               '| TAS kt | short period lambda | wn rad/s | zeta | phugoid lambda | period s | '
               'zeta | roll lambda | tau s | dutch roll lambda | wn rad/s | zeta | '
               'spiral lambda | spiral |', '|' + '---|' * 14] + mode_rows

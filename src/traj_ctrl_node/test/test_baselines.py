@@ -8,7 +8,6 @@ along a generator-built straight-clothoid-arc-clothoid-straight-loiter plan in 0
 wind (airspeed held, coordinated flight)."""
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import pytest

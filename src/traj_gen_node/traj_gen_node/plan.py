@@ -96,7 +96,7 @@ def _show(value, limit=60):
     """Short one-line repr of a user value for messages."""
     try:
         text = repr(value)
-    except Exception:  # noqa: BLE001 - any exotic object
+    except Exception:
         text = '<%s>' % type(value).__name__
     text = _one_line(text)
     return text if len(text) <= limit else text[:limit - 3] + '...'
@@ -400,7 +400,7 @@ class _Parser:
         try:
             n, e, d = frame.to_ned(lat, lon, 0.0)
             n, e, d = float(n), float(e), float(d)
-        except Exception as ex:  # noqa: BLE001 - pymap3d numerical failure
+        except Exception as ex:
             raise self.err(prefix + 'lat_deg', 'cannot convert to NED: %s' % _one_line(ex)) \
                 from None
         # straight-line distance incl. the tangent-plane 'down' (large for far-away points,

@@ -21,7 +21,7 @@ from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync, outer_period_ns
 from .faults import FaultFilter
-from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
+from ..params import ConfigError, merge_nested, nest
 from ..registry import NODES, TOPICS
 from . import messages, qos
 
@@ -454,7 +454,7 @@ def run_node(node_factory, args=None, name='node'):
     except (ConfigError, ValueError) as e:
         print(f'{name}: error: {e}', file=sys.stderr)
         code = 2
-    except Exception as e:  # noqa: BLE001 - a node must never die with a bare traceback
+    except Exception as e:
         print(f'{name}: fatal: {type(e).__name__}: {e}', file=sys.stderr)
         traceback.print_exc(limit=3)
         code = 1
@@ -462,7 +462,7 @@ def run_node(node_factory, args=None, name='node'):
         if node is not None:
             try:
                 node.destroy_node()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         rclpy.try_shutdown()
     return code
