@@ -219,7 +219,8 @@ class PlantSimNode(Node):
 
     def _publisher_text(self, topic):
         n = self.count_publishers(topic)
-        return f'{topic}: ' + ('no publisher' if n == 0 else f'{n} publisher{"s" if n > 1 else ""}')
+        return f'{self.resolve_topic_name(topic)}: ' + (
+            'no publisher' if n == 0 else f'{n} publisher{"s" if n > 1 else ""}')
 
     def start_missing(self):
         """What the start condition lacks: state subscribers, the /actuator_cmd publisher,
