@@ -13,6 +13,7 @@ publisher shows as stale data, never as a stalled graph) /traj_gen/trajectory an
 Operator requests: std_msgs/String on /autoflight/mode_request, a JSON (or YAML) mapping
 ``{mode, heading_deg, alt_m, airspeed_kt}``, applied at the next step.
 """
+from autoflight_common.codec import decode_stamp
 from autoflight_common.registry import NODES, TOPICS
 from autoflight_common.ros import messages, qos
 from autoflight_common.ros.node_base import StepNode, main_of
@@ -37,7 +38,7 @@ class SystemAutomationNode(StepNode):
 
     def _on_first_odom(self, msg):
         if not self.core.started:
-            self._send_initial(messages.decode_stamp(msg))
+            self._send_initial(decode_stamp(msg))
 
     def _send_initial(self, stamp_ns):
         (_, self._initial), = self.core.initial_msgs(stamp_ns)

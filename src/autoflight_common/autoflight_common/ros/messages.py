@@ -9,7 +9,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from std_msgs.msg import String
 
-from ..codec import NED_FRAME, decode_stamp  # noqa: F401 - decode_stamp re-exported
+from ..codec import NED_FRAME
 from ..registry import TOPICS
 from . import qos
 from .time import ns_to_stamp

@@ -299,9 +299,8 @@ class StepNode(LockstepNode):
     def realtime_latest(self, triggers):
         """In real time only the plant's state is joined by stamp (the plant's stamps trigger
         the step); every other node's output is taken as the newest one."""
-        plant = {o.topic for o in NODES['plant_sim_node'].outputs}
-        ins, _ = self.SPEC.triggers(self.params)
-        return [k for k, i in ins.items() if i.topic not in plant]
+        plant = {TOPICS[o.topic].name for o in NODES['plant_sim_node'].outputs}
+        return [k for k, t in triggers.items() if t[1] not in plant]
 
     def _spec_triggers(self, params):
         ins, optional = self.SPEC.triggers(params)
