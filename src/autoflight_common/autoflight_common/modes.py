@@ -117,10 +117,13 @@ def mode_cmd_values(mc):
             1.0 if mc.plant_valid else 0.0, 1.0 if mc.traj_valid else 0.0, float(mc.epoch))
 
 
+_MODE_CMD_SET = frozenset(MODE_CMD_NAMES)
+
+
 def mode_cmd_from_dict(d):
     """ModeCommand from the received named vector (a dict); ValueError when malformed."""
-    missing = [n for n in MODE_CMD_NAMES if n not in d]
-    if missing:
+    if not d.keys() >= _MODE_CMD_SET:
+        missing = [n for n in MODE_CMD_NAMES if n not in d]
         raise ValueError(f'mode command lacks {missing}')
 
     def tgt(k):

@@ -15,6 +15,7 @@ Wire forms (plain Python values, what the message fields hold):
 * 3-vector (``geometry_msgs/Vector3Stamped``): a tuple of 3 floats.
 """
 import math
+from operator import attrgetter, itemgetter
 
 import numpy as np
 
@@ -85,11 +86,15 @@ def air_data_to_wire(air: AirData, wind_ned=None):
     return named_vector(AirData.NAMES + WIND_NAMES, air.values() + [float(w) for w in wind_ned])
 
 
+_AIR_SET = frozenset(AirData.NAMES)
+_air_values = itemgetter(*AirData.NAMES)
+
+
 def wire_to_air_data(t_s, d) -> AirData:
-    missing = [n for n in AirData.NAMES if n not in d]
-    if missing:
+    if not d.keys() >= _AIR_SET:
+        missing = [n for n in AirData.NAMES if n not in d]
         raise ValueError(f'air data message lacks {missing}')
-    return AirData(t_s, *[d[n] for n in AirData.NAMES])
+    return AirData(t_s, *_air_values(d))
 
 
 def wire_wind_ned(d):
@@ -100,15 +105,19 @@ def wire_wind_ned(d):
 # --------------------------------------------------------------------------- actuators
 
 
+_ACT_SET = frozenset(ACTUATOR_NAMES)
+_act_values = itemgetter(*ACTUATOR_NAMES)
+
+
 def actuators_to_wire(cmd: ActuatorCommand):
     return named_vector(ACTUATOR_NAMES, cmd.values())
 
 
 def wire_to_actuators(d) -> ActuatorCommand:
-    missing = [n for n in ACTUATOR_NAMES if n not in d]
-    if missing:
+    if not d.keys() >= _ACT_SET:
+        missing = [n for n in ACTUATOR_NAMES if n not in d]
         raise ValueError(f'actuator message lacks {missing}')
-    return ActuatorCommand(*[d[n] for n in ACTUATOR_NAMES])
+    return ActuatorCommand(*_act_values(d))
 
 
 # --------------------------------------------------------------------------- commands
@@ -170,6 +179,9 @@ def wire_to_vector3(t):
 TRAJ_EXTRA = ('ref_north_m', 'ref_east_m', 'ref_down_m', 'segment', 'segment_kind',
               'complete', 'footpoint_speed_mps', 'kappa_h', 'active')
 TRAJ_NAMES = TrajectoryData.FIELDS + TRAJ_EXTRA
+_TRAJ_SET = frozenset(TRAJ_NAMES)
+_traj_fields = attrgetter(*TrajectoryData.FIELDS)
+_traj_values = itemgetter(*TrajectoryData.FIELDS)
 
 
 def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True):
@@ -177,7 +189,7 @@ def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True):
     trajectory is suspended by the auto-flight mode, the values are the last ones flown)."""
     kappa = td.chi_T_dot / footpoint_speed if footpoint_speed and math.isfinite(footpoint_speed) \
         and abs(footpoint_speed) > 1e-3 else NAN
-    vals = [getattr(td, f) for f in TrajectoryData.FIELDS] + [
+    vals = list(_traj_fields(td)) + [
         td.ref_pos_ned[0], td.ref_pos_ned[1], td.ref_pos_ned[2], td.segment,
         segment_kind_code(td.segment_kind), 1.0 if td.complete else 0.0, footpoint_speed, kappa,
         1.0 if active else 0.0]
@@ -186,12 +198,11 @@ def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True):
 
 def wire_to_trajectory(t_s, d):
     """(TrajectoryData, extras dict) from the named vector of /traj_gen/trajectory."""
-    missing = [n for n in TRAJ_NAMES if n not in d]
-    if missing:
+    if not d.keys() >= _TRAJ_SET:
+        missing = [n for n in TRAJ_NAMES if n not in d]
         raise ValueError(f'trajectory message lacks {missing}')
     td = TrajectoryData(
-        t_s=t_s,
-        **{f: d[f] for f in TrajectoryData.FIELDS},
+        t_s, *_traj_values(d),
         ref_pos_ned=np.array([d['ref_north_m'], d['ref_east_m'], d['ref_down_m']]),
         segment=int(d['segment']), segment_kind=segment_kind_name(d['segment_kind']),
         complete=d['complete'] > 0.5)
