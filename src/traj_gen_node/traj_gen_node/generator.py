@@ -34,6 +34,13 @@ TWO_PI = 2.0 * math.pi
 KT_TO_MPS = 1852.0 / 3600.0
 
 
+def _xyz(v):
+    """The first three components of a vector as Python floats."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()[:3]
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 @dataclass
 class GeneratorConfig:
     """Parameters of the trajectory generation (SI unless the name says otherwise).
@@ -553,8 +560,8 @@ class TrajectoryGenerator:
         part used for planning), tas_mps true airspeed (None: the plan's airspeed),
         acc_ned optional kinematic acceleration (default: finite difference of vel_ned).
         """
-        pn, pe, pd = float(pos_ned[0]), float(pos_ned[1]), float(pos_ned[2])
-        vn, ve, vd = float(vel_ned[0]), float(vel_ned[1]), float(vel_ned[2])
+        pn, pe, pd = _xyz(pos_ned)
+        vn, ve, vd = _xyz(vel_ned)
         if wind_ned_est is not None:
             self._wind = (float(wind_ned_est[0]), float(wind_ned_est[1]))
         if tas_mps is not None and tas_mps > 0.0:
