@@ -40,6 +40,7 @@ STATE_NAMES = ('north', 'east', 'down', 'u', 'v', 'w', 'q0', 'q1', 'q2', 'q3', '
                'elevator', 'elevator_rate', 'aileron', 'aileron_rate', 'rudder', 'rudder_rate',
                'lever_left', 'lever_right', 'power_left', 'power_right')
 N_STATES = len(STATE_NAMES)
+assert N_STATES == 23      # _stage and _rk4_combine are written out for 23 entries
 IDX = {n: i for i, n in enumerate(STATE_NAMES)}
 #: indices of the x_dot entries that depend on the command (PlantModel.command_rates)
 U_IDX = (IDX['elevator_rate'], IDX['aileron_rate'], IDX['rudder_rate'], IDX['lever_left'],
@@ -51,6 +52,47 @@ _ZERO3 = (0.0, 0.0, 0.0)
 def _float3(v):
     """A wind sample's 3-vector as a tuple of Python floats."""
     return tuple(v.tolist()) if isinstance(v, np.ndarray) else tuple(float(c) for c in v)
+
+
+def _stage(x, h, k):
+    """x + h k for the N_STATES entries (an RK4 stage's argument), written out: three per step,
+    where a comprehension over zip costs twice as much."""
+    (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14, x15, x16, x17, x18, x19, x20,
+     x21, x22) = x
+    (k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15, k16, k17, k18, k19, k20,
+     k21, k22) = k
+    return [
+        x0 + h * k0, x1 + h * k1, x2 + h * k2, x3 + h * k3, x4 + h * k4, x5 + h * k5, x6 + h * k6,
+        x7 + h * k7, x8 + h * k8, x9 + h * k9, x10 + h * k10, x11 + h * k11, x12 + h * k12,
+        x13 + h * k13, x14 + h * k14, x15 + h * k15, x16 + h * k16, x17 + h * k17, x18 + h * k18,
+        x19 + h * k19, x20 + h * k20, x21 + h * k21, x22 + h * k22]
+
+
+def _rk4_combine(x, h6, k1, k2, k3, k4):
+    """x + h/6 (k1 + 2 (k2 + k3) + k4) (``h6`` = h/6) for the N_STATES entries, written out."""
+    (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14, x15, x16, x17, x18, x19, x20,
+     x21, x22) = x
+    (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15, a16, a17, a18, a19, a20,
+     a21, a22) = k1
+    (b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12, b13, b14, b15, b16, b17, b18, b19, b20,
+     b21, b22) = k2
+    (c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15, c16, c17, c18, c19, c20,
+     c21, c22) = k3
+    (d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11, d12, d13, d14, d15, d16, d17, d18, d19, d20,
+     d21, d22) = k4
+    return [
+        x0 + h6 * (a0 + 2.0 * (b0 + c0) + d0), x1 + h6 * (a1 + 2.0 * (b1 + c1) + d1),
+        x2 + h6 * (a2 + 2.0 * (b2 + c2) + d2), x3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
+        x4 + h6 * (a4 + 2.0 * (b4 + c4) + d4), x5 + h6 * (a5 + 2.0 * (b5 + c5) + d5),
+        x6 + h6 * (a6 + 2.0 * (b6 + c6) + d6), x7 + h6 * (a7 + 2.0 * (b7 + c7) + d7),
+        x8 + h6 * (a8 + 2.0 * (b8 + c8) + d8), x9 + h6 * (a9 + 2.0 * (b9 + c9) + d9),
+        x10 + h6 * (a10 + 2.0 * (b10 + c10) + d10), x11 + h6 * (a11 + 2.0 * (b11 + c11) + d11),
+        x12 + h6 * (a12 + 2.0 * (b12 + c12) + d12), x13 + h6 * (a13 + 2.0 * (b13 + c13) + d13),
+        x14 + h6 * (a14 + 2.0 * (b14 + c14) + d14), x15 + h6 * (a15 + 2.0 * (b15 + c15) + d15),
+        x16 + h6 * (a16 + 2.0 * (b16 + c16) + d16), x17 + h6 * (a17 + 2.0 * (b17 + c17) + d17),
+        x18 + h6 * (a18 + 2.0 * (b18 + c18) + d18), x19 + h6 * (a19 + 2.0 * (b19 + c19) + d19),
+        x20 + h6 * (a20 + 2.0 * (b20 + c20) + d20), x21 + h6 * (a21 + 2.0 * (b21 + c21) + d21),
+        x22 + h6 * (a22 + 2.0 * (b22 + c22) + d22)]
 
 
 class PlantModel:
@@ -314,12 +356,10 @@ class Plant:
             k1[14], k1[16], k1[18], k1[19], k1[20] = model.command_rates(x, u)
         else:
             k1 = f(x, u, wn, gb, gr)
-        k2 = f([a + h2 * b for a, b in zip(x, k1)], u, wn, gb, gr)
-        k3 = f([a + h2 * b for a, b in zip(x, k2)], u, wn, gb, gr)
-        k4 = f([a + h * b for a, b in zip(x, k3)], u, wn, gb, gr)
-        h6 = h / 6.0
-        x = self._x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                       for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        k2 = f(_stage(x, h2, k1), u, wn, gb, gr)
+        k3 = f(_stage(x, h2, k2), u, wn, gb, gr)
+        k4 = f(_stage(x, h, k3), u, wn, gb, gr)
+        x = self._x = _rk4_combine(x, h / 6.0, k1, k2, k3, k4)
         self._cmd = u
         self._k += 1
         self._info = self._xd = None
@@ -355,9 +395,9 @@ class Plant:
         q0, q1, q2, q3 = x[6:10]
         n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
         q = (q0 / n, q1 / n, q2 / n, q3 / n)
-        return AircraftState(t_s=self.t_s, pos_ned=np.array(x[0:3]), vel_ned=np.array(v_ned),
-                             quat=np.array(q), omega_b=np.array(x[10:13]),
-                             f_b=np.array(info['f_b']), euler=frames.euler_from_quat(q))
+        a = np.array((*x[0:3], *v_ned, *q, *x[10:13], *info['f_b']))     # one array, 5 views
+        return AircraftState(t_s=self.t_s, pos_ned=a[0:3], vel_ned=a[3:6], quat=a[6:10],
+                             omega_b=a[10:13], f_b=a[13:16], euler=frames.euler_from_quat(q))
 
     @property
     def air_data(self):
