@@ -107,6 +107,11 @@ class NodeSpec:
         mod, cls = self.step.split(':')
         return getattr(importlib.import_module(mod), cls)
 
+    def schema(self):
+        """The node's declared parameters (``autoflight_common.schema.Schema``): ``SCHEMA`` of
+        its step's module (ROS-free)."""
+        return importlib.import_module(self.step.split(':')[0]).SCHEMA
+
     def _modes(self, params):
         """The node flies the auto-flight modes (its parameter ``modes``), where its wiring
         depends on them."""
