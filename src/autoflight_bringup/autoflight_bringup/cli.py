@@ -74,6 +74,13 @@ def build_parser():
     rp.add_argument('bag')
     rp.add_argument('--out', required=True)
 
+    pa = sub.add_parser('params', help='print the declared parameters of a node (name, type, unit, '
+                                       'default, range, description), or check parameter files')
+    pa.add_argument('node', nargs='*', help='node name(s) (none: list the nodes)')
+    pa.add_argument('--check', nargs='+', metavar='FILE',
+                    help='check ROS parameter files against the schemas of the nodes named '
+                         '(default: of every node with a section in them); exit 2 on a problem')
+
     r = sub.add_parser('record', add_help=False,
                        help='record topics into a rosbag2 (MCAP) bag: autoflight record --out DIR [TOPIC ...]')
     r.add_argument('rest', nargs=argparse.REMAINDER)
@@ -98,7 +105,7 @@ PLUGIN_GROUP = 'autoflight.commands'
 PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
 PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
 #: the commands of this package (no plugin replaces them)
-BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info')
+BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info', 'params')
 
 
 @functools.lru_cache(maxsize=None)
@@ -110,6 +117,52 @@ def plugin_commands():
 
 def _package_of(ep):
     return ep.value.split(':')[0].split('.')[0]
+
+
+def params_main(args):
+    """``autoflight params``: the schemas, without ROS."""
+    import difflib
+    from autoflight_common.params import ConfigError
+    from autoflight_common.registry import NODES
+    from autoflight_common.schema import check_files
+    unknown = [n for n in args.node if n not in NODES]
+    if unknown:
+        for n in unknown:
+            close = difflib.get_close_matches(n, list(NODES), n=1)
+            print(f'autoflight: error: no node {n}' + (f' (did you mean {close[0]}?)' if close else '')
+                  + f'; the nodes: {", ".join(NODES)}', file=sys.stderr)
+        return 2
+    if args.check:
+        names = args.node
+        if not names:
+            import yaml
+            names = set()
+            for f in args.check:
+                try:
+                    with open(f) as fh:
+                        data = yaml.safe_load(fh) or {}
+                except (OSError, yaml.YAMLError):
+                    continue                        # check_files names it
+                if isinstance(data, dict):
+                    names |= {str(k).strip('/').rpartition('/')[2] for k in data} & set(NODES)
+            names = [n for n in NODES if n in names]
+        try:
+            check_files(args.check, names)
+        except ConfigError as e:
+            print(f'autoflight: error: {e}', file=sys.stderr)
+            return 2
+        print(f'{", ".join(args.check)}: parameters of {", ".join(names) or "no node"} are valid')
+        return 0
+    if not args.node:
+        for n, spec in NODES.items():
+            print(f'{n:24s} {len(spec.schema().params):3d} parameters   (autoflight params {n})')
+        return 0
+    for i, n in enumerate(args.node):
+        if i:
+            print()
+        print(f'{n} (ros2 param describe /{n} NAME):')
+        print(NODES[n].schema().table())
+    return 0
 
 
 def main(argv=None):
@@ -130,6 +183,8 @@ def main(argv=None):
         from .bag import info_main
         return info_main(argv[1:])
     args = build_parser().parse_args(argv)
+    if args.command == 'params':
+        return params_main(args)
     if getattr(args, 'plant', None):
         # the plant is chosen by its configuration: the controller nodes are the same executables
         plant = args.plant

@@ -26,6 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
+from autoflight_common.schema import check_files
 from autoflight_common.registry import NODES as REGISTRY_NODES, TOPICS as REGISTRY_TOPICS, namespace_of
 from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
@@ -195,6 +196,7 @@ class Graph:
             raise ValueError(f'unknown node(s) {unknown}')
         self.node_names = list(node_names)
         self.params_files = [str(p) for p in params_files]
+        check_files(self.params_files, self.node_names)      # every problem, before any node
         self.mode = mode
         self.log_dir = log_dir
         self.domain = domain

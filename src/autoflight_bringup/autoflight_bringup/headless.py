@@ -24,6 +24,7 @@ import time
 from autoflight_common.cdr import decode_stamp
 from autoflight_common.lockstep import outer_period_ns
 from autoflight_common.params import load_params_files
+from autoflight_common.schema import check_files
 from autoflight_common.registry import FLY_NODES, NODES, STEP_NODES, lockstep_order
 
 from .errors import GraphError
@@ -64,6 +65,7 @@ class HeadlessGraph:
                              f'got {sorted(names)}')
         files = [str(f) for f in params_files]
         order = lockstep_order(node_names)
+        check_files(files, order)               # every problem of every node at once
         P = {n: load_params_files(files, n) for n in order}
         self.plant = NODES['plant_sim_node'].step_class()(
             P['plant_sim_node'], log_error=_logger('plant_sim_node', log_stream))

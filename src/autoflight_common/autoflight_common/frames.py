@@ -41,11 +41,6 @@ def wrap_pi(a):
         else (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def wrap_2pi(a):
-    """Wrap an angle [rad] to [0, 2 pi)."""
-    return a % (2.0 * math.pi)
-
-
 def _as_floats(v):
     """A short vector as Python floats (``ndarray.tolist()`` is the fast exact path)."""
     return v.tolist() if isinstance(v, np.ndarray) else v
@@ -217,15 +212,6 @@ def velocity_from_angles(V, chi, gamma):
     """NED velocity of speed V along course chi and flight-path angle gamma."""
     cg = math.cos(gamma)
     return np.array([V * cg * math.cos(chi), V * cg * math.sin(chi), -V * math.sin(gamma)])
-
-
-def air_angles(v_air_body):
-    """(V_A, alpha, beta) from the air-relative velocity in body axes [m/s]."""
-    u, v, w = float(v_air_body[0]), float(v_air_body[1]), float(v_air_body[2])
-    V = math.sqrt(u * u + v * v + w * w)
-    if V < 1e-9:
-        return 0.0, 0.0, 0.0
-    return V, math.atan2(w, u), math.asin(max(-1.0, min(1.0, v / V)))
 
 
 def wind_ned_from(speed_mps, from_rad):

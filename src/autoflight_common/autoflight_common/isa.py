@@ -57,5 +57,3 @@ def tas_from_cas(cas_mps, h_m):
     return mach * a
 
 
-def eas_from_tas(tas_mps, h_m):
-    return tas_mps * math.sqrt(density(h_m) / RHO0)

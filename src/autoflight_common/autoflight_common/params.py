@@ -81,11 +81,62 @@ def get(d, path, default=None, required=False):
 
 def num(d, path, default=None):
     """A finite number at ``path`` (required when ``default`` is None)."""
-    v = get(d, path, default, required=default is None)
+    return finite_float(get(d, path, default, required=default is None), f'parameter {path}')
+
+
+def closest(name, names):
+    """The closest of ``names`` to a misspelt ``name`` (None when none is close)."""
+    import difflib
+    c = difflib.get_close_matches(str(name), [str(n) for n in names], n=1, cutoff=0.6)
+    return c[0] if c else None
+
+
+def unknown_names(given, known, section=''):
+    """The problems of the keys of ``given`` not in ``known``: 'unknown parameter s.k (did you
+    mean s.x?)' each."""
+    pre = f'{section}.' if section else ''
+    out = []
+    for k in given:
+        if k not in known:
+            c = closest(k, known)
+            out.append(f'unknown parameter {pre}{k}' + (f' (did you mean {pre}{c}?)' if c else ''))
+    return out
+
+
+def dataclass_from(cls, mapping, section=''):
+    """A config dataclass from a mapping of (some of) its fields, the rest at their defaults:
+    every unknown key at once is a ConfigError naming ``section.key`` and the closest field; a
+    number is given as a float (strings, booleans, None and lists as they are); a missing
+    required field or the dataclass's own checks raise ConfigError."""
+    import dataclasses
+    d = dict(mapping or {})
+    if not isinstance(mapping or {}, dict):
+        raise ConfigError(f'parameter {section} must be a mapping, got {type(mapping).__name__}')
+    names = [f.name for f in dataclasses.fields(cls)]
+    bad = unknown_names(d, names, section)
+    if bad:
+        raise ConfigError('; '.join(bad))
+    conv = {k: float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+            for k, v in d.items()}
     try:
-        v = float(v)
+        return cls(**conv)
+    except TypeError as e:
+        raise ConfigError(f'{section}: {e}' if section else str(e)) from None
+    except ValueError as e:
+        if isinstance(e, ConfigError):
+            raise
+        raise ConfigError(f'{section}: {e}' if section else str(e)) from None
+
+
+def finite_float(value, name, error=ConfigError):
+    """``value`` as a finite float, or ``error`` ('<name> must be a number' / 'must be finite'):
+    the one finite-number check of parameters and requests (booleans are not numbers)."""
+    if isinstance(value, bool):
+        raise error(f'{name} must be a number, got {value!r}')
+    try:
+        v = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(f'parameter {path} must be a number, got {v!r}') from None
+        raise error(f'{name} must be a number, got {value!r}') from None
     if not math.isfinite(v):
-        raise ConfigError(f'parameter {path} must be finite, got {v}')
+        raise error(f'{name} must be finite, got {value!r}')
     return v

@@ -266,3 +266,41 @@ LOCKSTEP = [
     Param('faults', '', '', 'injected faults: a JSON list of KIND:TARGET@T[+DUR] '
           '(autoflight_common.faults)', read_only=True),
 ]
+
+
+def check_files(files, node_names):
+    """Every problem of ROS parameter files for the registry's nodes ``node_names`` at once, as
+    one ConfigError: a file missing or not valid YAML, a section of no known node (with the
+    closest node name), an undeclared or invalid parameter of a node (with the closest name)."""
+    import yaml
+    from .params import load_params_files
+    from .registry import NODES
+    problems = []
+    for f in files:
+        try:
+            with open(f) as fh:
+                data = yaml.safe_load(fh) or {}
+        except OSError as e:
+            problems.append(f'parameter file {f}: {e.strerror or e}')
+            continue
+        except yaml.YAMLError as e:
+            mark = getattr(e, 'problem_mark', None)
+            problems.append(f'parameter file {f} is not valid YAML'
+                            + (f' (line {mark.line + 1})' if mark is not None else ''))
+            continue
+        if not isinstance(data, dict):
+            problems.append(f'parameter file {f}: expected a mapping of node names')
+            continue
+        for key in data:
+            n = str(key).strip('/').rpartition('/')[2]
+            if n != '**' and n not in NODES:
+                close = difflib.get_close_matches(n, list(NODES), n=1)
+                problems.append(f'parameter file {f}: no node {key}'
+                                + (f' (did you mean {close[0]}?)' if close else ''))
+    if problems:
+        raise ConfigError('; '.join(problems))
+    for n in node_names:
+        _, pr = NODES[n].schema().check(flatten(load_params_files(files, n)))
+        problems += [f'{n}: {x}' for x in pr]
+    if problems:
+        raise ConfigError('parameters: ' + '; '.join(problems))

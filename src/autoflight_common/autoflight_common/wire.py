@@ -41,11 +41,6 @@ def named_dict(names, values):
     return dict(zip(names, values))
 
 
-def roundtrip_named(wire):
-    """The dict a consumer reads from a named vector ``(names, values)`` (headless transport)."""
-    return named_dict(*wire)
-
-
 # --------------------------------------------------------------------------- aircraft state
 
 

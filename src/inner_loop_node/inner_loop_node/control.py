@@ -30,6 +30,7 @@ import numpy as np
 
 from autoflight_common.state import ActuatorCommand
 from autoflight_common.units import G0, KT_TO_MPS
+from autoflight_common.params import finite_float
 
 LON_KEYS = ('elevator_trim', 'k_nz', 'k_q', 'k_i', 'n_u')
 LAT_TRIM_KEYS = ('aileron_trim', 'rudder_trim')
@@ -151,13 +152,7 @@ class GainSchedule:
 
 
 def _float(v, key):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f'gain schedule: {key!r} must be a number, got {v!r}') from None
-    if not math.isfinite(x):
-        raise ValueError(f'gain schedule: {key!r} must be finite, got {x}')
-    return x
+    return finite_float(v, f'gain schedule: {key!r}', ValueError)
 
 
 def _float_list(v, key):

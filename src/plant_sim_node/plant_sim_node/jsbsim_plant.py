@@ -45,6 +45,7 @@ from autoflight_common.state import ActuatorCommand, AircraftState, AirData
 from .actuators import ServoBank, clamp
 from .linearize import (INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, LinearModel)
 from .trim import TrimPoint
+from autoflight_common.params import finite_float
 
 FT = 0.3048
 LBF = 4.4482216152605
@@ -566,13 +567,7 @@ def _model(aircraft, mass_kg=None):
 
 
 def _num(name, v):
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f'trim_jsbsim: {name} must be a number, got {v!r}') from None
-    if not math.isfinite(v):
-        raise ValueError(f'trim_jsbsim: {name} must be finite, got {v}')
-    return v
+    return finite_float(v, f'trim_jsbsim: {name}', ValueError)
 
 
 def _rpm_target(m):

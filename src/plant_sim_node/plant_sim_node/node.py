@@ -27,13 +27,13 @@ from autoflight_common.registry import TOPICS
 from autoflight_common.ros import qos
 from autoflight_common import codec
 from autoflight_common.codec import NED_FRAME
-from autoflight_common.ros.node_base import WAIT_LOG_S, nested_params, run_node
+from autoflight_common.ros.node_base import WAIT_LOG_S, declare_schema, run_node
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
 from autoflight_common.faults import FaultSchedule
 from autoflight_common.ros.faults import FaultFilter
 
-from .step import PlantSimStep
+from .step import SCHEMA, PlantSimStep
 
 #: registry key -> (relative) topic name
 T = {k: t.name for k, t in TOPICS.items()}
@@ -47,8 +47,8 @@ TIMER_STARVED_S = 0.25
 
 class PlantSimNode(Node):
     def __init__(self, **kwargs):
-        super().__init__('plant_sim_node', automatically_declare_parameters_from_overrides=True, **kwargs)
-        p = nested_params(self)
+        super().__init__('plant_sim_node', **kwargs)
+        p = declare_schema(self, SCHEMA)
         self.core = PlantSimStep(p, log_error=lambda m: self.get_logger().error(m))
         self.plant = self.core.plant
         self.trim = self.core.trim

@@ -15,6 +15,7 @@ from autoflight_common import frames, isa
 from autoflight_common.state import ActuatorCommand
 
 from .dynamics import IDX, N_STATES, G, PlantModel
+from autoflight_common.params import finite_float
 
 RESIDUAL_TOL = 1e-6
 V_MIN_TRIM = 5.0          # [m/s]
@@ -55,13 +56,7 @@ def trim_state(alpha, elevator, throttle, tas_mps, alt_m, gamma_rad=0.0):
 
 
 def _num(name, v):
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f'trim_level: {name} must be a number, got {v!r}') from None
-    if not math.isfinite(v):
-        raise ValueError(f'trim_level: {name} must be finite, got {v}')
-    return v
+    return finite_float(v, f'trim_level: {name}', ValueError)
 
 
 def trim_level(params, tas_mps, alt_m, mass_kg=None, gamma_rad=0.0):

@@ -30,6 +30,7 @@ from scipy.linalg import expm
 
 from autoflight_common.frames import wind_ned_from
 from autoflight_common.units import FT_TO_M, KT_TO_MPS
+from autoflight_common.params import finite_float
 
 TURBULENCE_LEVELS = ('none', 'light', 'moderate', 'severe')
 
@@ -69,13 +70,7 @@ _BLOCKS = (slice(0, 1), slice(1, 4), slice(4, 7), slice(7, 8))
 
 
 def _check_finite(name, value):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name} must be a finite number, got {value!r}') from None
-    if not math.isfinite(v):
-        raise ValueError(f'{name} must be a finite number, got {value!r}')
-    return v
+    return finite_float(value, name, ValueError)
 
 
 def _interp_table(h_ft, sigma_fps):

@@ -31,6 +31,7 @@ in ``rejected`` as ``{t_s, request, reason}``.
 import math
 
 from autoflight_common.frames import wrap_pi
+from autoflight_common.params import finite_float
 
 from autoflight_common.modes import (  # noqa: F401 - the shared vocabulary, re-exported
     ALTITUDE_HOLD, FAILSAFE_MODES, FAILSAFE_PLANT, FAILSAFE_TRAJECTORY, FLIGHT_LEVEL_CHANGE,
@@ -68,17 +69,7 @@ class RequestRejected(ValueError):
 
 
 def _num(v, name):
-    if v is None:
-        return None
-    if isinstance(v, bool):
-        raise RequestRejected(f'{name} must be a number, got {v!r}')
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise RequestRejected(f'{name} must be a number, got {v!r}') from None
-    if not math.isfinite(x):
-        raise RequestRejected(f'{name} must be finite, got {v!r}')
-    return x
+    return None if v is None else finite_float(v, name, RequestRejected)
 
 
 class ModeMachine:

@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from autoflight_common.frames import wrap_pi
+
 from .ndi import VARIANTS as NDI_VARIANTS, ControllerConfig, TrajectoryController
 
 __all__ = ['L1Config', 'NPFGConfig', 'L1Controller', 'NPFGController', 'NDIAdapter',
@@ -50,10 +52,6 @@ _PI = math.pi
 _HALF_PI = 0.5 * math.pi
 _TWO_PI = 2.0 * math.pi
 _EPS = 1.0e-4
-
-
-def _wrap(a):
-    return (a + _PI) % _TWO_PI - _PI
 
 
 def _clip(x, lo, hi):
@@ -285,7 +283,7 @@ class _Baseline:
         fy_max = nl['fy_max']
         k, ksrc = self._kappa(traj, V_K, chi_K, gamma_K, kappa, footpoint_speed)
         # horizontal kinematics in path axes (x along chi_T, y to the right)
-        dchi = _wrap(chi_K - traj.chi_T)
+        dchi = wrap_pi(chi_K - traj.chi_T)
         Vh = V_K * math.cos(gamma_K)
         vx, vy = Vh * math.cos(dchi), Vh * math.sin(dchi)
         cT, sT = math.cos(traj.chi_T), math.sin(traj.chi_T)

@@ -39,10 +39,6 @@ _TWO_PI = 2.0 * math.pi
 _NAN = float('nan')
 
 
-def _wrap(a):
-    return (a + math.pi) % _TWO_PI - math.pi
-
-
 def _G(sK, cK, sT, cT, sD, cD):
     """Entries (g11, g12, g21, g22) of G from sines/cosines of gamma_K, gamma_T, dchi."""
     return (cD, sD * sK, -sD * sT, sK * sT * cD + cK * cT)

@@ -15,7 +15,8 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 
 from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
@@ -31,6 +32,60 @@ def nested_params(node, skip=('use_sim_time',)):
     names = node.list_parameters([], 0).names
     return nest({name: node.get_parameter(name).value for name in names
                  if name not in skip and not name.startswith('qos_overrides.')}, skip)
+
+
+_ROS_TYPES = {
+    'float': ParameterType.PARAMETER_DOUBLE, 'int': ParameterType.PARAMETER_INTEGER,
+    'bool': ParameterType.PARAMETER_BOOL, 'str': ParameterType.PARAMETER_STRING,
+    'float[]': ParameterType.PARAMETER_DOUBLE_ARRAY, 'int[]': ParameterType.PARAMETER_INTEGER_ARRAY,
+    'bool[]': ParameterType.PARAMETER_BOOL_ARRAY, 'str[]': ParameterType.PARAMETER_STRING_ARRAY,
+}
+
+
+def descriptor(p, name=None):
+    """The ParameterDescriptor of a schema parameter (``autoflight_common.schema.Param``):
+    its type, description with the unit, range (both bounds: ROS's ranges; one bound or
+    choices: in additional_constraints), read-only."""
+    d = ParameterDescriptor(name=name or p.name, type=_ROS_TYPES[p.type], read_only=p.read_only,
+                            description=p.description + (f' [{p.unit}]' if p.unit else ''))
+    lo, hi = p.min, p.max
+    if lo is not None and hi is not None and p.type in ('float', 'float[]'):
+        d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    elif lo is not None and hi is not None and p.type in ('int', 'int[]'):
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+    elif lo is not None or hi is not None:
+        d.additional_constraints = ' and '.join(
+            x for x in (f'>= {lo:g}' if lo is not None else '', f'<= {hi:g}' if hi is not None else '') if x)
+    if p.choices:
+        d.additional_constraints = 'one of ' + ', '.join(map(str, p.choices))
+    return d
+
+
+def declare_schema(node, schema):
+    """Declare a node's parameters from its schema and return the given ones (nested, as the
+    core takes them: a parameter file's, the command line's, a runner's overrides).  An
+    undeclared or invalid given parameter is a ConfigError naming the node and every problem
+    (the closest declared name for a misspelt one); each declared parameter has its
+    descriptor (``ros2 param describe``), with its default where it is not given."""
+    given = {n: p.value for n, p in node._parameter_overrides.items()}
+    values = schema.validate(given, what=f'node {node.get_name()}')
+    for name, value in schema.declared(values).items():
+        p = schema.find(name)
+        node.declare_parameter(name, value, descriptor(p, name), ignore_override=True)
+    node._schema = schema
+    node.add_pre_set_parameters_callback(partial(_say_undeclared, node))
+    return nest(values)
+
+
+def _say_undeclared(node, params):
+    """A set of an undeclared parameter at run time fails (rclpy); say which, with the
+    closest declared name, in the node's log."""
+    for p in params:
+        if not node.has_parameter(p.name):
+            s = node._schema.suggest(p.name)
+            node.get_logger().error(f'unknown parameter {p.name} of node {node.get_name()}'
+                                    + (f' (did you mean {s}?)' if s else '') + ': not set')
+    return params
 
 
 def warn_stale(node, sync, sub):
@@ -72,9 +127,12 @@ class LockstepNode(Node):
     #: period; stamps in between are not its own (it holds, its consumers hold its outputs)
     OUTER = False
 
-    def __init__(self, name, triggers, optional=(), **kwargs):
-        super().__init__(name, automatically_declare_parameters_from_overrides=True, **kwargs)
-        self.params = nested_params(self)
+    def __init__(self, name, triggers, optional=(), schema=None, **kwargs):
+        # ``schema`` (autoflight_common.schema.Schema): the declared parameters; None: every
+        # given one is declared as it comes (a node without a schema)
+        super().__init__(name, automatically_declare_parameters_from_overrides=schema is None,
+                         **kwargs)
+        self.params = nested_params(self) if schema is None else declare_schema(self, schema)
         self.outer_period_ns = outer_period_ns(self.params)
         self._grid_ns = self.outer_period_ns if self.OUTER else 0
         self.input_timeout_s = float(self.params.pop('input_timeout_s', INPUT_TIMEOUT_S))
@@ -264,6 +322,11 @@ class LockstepNode(Node):
         updates = {p.name: p.value for p in params if p.name != 'use_sim_time'}
         if not updates:
             return SetParametersResult(successful=True)
+        schema = getattr(self, '_schema', None)
+        if schema is not None:
+            updates, problems = schema.check(updates)
+            if problems:
+                return SetParametersResult(successful=False, reason='; '.join(problems))
         candidate = merge_nested(self.params, updates)
         try:
             self.configure(candidate)
@@ -291,7 +354,7 @@ class StepNode(LockstepNode):
     def __init__(self, **kwargs):
         spec = self.SPEC
         self.core = None
-        super().__init__(spec.name, self._spec_triggers, **kwargs)
+        super().__init__(spec.name, self._spec_triggers, schema=spec.schema(), **kwargs)
         self._out_topic = {k: o.topic for k, o in spec.outputs_for(self.params).items()}
         self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
         self._unneeded = getattr(self.core, 'unneeded', None)
@@ -429,13 +492,60 @@ def die_with_parent(env=None):
     return os.getppid() == int(want)
 
 
+def params_files_of(args):
+    """The ``--params-file`` arguments of a ROS command line (after ``--ros-args``)."""
+    out, ros = [], False
+    for i, a in enumerate(args):
+        if a == '--ros-args':
+            ros = True
+        elif a == '--':
+            ros = False
+        elif ros and a == '--params-file' and i + 1 < len(args):
+            out.append(args[i + 1])
+    return out
+
+
+def check_params_files(args):
+    """One line naming each ``--params-file`` that is missing or not valid YAML (None: all
+    good): rcl would fail on it with a traceback."""
+    import yaml
+    problems = []
+    for f in params_files_of(args):
+        try:
+            with open(f) as fh:
+                data = yaml.safe_load(fh)
+        except OSError as e:
+            problems.append(f'parameter file {f}: {e.strerror or e}')
+            continue
+        except yaml.YAMLError as e:
+            mark = getattr(e, 'problem_mark', None)
+            where = f' (line {mark.line + 1})' if mark is not None else ''
+            problems.append(f'parameter file {f} is not valid YAML{where}: '
+                            f'{getattr(e, "problem", None) or e}')
+            continue
+        if data is not None and not isinstance(data, dict):
+            problems.append(f'parameter file {f}: expected a mapping of node names, '
+                            f'got {type(data).__name__}')
+    return '; '.join(problems) or None
+
+
 def run_node(node_factory, args=None, name='node'):
     """main() of a node executable: clear one-line errors, clean shutdown on SIGINT/SIGTERM
     (and on the death of the runner that started it, see :func:`die_with_parent`)."""
     if not die_with_parent():
         print(f'{name}: the process that started it has exited: not starting', file=sys.stderr)
         return 1
-    rclpy.init(args=args if args is not None else sys.argv)
+    args = args if args is not None else sys.argv
+    bad = check_params_files(args)
+    if bad:
+        print(f'{name}: error: {bad}', file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=args)
+    except Exception as e:          # rcl's own argument or parameter-file parsing
+        first = next((x.strip() for x in str(e).splitlines() if x.strip()), type(e).__name__)
+        print(f'{name}: error: cannot start: {first}', file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
