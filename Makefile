@@ -8,6 +8,8 @@ PY        := $(VENV)/bin/python
 STAMP     := $(VENV)/.requirements.stamp
 ACTIVATE  := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
 PYTEST_ARGS ?=
+# make test: pytest-xdist, one worker per core; tests grouped and ordered by conftest.py
+PYTEST_XDIST ?= -n auto --dist loadgroup --no-loadscope-reorder
 
 .PHONY: all venv build demo test bench clean distclean check-python paper compare
 
@@ -51,7 +53,7 @@ demo: build
 
 test: build
 	@$(ACTIVATE)
-	python -m pytest $(PYTEST_ARGS)
+	python -m pytest $(PYTEST_XDIST) $(PYTEST_ARGS)
 
 bench: build
 	@$(ACTIVATE)

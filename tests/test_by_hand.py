@@ -1,8 +1,8 @@
 """The README's "Starting nodes by hand" commands, run exactly as written (each command its own
 process, as in its own terminal), fly: the plant's stamps advance by at least 10 s of sim
 time, the state stays finite and the altitude sane; SIGINT stops every process, leaving
-nothing in /dev/shm.  Each graph on a private ROS domain (random 200..230, LOCALHOST
-discovery)."""
+nothing in /dev/shm.  Each graph on a private ROS domain (random 200..230, locked for the test as
+domain.py locks a run's, so two tests at once never share one; LOCALHOST discovery)."""
 import math
 import os
 import random
@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
+
+from autoflight_bringup import domain as domains
 
 pytestmark = pytest.mark.graph
 
@@ -65,10 +67,23 @@ def _shm_of(pid):
     return {p for p in out if 'fastrtps' in os.path.basename(p) or 'fastdds' in os.path.basename(p)}
 
 
-def _fly_by_hand(tag, tmp_path):
-    assigns, cmds = readme_block(tag)
+def _private_domain():
+    """The lock of a free domain of 200..230, tried in random order."""
     # not 100..199: autoflight runs take the first free one of those (docs/interfaces.md)
-    domain = random.randint(200, 230)
+    for d in random.sample(range(200, 231), 31):
+        lock = domains.try_lock(d)
+        if lock is not None:
+            return lock
+    raise AssertionError('no free ROS domain in 200..230')
+
+
+def _fly_by_hand(tag, tmp_path):
+    with _private_domain() as lock:
+        return _fly_on(tag, tmp_path, lock.domain)
+
+
+def _fly_on(tag, tmp_path, domain):
+    assigns, cmds = readme_block(tag)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONUNBUFFERED='1')
     env.pop('AUTOFLIGHT_PARENT_PID', None)
@@ -167,6 +182,7 @@ def _check_flight(got, t_first, alt_range=(950.0, 1050.0)):
     return last
 
 
+@pytest.mark.slow
 def test_the_step_commands_of_the_readme_fly(tmp_path):
     assigns, cmds = readme_block('step')
     assert len(cmds) == 4 and any('step_command_node' in c for c in cmds)
@@ -176,6 +192,7 @@ def test_the_step_commands_of_the_readme_fly(tmp_path):
     assert 25.0 <= _quat_roll_deg(last.pose.pose.orientation) <= 35.0, logs
 
 
+@pytest.mark.slow
 def test_the_fly_commands_of_the_readme_fly_the_plan(tmp_path):
     assigns, cmds = readme_block('fly')
     from autoflight_bringup.fly_experiment import NODES

@@ -32,6 +32,7 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_short_plan_is_flown_within_bounds(flown):
     out, res = flown
     assert res['completed'], res.get('failure')
@@ -45,6 +46,7 @@ def test_short_plan_is_flown_within_bounds(flown):
     assert res['planned']['turn_radii_m'] and res['planned']['loiter_radius_m'] > 300.0
 
 
+@pytest.mark.slow
 def test_outputs_follow_the_contract(flown):
     out, res = flown
     rows = _rows(out / 'timeseries.csv')
@@ -61,6 +63,7 @@ def test_outputs_follow_the_contract(flown):
         assert (out / 'plots' / p).stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_reported_deviations_agree_with_positions(flown):
     """dev_lat/dev_vert are the footpoint offsets in T: they agree with the logged positions."""
     out, _ = flown
@@ -137,6 +140,7 @@ def test_missing_plan_and_bad_options_exit_2(tmp_path):
     assert not (tmp_path / 'o').exists()
 
 
+@pytest.mark.slow
 def test_fly_bag_is_complete_and_readable_by_rosbags(flown):
     """An independent reader opens the bag: every graph topic and /clock, counts as in metadata.yaml."""
     from rosbags.rosbag2 import Reader
@@ -161,6 +165,7 @@ def test_fly_bag_is_complete_and_readable_by_rosbags(flown):
     assert counts['/plant/odom'] >= res['samples']
 
 
+@pytest.mark.slow
 def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):
     from autoflight_bringup.fly_experiment import report
     out, res = flown
@@ -173,6 +178,7 @@ def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):
     assert (tmp_path / 'plots' / 'path.png').stat().st_size > 10_000
 
 
+@pytest.mark.realtime
 def test_realtime_clock_reports_latency(tmp_path):
     """--clock realtime: the plant steps on the wall clock and never waits; metrics report latency."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', nodes='single', max_sim_s=6.0,

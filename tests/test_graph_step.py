@@ -15,6 +15,7 @@ def _read(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_roll_step_in_process_meets_bounds(tmp_path):
     """30 deg roll step at 90 kt, nodes spun in one process exchanging real messages."""
     res = run_step('roll', 30.0, 90.0, duration_s=25.0, nodes='single', out_dir=str(tmp_path))
@@ -36,6 +37,7 @@ def test_roll_step_in_process_meets_bounds(tmp_path):
     assert (tmp_path / 'plots' / 'step.png').stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_nz_step_as_processes_meets_bounds(tmp_path):
     """+0.3 g normal load-factor step at 120 kt with one OS process per node."""
     res = run_step('nz', 0.3, 120.0, duration_s=4.0, nodes='processes', out_dir=str(tmp_path))
@@ -45,6 +47,7 @@ def test_nz_step_as_processes_meets_bounds(tmp_path):
     assert res['samples'] >= 0.95 * res['sim_time_s'] * 100
 
 
+@pytest.mark.slow
 def test_lockstep_is_deterministic(tmp_path):
     """Two runs through the graph give identical trajectories (lockstep, no wall-clock effects)."""
     a = run_step('roll', 20.0, 100.0, duration_s=3.0, nodes='single', out_dir=str(tmp_path / 'a'))

@@ -34,6 +34,7 @@ def flights(tmp_path_factory):
     return _fly(base / 'graph', 'single'), _fly(base / 'none', 'none'), base
 
 
+@pytest.mark.slow
 @pytest.mark.graph
 def test_headless_flies_the_graphs_trajectory(flights):
     (rg, graph_rows), (rh, rows), base = flights
@@ -58,6 +59,7 @@ def test_headless_flies_the_graphs_trajectory(flights):
         assert rg[k] == rh[k], k
 
 
+@pytest.mark.slow
 @pytest.mark.graph
 def test_headless_flies_the_graphs_trajectory_with_decimated_outer_loops(tmp_path):
     """--outer-rate-hz 25: the outer loops compute on every 4th stamp, the inner loop holds
@@ -87,6 +89,7 @@ def test_an_outer_rate_that_does_not_divide_the_plant_rate_is_refused(tmp_path):
     assert not (tmp_path / 'x').exists()
 
 
+@pytest.mark.slow
 @pytest.mark.graph
 def test_headless_reports_real_time_factor_and_no_bag(flights):
     (rg, _), (rh, _), base = flights
@@ -160,6 +163,7 @@ print(g.samples)
     assert p.stdout.split()[-1] == '51'
 
 
+@pytest.mark.slow
 def test_the_flight_log_ends_at_completion(tmp_path, monkeypatch):
     """A graph notices the plan's completion a few stamps late (it polls): the samples after
     the completing one are not part of the flight, so the metrics equal the headless ones."""

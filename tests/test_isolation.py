@@ -90,6 +90,7 @@ def _deviations(out):
     return {k: (m[k]['max_abs'], m[k]['rms']) for k in ('lateral_deviation_m', 'vertical_deviation_m')}
 
 
+@pytest.mark.slow
 def test_two_flights_at_once_fly_as_each_alone(tmp_path):
     """Two graphs on one machine at the same time, each in its own ROS domain: each flies what
     the headless loop (bit-identical to a graph alone) flies."""

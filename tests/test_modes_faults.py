@@ -38,6 +38,7 @@ def events_flight(tmp_path_factory):
     return out, res, _rows(out / 'timeseries.csv')
 
 
+@pytest.mark.slow
 def test_each_scheduled_mode_is_flown(events_flight):
     out, res, rows = events_flight
     assert res['completed'], res.get('failure')
@@ -87,6 +88,7 @@ def faulted(tmp_path_factory):
     return out, p
 
 
+@pytest.mark.slow
 def test_the_flight_completes_through_the_faults(faulted):
     out, p = faulted
     assert p.returncode == 0, p.stderr[-2000:]
@@ -104,6 +106,7 @@ def test_the_flight_completes_through_the_faults(faulted):
         assert all(math.isfinite(v) for v in _col(rows, k)), k
 
 
+@pytest.mark.slow
 def test_mode_history_shows_each_failsafe_and_its_recovery(faulted):
     out, _ = faulted
     h = json.loads((out / 'metrics.json').read_text())['mode_history']
@@ -123,6 +126,7 @@ def test_mode_history_shows_each_failsafe_and_its_recovery(faulted):
     assert modes[k + 1] == 'waypoint_nav' and 80.0 <= seq[k + 1][1] <= 80.5
 
 
+@pytest.mark.slow
 def test_no_nan_reaches_an_actuator_and_the_bag_loses_nothing(faulted):
     out, _ = faulted
     from rosbags.highlevel import AnyReader
@@ -197,6 +201,7 @@ def test_the_first_mode_command_is_re_sent_with_the_first_state(tmp_path, rclpy_
     assert set(got) == {0, 10_000_000}
 
 
+@pytest.mark.slow
 def test_a_killed_inner_loop_holds_the_actuators_and_the_flight_goes_on(tmp_path):
     """kill:inner_loop_node in a turn: after command_timeout_s the plant holds the last command
     and steps on (re-sending its state does not restart that wait); the restarted inner loop

@@ -25,6 +25,7 @@ def test_no_controller_package_imports_jsbsim_or_branches_on_the_plant():
                     assert not pat.search(text), f'{pkg}/{f} refers to the plant backend'
 
 
+@pytest.mark.slow
 def test_c172p_flies_the_plan_through_the_graph(tmp_path):
     """The same executables with another parameter file fly a JSBSim c172p in 15 kt of wind."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
@@ -37,6 +38,7 @@ def test_c172p_flies_the_plan_through_the_graph(tmp_path):
     assert res['envelope']['max_bank_deg'] <= 35.0
 
 
+@pytest.mark.slow
 def test_c310_flies_a_plan_at_its_own_speed(tmp_path):
     """The c310 (JSBSim) at 120 kt, inside its speed range: the plan's 90 kt replaced by
     --airspeed-kt; headless (the graph's per-step code, bit-identical to it)."""
