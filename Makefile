@@ -9,7 +9,7 @@ STAMP     := $(VENV)/.requirements.stamp
 ACTIVATE  := set +u && source $(VENV)/bin/activate && source install/setup.bash && set -u
 PYTEST_ARGS ?=
 # make test: pytest-xdist, one worker per core; tests grouped and ordered by conftest.py
-PYTEST_XDIST ?= -n auto --dist loadgroup --no-loadscope-reorder
+PYTEST_XDIST ?= -n auto --dist loadgroup
 
 .PHONY: all venv build demo test bench clean distclean check-python paper compare
 
