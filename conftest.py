@@ -7,11 +7,13 @@ order.
   once, in one worker.  (xdist 3.8's own loadgroup does not group on pytest 9, which no longer
   takes the node id xdist rewrites: pytest-xdist issue 1386.  The workers write the groups to
   a file; the scheduler below reads them.)
-* Tests marked ``realtime`` (they assert on wall-clock pacing, rates or timings) are one work
-  unit, scheduled last, and each runs while no test runs in any other worker (a turnstile of
-  two flock'd files).
-* Work units with a test marked ``slow`` go first, so that no long flight is the last work of
-  one worker while the other one is idle; the rest keeps its collection order.
+* Tests marked ``serial`` (their results depend on wall-clock time: pacing, rates, timings, or a
+  graph of node processes whose lockstep must not meet a wall-clock input time-out) are one
+  work unit, scheduled last, and each runs while no test runs in any other worker (a turnstile
+  of two flock'd files).
+* Work units with a test marked ``slow`` go first (but the serial one), so that no long flight
+  is the last work of one worker while the other one is idle; the rest keeps its collection
+  order.
 """
 import contextlib
 import fcntl
@@ -23,7 +25,7 @@ import tempfile
 
 import pytest
 
-REALTIME_GROUP = 'realtime'
+SERIAL_GROUP = 'serial'
 DIR_KEY = 'autoflight_xdist_dir'        # workerinput: the directory the controller shares
 
 
@@ -48,18 +50,18 @@ def _shared_scope(item):
 
 def _groups(items):
     """{item: work unit name} of the items that are not a unit of their own."""
-    def realtime(item):
-        return item.get_closest_marker('realtime') is not None
+    def serial(item):
+        return item.get_closest_marker('serial') is not None
     shared = {i: _shared_scope(i) for i in items}
-    # a fixture shared with a realtime test: all the tests that share it are realtime
-    rt_scopes = {g for i, g in shared.items() if g is not None and realtime(i)}
+    # a fixture shared with a serial test: all the tests that share it are serial
+    rt_scopes = {g for i, g in shared.items() if g is not None and serial(i)}
     groups = {}
     for item in items:
         mark = item.get_closest_marker('xdist_group')
         if mark is not None:                     # the test's own group, as xdist names it
             groups[item] = str(mark.args[0] if mark.args else mark.kwargs.get('name', 'default'))
-        elif realtime(item) or shared[item] in rt_scopes:
-            groups[item] = REALTIME_GROUP
+        elif serial(item) or shared[item] in rt_scopes:
+            groups[item] = SERIAL_GROUP
         elif shared[item] is not None:
             groups[item] = shared[item]
     return groups
@@ -72,8 +74,8 @@ def pytest_collection_modifyitems(config, items):
     def unit(item):
         return groups.get(item, item.nodeid)
     slow = {unit(i) for i in items if i.get_closest_marker('slow') is not None}
-    items[:] = sorted(items, key=lambda i: (0 if unit(i) in slow else
-                                            2 if unit(i) == REALTIME_GROUP else 1))
+    items[:] = sorted(items, key=lambda i: (2 if unit(i) == SERIAL_GROUP else
+                                            0 if unit(i) in slow else 1))
     workerinput = getattr(config, 'workerinput', None)
     if workerinput is not None and workerinput.get(DIR_KEY):
         path = os.path.join(workerinput[DIR_KEY], f'groups-{workerinput["workerid"]}.json')
@@ -135,8 +137,8 @@ class _Turnstile:
 
     def __init__(self, directory):
         flags = os.O_RDWR | os.O_CREAT | os.O_CLOEXEC
-        self.turn = os.open(os.path.join(directory, 'realtime-turn.lock'), flags, 0o644)
-        self.room = os.open(os.path.join(directory, 'realtime-room.lock'), flags, 0o644)
+        self.turn = os.open(os.path.join(directory, 'serial-turn.lock'), flags, 0o644)
+        self.room = os.open(os.path.join(directory, 'serial-room.lock'), flags, 0o644)
 
     @contextlib.contextmanager
     def enter(self, alone):
@@ -149,7 +151,7 @@ class _Turnstile:
                 fcntl.flock(self.room, fcntl.LOCK_UN)
                 fcntl.flock(self.turn, fcntl.LOCK_UN)
         else:
-            fcntl.flock(self.turn, fcntl.LOCK_EX)       # waits while a realtime test waits or runs
+            fcntl.flock(self.turn, fcntl.LOCK_EX)       # waits while a serial test waits or runs
             fcntl.flock(self.turn, fcntl.LOCK_UN)
             fcntl.flock(self.room, fcntl.LOCK_SH)
             try:
@@ -171,5 +173,5 @@ def pytest_configure(config):
 def pytest_runtest_protocol(item, nextitem):
     if not _turnstile:
         return (yield)
-    with _turnstile[0].enter(item.get_closest_marker('realtime') is not None):
+    with _turnstile[0].enter(item.get_closest_marker('serial') is not None):
         return (yield)

@@ -178,7 +178,7 @@ def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):
     assert (tmp_path / 'plots' / 'path.png').stat().st_size > 10_000
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_realtime_clock_reports_latency(tmp_path):
     """--clock realtime: the plant steps on the wall clock and never waits; metrics report latency."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', nodes='single', max_sim_s=6.0,

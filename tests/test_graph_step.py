@@ -47,6 +47,7 @@ def test_nz_step_as_processes_meets_bounds(tmp_path):
     assert res['samples'] >= 0.95 * res['sim_time_s'] * 100
 
 
+@pytest.mark.serial
 @pytest.mark.slow
 def test_lockstep_is_deterministic(tmp_path):
     """Two runs through the graph give identical trajectories (lockstep, no wall-clock effects)."""

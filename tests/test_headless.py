@@ -59,6 +59,7 @@ def test_headless_flies_the_graphs_trajectory(flights):
         assert rg[k] == rh[k], k
 
 
+@pytest.mark.serial
 @pytest.mark.slow
 @pytest.mark.graph
 def test_headless_flies_the_graphs_trajectory_with_decimated_outer_loops(tmp_path):

@@ -165,7 +165,7 @@ def check_bag(out_dir, expected, types=None):
     assert counts == expected
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_records_graph_topics_at_100_hz(tmp_path, rclpy_context, pub_node):
     """All topics by default: topics appearing after the start are found and fully recorded."""
     out = tmp_path / 'graph_bag'
@@ -243,7 +243,7 @@ rclpy.shutdown()
 """
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_burst_nothing_lost(tmp_path, rclpy_context, pub_node):
     """Two topics at AUTOFLIGHT_BURST_RATE_HZ each for 1.5 s from another process: nothing lost.
 

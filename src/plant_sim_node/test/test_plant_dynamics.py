@@ -295,7 +295,7 @@ def test_outputs_and_bad_command():
     assert pl.state.vel_ned[2] < -0.1
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_step_cost():
     pl = plant_at()
     c = TP90.command

@@ -353,7 +353,7 @@ def test_invalid_sample_arguments():
 
 
 # ----------------------------------------------------------------------------- performance
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_sample_is_cheap():
     # an order-of-magnitude regression only (this VM runs 1-3x slower at times; make bench)
     for level, limit_us in (('none', 50.0), ('moderate', 400.0)):

@@ -391,7 +391,7 @@ def test_reset_clears_l1_integrator():
     assert c.xtrack_i == 0.0 and c.last == {}
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 @pytest.mark.parametrize('variant', ['l1', 'npfg'])
 def test_step_is_fast(variant):
     """Budget about 30 us per call (plain math, including the composed NDI)."""

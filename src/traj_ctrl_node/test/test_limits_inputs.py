@@ -193,7 +193,7 @@ def test_integrator_antiwindup_and_resets():
         assert c.int_y == 0.0 and c.last['int_y'] == 0.0
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_step_is_fast():
     """50-100 Hz in a >= 50x real-time sim: budget about 30 us per call."""
     ctrl = TrajectoryController(ControllerConfig(variant='ndi_i'))

@@ -418,7 +418,7 @@ def test_turns_level_and_climbs_on_legs():
     assert alts.max() == pytest.approx(1150.0) and alts[-1] == pytest.approx(1000.0)
 
 
-@pytest.mark.realtime
+@pytest.mark.serial
 def test_update_is_fast():
     plan = turns_and_climbs()
     rows = Flight(plan, dy=lambda t: 10.0).run(120.0).rows
