@@ -53,6 +53,7 @@ demo: build
 
 test: build
 	@$(ACTIVATE)
+	ruff check src tests benchmarks
 	python -m pytest $(PYTEST_XDIST) $(PYTEST_ARGS)
 
 bench: build

@@ -21,9 +21,22 @@ CONTRACT = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m', 'r
 
 @pytest.fixture(scope='module')
 def flown(tmp_path_factory):
+    from autoflight_bringup import graph
     out = tmp_path_factory.mktemp('fly')
-    res = run_fly(PLAN, str(out), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
-                  nodes='single')
+    sups = []
+    orig = graph.Supervisor
+
+    class Seen(orig):                   # the run's supervisor, for the checks of its feed
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            sups.append((self, kw.get('tap')))
+    graph.Supervisor = Seen
+    try:
+        res = run_fly(PLAN, str(out), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
+                      nodes='single')
+    finally:
+        graph.Supervisor = orig
+    res['_supervisors'] = sups
     return out, res
 
 
@@ -165,6 +178,28 @@ def test_fly_bag_is_complete_and_readable_by_rosbags(flown):
     assert counts['/plant/odom'] >= res['samples']
 
 
+def test_the_supervisor_joins_what_the_recorder_wrote(flown):
+    """With recording on, the supervisor takes no logged topic itself: the recorder hands it
+    each message once written, so every stamp of every logged topic the live metrics were
+    computed from is in the bag."""
+    from autoflight_bringup.fly_experiment import LOG_TOPICS
+    from autoflight_common.cdr import decode_stamp
+    from mcap.reader import make_reader
+    out, res = flown
+    (sup, tap), = res['_supervisors']
+    assert tap is not None and sup._subs == []
+    logged = {key: '/' + t for key, (_, t) in LOG_TOPICS.items()}     # (the root namespace)
+    in_bag = {}
+    for f in (out / 'bag').glob('*.mcap'):
+        with open(f, 'rb') as fh:
+            for _, ch, msg in make_reader(fh).iter_messages(topics=list(logged.values())):
+                in_bag.setdefault(ch.topic, set()).add(decode_stamp(msg.data))
+    for key, topic in logged.items():
+        got = sup.stamps.get(key, set())
+        assert got and got <= in_bag.get(topic, set()), topic
+    assert res['stamps_received']['/plant/odom'] == len(in_bag['/plant/odom'])
+
+
 @pytest.mark.slow
 def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):
     from autoflight_bringup.fly_experiment import report
@@ -189,5 +224,11 @@ def test_realtime_clock_reports_latency(tmp_path):
     assert res['plant_steps'] >= 500 and 0 <= res['deadline_misses'] <= res['plant_steps']
     # paced by the wall clock: never (much) faster than real time
     assert res['realtime_factor'] < 1.2
+    # each node runs on the plant's stamps with its upstream's newest outputs: the chain starts
+    # up without a false failsafe (system automation waits for the trajectory's first data),
+    # and the supervisor joins (nearly) every stamp
+    assert [h['mode'] for h in res['mode_history']] == ['waypoint_nav'], res['mode_history']
+    assert res['samples'] >= 0.9 * res['plant_steps']
+    assert res['completed'] is False and res['failure'] is None
     with pytest.raises(ValueError, match='--clock'):
         run_fly(PLAN, str(tmp_path / 'x'), clock='sundial')

@@ -1,8 +1,10 @@
-"""The ``autoflight`` command: run experiments on the node graph and design tools.
+"""The ``autoflight`` command: run experiments on the node graph (and the design tools of
+other packages, see ``PLUGIN_GROUP``).
 
 Exit codes: 0 done, 2 bad input (one-line message naming the problem), 1 failure in flight.
 """
 import argparse
+import functools
 import sys
 
 
@@ -53,6 +55,9 @@ def build_parser():
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
+    f.add_argument('--namespace', default=None, metavar='NS',
+                   help='run the graph under this ROS namespace (its topics /NS/plant/odom, ...; '
+                        'two aircraft on one ROS domain)')
     f.add_argument('--outer-rate-hz', type=float, default=None,
                    help="the outer loops' rate (trajectory generation and control, command "
                         "transformation, autopilot, system automation); divides the plant's "
@@ -75,17 +80,49 @@ def build_parser():
     i = sub.add_parser('info', add_help=False, help='print topics, types, counts and duration of a bag')
     i.add_argument('rest', nargs=argparse.REMAINDER)
 
-    d = sub.add_parser('design-inner-loop', add_help=False,
-                       help='design the gain-scheduled inner loop from the plant linearization '
-                            '(options: see autoflight design-inner-loop --help)')
-    d.add_argument('rest', nargs=argparse.REMAINDER)
+    for name, ep in sorted(plugin_commands().items()):
+        if name in BUILTIN_COMMANDS:
+            continue
+        d = sub.add_parser(name, add_help=False,
+                           help=f'{PLUGIN_HELP.get(name, "")}(from {_package_of(ep)}; '
+                                f'options: see autoflight {name} --help)')
+        d.add_argument('rest', nargs=argparse.REMAINDER)
     return p
+
+
+#: entry-point group through which other packages add subcommands to ``autoflight``: the
+#: design tools (package autoflight_design: ``design-inner-loop``) are not part of the flying
+#: graph, so this package does not depend on them; each entry point is ``main(argv) -> exit code``
+PLUGIN_GROUP = 'autoflight.commands'
+#: the packages that provide the known plugin commands (for the message when one is missing)
+PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
+PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
+#: the commands of this package (no plugin replaces them)
+BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info')
+
+
+@functools.lru_cache(maxsize=None)
+def plugin_commands():
+    """{name: entry point} of the installed ``autoflight`` subcommands of other packages."""
+    from importlib.metadata import entry_points
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP)}
+
+
+def _package_of(ep):
+    return ep.value.split(':')[0].split('.')[0]
 
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == 'design-inner-loop':
-        return design_inner_loop(argv[1:])
+    if argv and not argv[0].startswith('-') and argv[0] not in BUILTIN_COMMANDS:
+        plugins = plugin_commands()
+        if argv[0] in plugins:
+            return plugins[argv[0]].load()(argv[1:])
+        if argv[0] in PLUGIN_PACKAGES:
+            pkg = PLUGIN_PACKAGES[argv[0]]
+            print(f'autoflight: error: {argv[0]} is a command of the package {pkg}, which is not '
+                  f'installed (colcon build --packages-up-to {pkg})', file=sys.stderr)
+            return 2
     if argv and argv[0] == 'record':
         from .recorder_node import record_main
         return record_main(argv[1:])
@@ -128,7 +165,8 @@ def main(argv=None):
                           seed=args.seed, nodes=args.nodes, max_sim_s=args.max_sim_s,
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
-                          airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress)
+                          airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
+                          namespace=args.namespace)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "
@@ -156,7 +194,7 @@ def main(argv=None):
             progress.close()
         print(f'autoflight: error: {e}', file=sys.stderr)
         return 2
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         if progress is not None:
             progress.close()
         from .graph import GraphError
@@ -164,33 +202,6 @@ def main(argv=None):
             print(f'autoflight: failure in flight: {e}', file=sys.stderr)
             return 1
         raise
-
-
-def design_inner_loop(argv):
-    """Forward to inner_loop_node.design, defaulting --config/--out to the source tree's config."""
-    from inner_loop_node import design
-    from . import config
-    argv = list(argv)
-    if '-h' not in argv and '--help' not in argv:
-        aircraft = 'da42'
-        if '--aircraft' in argv and argv.index('--aircraft') + 1 < len(argv):
-            aircraft = argv[argv.index('--aircraft') + 1]
-        src = config.source_config_dir()
-        if '--config' not in argv:
-            cfg = src / f'{aircraft}.yaml'
-            if not cfg.is_file():
-                cfg = config.share_dir() / 'config' / f'{aircraft}.yaml'
-            if not cfg.is_file():
-                print(f'autoflight: error: --aircraft: no configuration {aircraft}.yaml', file=sys.stderr)
-                return 2
-            argv += ['--config', str(cfg)]
-        if '--out' not in argv:
-            argv += ['--out', str(src / f'{aircraft}_inner_loop.yaml')]
-    try:
-        return design.main(argv)
-    except (ValueError, OSError) as e:
-        print(f'autoflight: error: {e}', file=sys.stderr)
-        return 2
 
 
 if __name__ == '__main__':

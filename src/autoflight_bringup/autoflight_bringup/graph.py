@@ -26,21 +26,13 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
+from autoflight_common.registry import NODES as REGISTRY_NODES, TOPICS as REGISTRY_TOPICS, namespace_of
 from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-#: node name -> (module, class)
-NODES = {
-    'plant_sim_node': ('plant_sim_node.node', 'PlantSimNode'),
-    'autopilot_node': ('autopilot_node.node', 'AutopilotNode'),
-    'inner_loop_node': ('inner_loop_node.node', 'InnerLoopNode'),
-    'cmd_transform_node': ('cmd_transform_node.node', 'CmdTransformNode'),
-    'traj_gen_node': ('traj_gen_node.node', 'TrajGenNode'),
-    'traj_ctrl_node': ('traj_ctrl_node.node', 'TrajCtrlNode'),
-    'step_command_node': ('autoflight_bringup.step_command_node', 'StepCommandNode'),
-    'system_automation_node': ('system_automation_node.node', 'SystemAutomationNode'),
-}
+#: node name -> (module, class), from the registry
+NODES = {n: (spec.module, spec.cls) for n, spec in REGISTRY_NODES.items()}
 
 #: ``none``: no graph at all, the nodes' step logic chained in one loop (headless.py)
 MODES = ('processes', 'single', 'none')
@@ -48,7 +40,7 @@ MODES = ('processes', 'single', 'none')
 GRAPH_MODES = ('processes', 'single')
 
 #: the supervisor acknowledges every complete sample here; the plant waits for it (lockstep)
-ACK_TOPIC = '/autoflight/ack'
+ACK_TOPIC = REGISTRY_TOPICS['ack'].name
 
 #: the supervisor must never lose a sample: deep reliable queues
 LOG_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000,
@@ -60,22 +52,31 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-from .errors import GraphError  # noqa: E402,F401 - re-exported (ROS-free, for headless.py)
+from .errors import GraphError  # noqa: E402 - re-exported (ROS-free, for headless.py)
 from . import domain as domains  # noqa: E402
 
 
 class Supervisor(Node):
-    """Joins the logged topics by stamp and hands each complete sample to ``on_sample``."""
+    """Joins the logged topics by stamp and hands each complete sample to ``on_sample``.
+    ``tap``: a recorder in this process (recorder_node.RecorderNode) that feeds the supervisor
+    each message of the logged topics once it has written it: the supervisor then has no
+    subscription of its own to them (no topic is taken twice in one process), and every stamp
+    it joins is in the bag."""
 
     def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
-                 optional=(), collect=None, input_timeout_s=1.0, periods=None, **kwargs):
+                 optional=(), collect=None, input_timeout_s=1.0, periods=None, tap=None,
+                 realtime=False, **kwargs):
         super().__init__(name, **kwargs)
         # periods: the outer loops' topics are on their grid only (StampSync.periods)
         self.sync = StampSync(list(topics), max_pending=4000, optional=optional,
                               periods=periods)
         self.input_timeout_s = input_timeout_s
+        #: real time: a stamp is complete when a newer one arrives (with what it has, given the
+        #: required topics: nothing waits for a node that skipped a stamp)
+        self._required = [k for k in topics if k not in set(optional)] if realtime else None
+        self._newest = {k: -1 for k in self._required or ()}
         self.stamps = {}                        # the distinct stamps received per topic key
-        self._topic_of = {key: topic for key, (_, topic) in topics.items()}
+        self._topic_of = {key: self.resolve_topic_name(topic) for key, (_, topic) in topics.items()}
         self.stopped = False
         self.on_sample = on_sample
         self.last_sample_wall = time.monotonic()
@@ -85,9 +86,14 @@ class Supervisor(Node):
         self.ack_gate = None
         self._pending_ack = None
         # serialized: a sample is decoded once it is complete (autoflight_common.codec)
-        self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
-                                               raw=True)
-                      for key, (t, topic) in topics.items()]
+        if tap is not None:
+            for key, (_, topic) in topics.items():
+                tap.taps[self.resolve_topic_name(topic)] = partial(self._on_msg, key)
+            self._subs = []
+        else:
+            self._subs = [self.create_subscription(t, topic, partial(self._on_msg, key), LOG_QOS,
+                                                   raw=True)
+                          for key, (t, topic) in topics.items()]
         #: latest message of each latched topic (planned path, status), not joined by stamp
         self.latest = {}
         for key, (t, topic) in (latched or {}).items():
@@ -108,6 +114,14 @@ class Supervisor(Node):
             self.stamps.setdefault(key, set()).add(st)
         done = self.sync.put(key, st, msg)
         if done is None:
+            if self._required is not None and key in self._newest:
+                # real time: a stamp is over when every required topic has gone past it (the
+                # recorder hands over each topic's queue at once: not one stamp at a time)
+                if st > self._newest[key]:
+                    self._newest[key] = st
+                    for old_st, slot in self.sync.flush_before(min(self._newest.values()),
+                                                               self._required):
+                        self._done(slot, old_st)
             self.sync.note_wait(time.monotonic())
             return
         self._done(done, st)
@@ -116,7 +130,7 @@ class Supervisor(Node):
         if isinstance(done, dict):
             self.samples += 1
             self.last_sample_wall = time.monotonic()
-            self.on_sample(self.sync.last_done_ns, done)
+            self.on_sample(st, done)
             self.sync.note_wait(time.monotonic())
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # While the gate (the recorder) does not have the stamp yet, the ack waits for it
@@ -143,7 +157,14 @@ class Supervisor(Node):
 
     def check_timeouts(self):
         """Complete a sample without the optional topics that stayed away (a dead node)."""
-        res = self.sync.expire_due(time.monotonic(), self.input_timeout_s)
+        now = time.monotonic()
+        if self._required is not None and now - self.last_sample_wall > 0.5:
+            # real time: nothing newer comes (the plant's last stamp, or a pause): what is
+            # pending is complete
+            for old_st, slot in self.sync.flush_before(float('inf'), self._required):
+                self._done(slot, old_st)
+            return
+        res = self.sync.expire_due(now, self.input_timeout_s)
         if res is not None:
             self._done(res[0], self.sync.last_done_ns)
 
@@ -166,7 +187,7 @@ class Graph:
     stays taken while any of them lives)."""
 
     def __init__(self, node_names, params_files, mode='processes', log_dir=None, domain=None,
-                 keep_fds=()):
+                 keep_fds=(), namespace='', nice=None):
         if mode not in GRAPH_MODES:
             raise ValueError(f'--nodes must be one of {GRAPH_MODES} to start a graph, got {mode!r}')
         unknown = [n for n in node_names if n not in NODES]
@@ -178,12 +199,39 @@ class Graph:
         self.log_dir = log_dir
         self.domain = domain
         self.keep_fds = tuple(keep_fds)
+        self.namespace = namespace_of(namespace)
+        #: node -> nice value of its process (real time: the outer loops yield the cores to the
+        #: plant and the inner loop, whose round trip is the deadline; rate-monotonic)
+        self.nice = dict(nice or {})
+        self._ns_dir = None
+        if self.namespace:
+            self.params_files = self._namespaced_files(self.params_files)
         self.procs = {}
         self.nodes = {}
         self._logs = []
 
+    def _namespaced_files(self, files):
+        """Copies of the parameter files whose node sections name the nodes in the namespace
+        (a ROS parameter file's ``plant_sim_node:`` is the node of the root namespace)."""
+        import tempfile
+        import yaml
+        self._ns_dir = tempfile.TemporaryDirectory(prefix='autoflight-ns-')
+        out = []
+        for i, f in enumerate(files):
+            with open(f) as fh:
+                data = yaml.safe_load(fh) or {}
+            data = {(k if str(k).startswith('/') else f'{self.namespace}/{k}'): v
+                    for k, v in data.items()}
+            path = os.path.join(self._ns_dir.name, f'{i}_{os.path.basename(f)}')
+            with open(path, 'w') as fh:
+                yaml.safe_dump(data, fh, sort_keys=False)
+            out.append(path)
+        return out
+
     def ros_args(self, name):
         args = ['--ros-args', '-r', f'__node:={name}']
+        if self.namespace:          # the graph's topics, and its simulated clock, under it
+            args += ['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
         for f in self.params_files:
             args += ['--params-file', f]
         return args
@@ -211,6 +259,11 @@ class Graph:
                 [sys.executable, '-m', module] + self.ros_args(name),
                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=child_env(extra), start_new_session=True, pass_fds=self.keep_fds)
+            if self.nice.get(name):
+                try:
+                    os.setpriority(os.PRIO_PROCESS, self.procs[name].pid, int(self.nice[name]))
+                except OSError:
+                    pass                        # not permitted here: the default priority
         else:
             module, cls = NODES[name]
             node_cls = getattr(importlib.import_module(module), cls)
@@ -284,12 +337,15 @@ class Graph:
         for f in self._logs:
             f.close()
         self._logs = []
+        if self._ns_dir is not None:
+            self._ns_dir.cleanup()
+            self._ns_dir = None
 
 
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
-              kills=(), on_event=None, periods=None):
+              kills=(), on_event=None, periods=None, namespace='', nice=None, realtime=False):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
@@ -302,35 +358,43 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
     domain.DomainError (a ValueError: exit 2) when it is another autoflight run's.
     """
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # as for the children
-    lock = domains.acquire_for_run()
+    ns = namespace_of(namespace)
+    lock = domains.acquire_for_run(namespace=ns)
     try:
         print(f'autoflight: ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to look at this '
-              'graph)', file=sys.stderr, flush=True)
-        return _run_graph(lock.domain, lock.fd, node_names, params_files, topics, on_sample,
+              'graph)' + (f', namespace {ns}' if ns else ''), file=sys.stderr, flush=True)
+        return _run_graph(lock.domain, lock.fds, node_names, params_files, topics, on_sample,
                           done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
-                          on_finish, extra_nodes, optional, collect, kills, on_event, periods)
+                          on_finish, extra_nodes, optional, collect, kills, on_event, periods, ns,
+                          nice, realtime)
     finally:
         lock.release()
 
 
-def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, done, mode,
+def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample, done, mode,
                log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
-               optional, collect, kills, on_event, periods=None):
+               optional, collect, kills, on_event, periods=None, ns='', nice=None,
+               realtime=False):
     context = rclpy.Context()
     rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
-    graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=(lock_fd,))
+    graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=lock_fds,
+                  namespace=ns, nice=nice)
     sup = None
     extras = []
     t0 = time.monotonic()
     try:
-        sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
-                         periods=periods, context=context)
-        executor.add_node(sup)
         for factory in extra_nodes or ():          # e.g. the recorder, in this process
             node = factory(context)
             extras.append(node)
             executor.add_node(node)
+        # a recorder of every logged topic feeds the supervisor (its subscriptions, once)
+        tap = next((n for n in extras if hasattr(n, 'taps') and getattr(n, 'records', None)
+                    and all(n.records(n.resolve_topic_name(t)) for _, t in topics.values())), None)
+        sup = Supervisor(topics, on_sample, latched=latched, optional=optional, collect=collect,
+                         periods=periods, tap=tap, context=context, namespace=ns or None,
+                         realtime=realtime)
+        executor.add_node(sup)
         if extras:
             gates = [n for n in extras if hasattr(n, 'ready')]
             sup.ack_gate = lambda st, topics: all(n.ready(st, topics) for n in gates)
@@ -417,6 +481,8 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
             on_finish(sup)
         graph.stop(executor)
         for node in extras:
+            if hasattr(node, 'taps'):
+                node.taps.clear()                     # the run is over for the supervisor
             executor.remove_node(node)
             node.destroy_node()                       # the recorder drains and closes its bag
         if sup is not None:
@@ -424,7 +490,7 @@ def _run_graph(domain_id, lock_fd, node_names, params_files, topics, on_sample, 
             sup.destroy_node()
         try:
             executor.shutdown()
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
         rclpy.try_shutdown(context=context)
 

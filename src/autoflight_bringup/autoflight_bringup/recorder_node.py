@@ -88,10 +88,6 @@ def adapted_qos(offers, depth):
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
-def _full_name(topic):
-    return topic if topic.startswith('/') else '/' + topic
-
-
 def _is_hidden(topic):
     return any(part.startswith('_') for part in topic.split('/') if part)
 
@@ -121,7 +117,10 @@ class RecorderNode(Node):
             raise
         self.writer = writer
         self.use_sim_time_log = bool(use_sim_time_log)
-        self.wanted = None if not topics else {_full_name(t) for t in topics}
+        self.wanted = None if not topics else {self.resolve_topic_name(t) for t in topics}
+        #: under a namespace (``namespace=``) the recorder of all topics records those under it
+        ns = self.get_namespace().rstrip('/')
+        self._ns_prefix = ns + '/' if ns else ''
         self.include_hidden = include_hidden
         self.log_topics = bool(log_topics)   # one INFO line per topic (else DEBUG)
         self.queue_depth = int(queue_depth)
@@ -135,6 +134,9 @@ class RecorderNode(Node):
         self.newest_stamp = {}
         #: called after each message written (e.g. a lockstep supervisor's withheld ack)
         self.on_written = None
+        #: {topic: callable(data)} given each message of the topic once it is written: a
+        #: lockstep supervisor in this process joins what the bag has, taking no topic twice
+        self.taps = {}
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # timers must run without /clock too
         self._discovery_timer = self.create_timer(discovery_period_s, self.discover, clock=wall)
         self._metadata_timer = self.create_timer(metadata_period_s, self._write_metadata,
@@ -152,10 +154,7 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subscriptions_by_topic or topic in self._skipped:
                 continue
-            if self.wanted is not None:
-                if topic not in self.wanted:
-                    continue
-            elif not self.include_hidden and _is_hidden(topic):
+            if not self.records(topic):
                 continue
             offers = self.get_publishers_info_by_topic(topic)
             if not offers:
@@ -193,6 +192,7 @@ class RecorderNode(Node):
         a tracked topic (track_stamps()); then ``on_written()``."""
         writer_write = self.writer.write
         newest = self.newest_stamp
+        taps = self.taps
 
         def write(cid, t, data, pub_t):
             writer_write(cid, t, data, pub_t)
@@ -200,6 +200,9 @@ class RecorderNode(Node):
                 st = header_stamp_ns(data)
                 if newest[topic] is None or st > newest[topic]:
                     newest[topic] = st
+            tap = taps.get(topic)
+            if tap is not None:
+                tap(data)
             if self.on_written is not None:
                 self.on_written()
         return write
@@ -226,12 +229,20 @@ class RecorderNode(Node):
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
         return on_message
 
+    def records(self, topic):
+        """The recorder subscribes to ``topic`` (a full name) when it has a publisher."""
+        if self.wanted is not None:
+            return topic in self.wanted
+        if self._ns_prefix and not topic.startswith(self._ns_prefix):
+            return False
+        return self.include_hidden or not _is_hidden(topic)
+
     def track_stamps(self, topics):
         """Keep the newest header stamp recorded on each of ``topics`` (types that begin with a
         std_msgs/Header) in ``newest_stamp``: a lockstep supervisor can hold its ack of a stamp
         until the bag has it on every topic (nothing it saw is missing from the bag)."""
         for t in topics:
-            self.newest_stamp.setdefault(_full_name(t), None)
+            self.newest_stamp.setdefault(self.resolve_topic_name(t), None)
 
     # -- bag -------------------------------------------------------------------------------
     @property
@@ -254,7 +265,7 @@ class RecorderNode(Node):
                     if self.use_sim_time_log:
                         t = self.get_clock().now().nanoseconds
                     write(cid, t, got[0], got[1].get('source_timestamp') or t)
-        except Exception:  # noqa: BLE001 - the context may be gone; keep what was written
+        except Exception:
             return
 
     def _write_metadata(self):
@@ -270,7 +281,7 @@ class RecorderNode(Node):
             self._drain(sub, *self._channels[topic])   # what arrived but was not taken yet
             try:
                 self.destroy_subscription(sub)
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         self.subscriptions_by_topic = {}
         self.writer.close()
@@ -331,7 +342,7 @@ def record_main(argv=None, prog='autoflight record'):
     except bag.BagError as e:
         print(f'{prog}: error: {e}', file=sys.stderr)
         code = 2
-    except Exception as e:  # noqa: BLE001 - one line, never a bare traceback
+    except Exception as e:
         print(f'{prog}: fatal: {type(e).__name__}: {e}', file=sys.stderr)
         code = 1
     finally:
@@ -340,19 +351,19 @@ def record_main(argv=None, prog='autoflight record'):
                 node.close()
                 n = node.message_count
                 print(f'{prog}: {n} messages in {node.out_dir}', file=sys.stderr)
-            except Exception as e:  # noqa: BLE001
+            except Exception as e:
                 print(f'{prog}: error closing the bag: {e}', file=sys.stderr)
                 code = code or 1
             try:
                 if executor is not None:
                     executor.remove_node(node)
                 node.destroy_node()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         if executor is not None:
             try:
                 executor.shutdown()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         rclpy.try_shutdown(context=context)
         for sig, handler in previous.items():

@@ -20,10 +20,10 @@ from rcl_interfaces.msg import SetParametersResult
 from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync, outer_period_ns
-from ..modes import uses_modes  # noqa: F401 - re-exported for the node modules
 from .faults import FaultFilter
-from ..params import ConfigError, merge_nested, nest  # noqa: F401 - ConfigError re-exported
-from . import qos
+from ..params import ConfigError, merge_nested, nest
+from ..registry import NODES, TOPICS
+from . import messages, qos
 
 
 def nested_params(node, skip=('use_sim_time',)):
@@ -82,6 +82,14 @@ class LockstepNode(Node):
         #: ``floor`` (make bench): after the first step, every step publishes the first step's
         #: outputs with the new stamp instead of computing (the cost of the messages alone)
         self.floor = bool(self.params.pop('floor', False))
+        #: ``clock: realtime``: the node runs on the plant's stamps as they come; an input of
+        #: another node (realtime_latest) is not joined by stamp: each step takes the newest
+        #: one (the inner loop never waits for the outer loops, nor a node for its upstream)
+        clock = str(self.params.pop('clock', 'lockstep'))
+        if clock not in ('lockstep', 'realtime'):
+            raise ConfigError(f"parameter clock must be lockstep or realtime, got {clock!r}")
+        self.realtime = clock == 'realtime'
+        self._latest = {}
         self._floor_outputs = None
         self.faults = FaultFilter(FaultSchedule.from_param(self.params.pop('faults', ''),
                                                            self.get_name()))
@@ -91,7 +99,17 @@ class LockstepNode(Node):
         # an input marked OUTER (third element) comes from an outer loop: on its grid only
         periods = {k: self.outer_period_ns for k, t in triggers.items()
                    if len(t) > 2 and t[2] == OUTER_RATE}
-        self._sync = StampSync(list(triggers), optional=optional, periods=periods)
+        self._latest_keys = frozenset(self.realtime_latest(triggers)) if self.realtime else frozenset()
+        #: the inputs a real-time step waits for once before it computes: all it takes as the
+        #: newest, as a lockstep node waits for an optional input that has never arrived (start-up
+        #: is not a fault), but an outer loop's command, which the step holds by design
+        outer = {k for k, t in triggers.items() if len(t) > 2 and t[2] == OUTER_RATE}
+        self._latest_needed = self._latest_keys - outer
+        if self._latest_keys:
+            periods = {k: p for k, p in periods.items() if k not in self._latest_keys}
+            optional = tuple(k for k in optional if k not in self._latest_keys)
+        self._sync = StampSync([k for k in triggers if k not in self._latest_keys],
+                               optional=optional, periods=periods)
         if optional:
             period = min(0.1, self.input_timeout_s / 2)
             self._max_check_gap_s = max(self.input_timeout_s / 2, 3 * period)
@@ -111,6 +129,11 @@ class LockstepNode(Node):
                 min(1.0, self.wait_log_s / 2), self._on_wait_check,
                 clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def realtime_latest(self, triggers):
+        """The inputs taken as the newest message in real time (not joined by stamp): those of
+        an outer loop (OUTER_RATE)."""
+        return [k for k, t in triggers.items() if len(t) > 2 and t[2] == OUTER_RATE]
 
     # -- to be implemented by the node module -------------------------------------------
     def configure(self, params):
@@ -151,6 +174,9 @@ class LockstepNode(Node):
         self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
+        if key in self._latest_keys:
+            self._latest[key] = msg     # real time: the newest one goes into the next step
+            return
         if key not in self._sync.names:
             return          # a dropped trigger's message, taken before its subscription went
         st = decode_stamp(msg)
@@ -178,6 +204,10 @@ class LockstepNode(Node):
                 self._cache.append((pub, m))
         else:
             self._floor_emitted = []
+            if self._latest_keys:
+                if not self._latest_needed <= set(self._latest):
+                    return                  # real time: an upstream has not published yet
+                done.update(self._latest)
             self.on_step(st, done)
             if self.floor:
                 self._floor_outputs = [(pub, msg, decode_stamp(msg) - st)
@@ -243,11 +273,64 @@ class LockstepNode(Node):
         return SetParametersResult(successful=True)
 
 
-#: the per-step mode command of system_automation_node (stamped with the stamp it applies to)
-MODE_CMD_TOPIC = '/autoflight/mode_cmd'
-#: the autopilot's outer-loop command and its energy protection's gamma limits (next stamp)
-AUTOPILOT_U_TOPIC = '/autopilot/u_ol_nrm_K'
-GAMMA_LIMITS_TOPIC = '/autopilot/gamma_limits'
+class StepNode(LockstepNode):
+    """The generic lockstep node of a registry declaration (``SPEC``: registry.NodeSpec): its
+    trigger inputs and outputs with their types and QoS, its rate (an outer loop or not), its
+    step class built from the node's parameters; each complete stamp is the step's
+    ``on_msgs(stamp_ns, msgs)`` (serialized in, ``[(output, value)]`` out: bytes are published
+    as they are, other values as the typed message of ``messages.TYPED_OUTPUTS``).  Inputs the
+    step no longer needs (``step.unneeded()``, e.g. after a bumpless start) are dropped."""
+
+    SPEC = None
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.SPEC is not None:
+            cls.OUTER = cls.SPEC.outer          # an outer loop: at outer_rate_hz
+
+    def __init__(self, **kwargs):
+        spec = self.SPEC
+        self.core = None
+        super().__init__(spec.name, self._spec_triggers, **kwargs)
+        self._out_topic = {k: o.topic for k, o in spec.outputs_for(self.params).items()}
+        self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
+        self._unneeded = getattr(self.core, 'unneeded', None)
+
+    def realtime_latest(self, triggers):
+        """In real time only the plant's state is joined by stamp (the plant's stamps trigger
+        the step); every other node's output is taken as the newest one."""
+        plant = {TOPICS[o.topic].name for o in NODES['plant_sim_node'].outputs}
+        return [k for k, t in triggers.items() if t[1] not in plant]
+
+    def _spec_triggers(self, params):
+        ins, optional = self.SPEC.triggers(params)
+        return ({k: (messages.topic_type(i.topic), TOPICS[i.topic].name,
+                     OUTER_RATE if i.outer else None) for k, i in ins.items()}, optional)
+
+    def configure(self, params):
+        if self.core is None:
+            log = self.get_logger()
+            self.core = self.SPEC.step_class()(params, log_error=log.error, log_info=log.info)
+        else:
+            self.core.configure(params)
+
+    def on_step(self, stamp_ns, m):
+        for key, value in self.core.on_msgs(stamp_ns, m):
+            if isinstance(value, bytes):
+                self.emit(self.pubs[key], value)
+            else:
+                self.pubs[key].publish(messages.TYPED_OUTPUTS[self._out_topic[key]](stamp_ns, value))
+        if self._unneeded is not None:
+            for k in self._unneeded():
+                if k in self._sync.names:
+                    self.drop_trigger(k)
+
+
+def main_of(node_cls):
+    """The ``main()`` of a node module."""
+    def main(args=None):
+        return run_node(node_cls, args=args, name=node_cls.SPEC.name)
+    return main
 
 
 def make_executor(context=None):
@@ -370,7 +453,7 @@ def run_node(node_factory, args=None, name='node'):
     except (ConfigError, ValueError) as e:
         print(f'{name}: error: {e}', file=sys.stderr)
         code = 2
-    except Exception as e:  # noqa: BLE001 - a node must never die with a bare traceback
+    except Exception as e:
         print(f'{name}: fatal: {type(e).__name__}: {e}', file=sys.stderr)
         traceback.print_exc(limit=3)
         code = 1
@@ -378,7 +461,7 @@ def run_node(node_factory, args=None, name='node'):
         if node is not None:
             try:
                 node.destroy_node()
-            except Exception:  # noqa: BLE001
+            except Exception:
                 pass
         rclpy.try_shutdown()
     return code
