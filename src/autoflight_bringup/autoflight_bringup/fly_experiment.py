@@ -193,7 +193,7 @@ def outer_rate(files, outer_rate_hz=None):
     """The outer loops' rate [Hz]: ``--outer-rate-hz`` or the aircraft file's outer_rate_hz,
     checked to divide the plant's rate (ValueError naming the option)."""
     plant = config.load_node_params(files, 'plant_sim_node')
-    base = float(plant.get('rate_hz', 100.0))
+    base = float(plant.get('rate_hz', registry.NODES['plant_sim_node'].schema().default('rate_hz')))
     r = outer_rate_hz if outer_rate_hz is not None else plant.get('outer_rate_hz', base)
     try:
         r = float(r)

@@ -67,6 +67,9 @@ SIGN = {'elevator': 1.0, 'aileron': 1.0, 'rudder': 1.0}
 #: MIL-spec turbulence of JSBSim (turb-type 3): (wind speed at 20 ft [ft/s], severity)
 JSB_TURBULENCE = {'light': (25.0, 3), 'moderate': (50.0, 4), 'severe': (75.0, 6)}
 RESIDUAL_TOL = 1e-6
+#: where the gusts come from (parameter ``turbulence``): the project's WindModel fed to JSBSim
+#: as wind, or JSBSim's own MIL-spec turbulence
+TURBULENCE_SOURCES = ('project', 'jsbsim')
 
 _DEFAULTS = {
     'servo_omega_radps': 28.0, 'servo_zeta': 0.7, 'surface_rate_max_dps': 60.0,
@@ -358,7 +361,7 @@ class JSBSimPlant:
         self.dt = dt
         self.wind = wind
         p = self.m.p
-        if p['turbulence'] not in ('project', 'jsbsim'):
+        if p['turbulence'] not in TURBULENCE_SOURCES:
             raise ValueError(f"turbulence must be 'project' or 'jsbsim', got {p['turbulence']!r}")
         self.servo = ServoBank(_Servo(p, self.m.limits_rad))
         self._k = 0

@@ -27,13 +27,13 @@ from autoflight_common.registry import TOPICS
 from autoflight_common.ros import qos
 from autoflight_common import codec
 from autoflight_common.codec import NED_FRAME
-from autoflight_common.ros.node_base import WAIT_LOG_S, nested_params, run_node
+from autoflight_common.ros.node_base import nested_params, run_node
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
 from autoflight_common.faults import FaultSchedule
 from autoflight_common.ros.faults import FaultFilter
 
-from .step import PlantSimStep
+from .step import SCHEMA, PlantSimStep
 
 #: registry key -> (relative) topic name
 T = {k: t.name for k, t in TOPICS.items()}
@@ -49,26 +49,27 @@ class PlantSimNode(Node):
     def __init__(self, **kwargs):
         super().__init__('plant_sim_node', automatically_declare_parameters_from_overrides=True, **kwargs)
         p = nested_params(self)
+        D = SCHEMA.default
         self.core = PlantSimStep(p, log_error=lambda m: self.get_logger().error(m))
         self.plant = self.core.plant
         self.trim = self.core.trim
-        self.resend_timeout_s = num(p, 'resend_timeout_s', 0.5)
+        self.resend_timeout_s = num(p, 'resend_timeout_s', D('resend_timeout_s'))
         # lockstep: once commands have come, a command missing this long after its state was
         # first published (wall time: the inner loop died) is a fault: the actuators hold the
         # last command and the plant steps on without waiting for one until commands come back
-        self.command_timeout_s = num(p, 'command_timeout_s', 2.0)
+        self.command_timeout_s = num(p, 'command_timeout_s', D('command_timeout_s'))
         self._cmd_absent = False
         self._stamp_pub = (None, 0.0)         # (stamp, wall time it was first published)
-        self.faults = FaultFilter(FaultSchedule.from_param(get(p, 'faults', '') or '', 'plant_sim_node'))
+        self.faults = FaultFilter(FaultSchedule.from_param(get(p, 'faults', D('faults')) or '', 'plant_sim_node'))
         self._got_cmd = False
         self._last_cmd_ns = None              # stamp of the last command taken
         self._foreign_cmd = False             # a command of another run was seen (said once)
         self._dropped = False
         self.command_timeouts = 0
-        self.min_state_subscribers = int(num(p, 'min_state_subscribers', 1))
+        self.min_state_subscribers = int(num(p, 'min_state_subscribers', D('min_state_subscribers')))
         # not started, or waiting for one stamp's command/acks, this long (wall time): say
         # once what is missing (0: never)
-        self.wait_log_s = num(p, 'wait_log_s', WAIT_LOG_S)
+        self.wait_log_s = num(p, 'wait_log_s', D('wait_log_s'))
         self._t_created = time.monotonic()
         self._start_logged = False
         self._wait_logged_ns = None
@@ -80,7 +81,7 @@ class PlantSimNode(Node):
         # /clock at this rate of simulated time (0: every step).  The lockstep runs on the
         # messages' stamps, not on /clock; every use_sim_time node takes each /clock message in
         # a Python callback, which costs ~20 % of a single-process graph's step at 100 Hz
-        clock_rate_hz = num(p, 'clock_rate_hz', 0.0)
+        clock_rate_hz = num(p, 'clock_rate_hz', D('clock_rate_hz'))
         if not (math.isfinite(clock_rate_hz) and clock_rate_hz >= 0.0):
             raise ConfigError(f'parameter clock_rate_hz must be >= 0 (0: every step), got {clock_rate_hz}')
         self._clock_due = Decimator(clock_rate_hz).due if clock_rate_hz > 0.0 else (lambda ns: True)
@@ -103,7 +104,7 @@ class PlantSimNode(Node):
         self._ack_subs = [self.create_subscription(Header, w, partial(self._on_ack, w), qos.STREAM,
                                                    raw=True)
                           for w in self.ack_topics]
-        self.clock_mode = str(get(p, 'clock', 'lockstep'))
+        self.clock_mode = str(get(p, 'clock', D('clock')))
         if self.clock_mode not in ('lockstep', 'realtime'):
             raise ConfigError(f"parameter clock must be lockstep or realtime, got {self.clock_mode!r}")
         if self.clock_mode == 'realtime':
