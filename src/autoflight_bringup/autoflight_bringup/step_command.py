@@ -9,6 +9,7 @@ nz:   n_z,cmd steps from the trim value (the n_z measured at the first step) by 
 import math
 from dataclasses import dataclass
 
+from autoflight_common.schema import LOCKSTEP, Schema, from_dataclass
 from autoflight_common.units import G0
 
 AXES = ('roll', 'nz')
@@ -44,6 +45,20 @@ class StepConfig:
         if 't_back_s' in d and (d['t_back_s'] is None or d['t_back_s'] <= 0):
             d['t_back_s'] = float('inf')      # 0 or negative: never step back
         return cls(**d)
+
+
+#: the declared parameters of step_command_node (configure() re-applies the step at run time,
+#: a new step from the next stamp)
+SCHEMA = Schema('step_command_node', LOCKSTEP + from_dataclass(
+    'step', StepConfig,
+    units={'amplitude': 'deg or g', 't_step_s': 's', 't_back_s': 's'},
+    descriptions={
+        'axis': 'roll: a roll-angle command step (n_z holds a level turn at the measured bank); '
+                'nz: a load-factor command step from the trim n_z (roll angle 0)',
+        'amplitude': 'the step: roll angle [deg] (below 80) or load factor [g] (within -1..3)',
+        't_step_s': 'simulated time of the step',
+        't_back_s': 'simulated time of the step back, after t_step_s (0 or negative, or absent: never)'},
+    axis={'choices': AXES}, t_step_s={'min': 0.0}))
 
 
 class StepCommand:

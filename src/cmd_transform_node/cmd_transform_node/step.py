@@ -18,12 +18,32 @@ import math
 from autoflight_common import codec, frames
 from autoflight_common.modes import ModeCommand
 from autoflight_common.params import ConfigError
+from autoflight_common.schema import LOCKSTEP, Param, Schema, from_dataclass
 
 from .transform import CommandTransform, CommandTransformConfig
 
 
 def _ignore(msg):
     pass
+
+
+#: the declared parameters of cmd_transform_node (configure() re-applies the limits at run time)
+SCHEMA = Schema('cmd_transform_node', LOCKSTEP + [
+    # read by the registry's wiring (NodeSpec.triggers: autoflight_common.modes.uses_modes) when
+    # the node is built
+    Param('modes', True, '', "fly the auto-flight modes: per the mode command's laws the "
+          "trajectory controller's or the autopilot's command (false: the trajectory "
+          "controller's only)", read_only=True),
+] + from_dataclass(
+    'limits', CommandTransformConfig,
+    units={'bank_max_rad': 'rad'},
+    descriptions={
+        'bank_max_rad': 'limit of the roll-angle command |phi_cmd| (below pi/2)',
+        'nz_min': 'lower limit of the load-factor command (below nz_max)',
+        'nz_max': 'upper limit of the load-factor command',
+        'cos_phi_min': 'lower guard of cos(measured roll angle) the load-factor command '
+                       'divides by (eq. 10), in (0, 1]'},
+    bank_max_rad={'min': 0.0, 'max': 0.5 * math.pi}, cos_phi_min={'min': 0.0, 'max': 1.0}))
 
 
 class CmdTransformStep:

@@ -7,14 +7,76 @@ lockstep stamp: a bumpless reset from the measured actuator positions ``act`` at
 ``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES): the
 outer loops' commands are held between their stamps and when their publishers are silent.
 """
+import math
+
 from autoflight_common import codec
 from autoflight_common.params import ConfigError
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
 
-from .control import GainSchedule, InnerLoop, InnerLoopLimits
+from .control import META_KEYS, TABLE_KEYS, GainSchedule, InnerLoop, InnerLoopLimits
 
 
 def _ignore(msg):
     pass
+
+
+_SURFACE = {'min': -0.5 * math.pi, 'max': 0.5 * math.pi}
+_LIMITS = from_dataclass(
+    'limits', InnerLoopLimits,
+    units={'elevator_min': 'rad', 'elevator_max': 'rad', 'aileron_max': 'rad', 'rudder_max': 'rad'},
+    descriptions={
+        'elevator_min': 'elevator command limit, trailing edge up (below elevator_max)',
+        'elevator_max': 'elevator command limit, trailing edge down',
+        'aileron_max': 'aileron command limit (symmetric, > 0)',
+        'rudder_max': 'rudder command limit (symmetric, > 0)',
+        'throttle_min': 'throttle command limit (below throttle_max)',
+        'throttle_max': 'throttle command limit'},
+    elevator_min=_SURFACE, elevator_max=_SURFACE,
+    aileron_max={'min': 0.0, 'max': 0.5 * math.pi}, rudder_max={'min': 0.0, 'max': 0.5 * math.pi},
+    throttle_min={'min': 0.0, 'max': 1.0}, throttle_max={'min': 0.0, 'max': 1.0})
+
+#: schedule.<key>: unit, what it is (the law: control.py's docstring; gains in rad per unit of
+#: the fed-back signal: nz, ny in g, p, q, r in rad/s, phi in rad)
+_SCHEDULE = {
+    'elevator_trim': ('rad', 'trim elevator'),
+    'k_nz': ('rad', 'elevator per g of load-factor error dnz'),
+    'k_q': ('s', 'elevator per rad/s of pitch rate dq'),
+    'k_i': ('rad/s', 'elevator per g s of the integrated load-factor error (non-zero)'),
+    'n_u': ('rad', 'elevator feedforward per g of load-factor command'),
+    'aileron_trim': ('rad', 'trim aileron'),
+    'rudder_trim': ('rad', 'trim rudder'),
+    'k_a_ny': ('rad', 'aileron per g of lateral load factor ny'),
+    'k_a_p': ('s', 'aileron per rad/s of roll rate dp'),
+    'k_a_r': ('s', 'aileron per rad/s of yaw rate dr'),
+    'k_a_phi': ('', 'aileron per rad of roll angle'),
+    'k_r_ny': ('rad', 'rudder per g of lateral load factor ny'),
+    'k_r_p': ('s', 'rudder per rad/s of roll rate dp'),
+    'k_r_r': ('s', 'rudder per rad/s of yaw rate dr'),
+    'k_r_phi': ('', 'rudder per rad of roll angle'),
+    'f_a_phi': ('', 'aileron feedforward per rad of roll-angle command'),
+    'f_r_phi': ('', 'rudder feedforward per rad of roll-angle command'),
+}
+assert set(_SCHEDULE) == set(TABLE_KEYS)
+_META = {'design_alt_m': ('m', 'altitude of the design (information)'),
+         'design_mass_kg': ('kg', 'mass of the design (information)')}
+assert set(_META) == set(META_KEYS)
+
+#: the declared parameters of inner_loop_node (re-configured at run time: the schedule, the
+#: limits and rate_hz are applied by configure(), with a bumpless restart)
+SCHEMA = Schema('inner_loop_node', LOCKSTEP + [
+    Param('rate_hz', 100.0, 'Hz', "the control law's rate: its integrator's step 1/rate_hz (the "
+          "plant's rate_hz: it runs on every plant stamp)", min=1e-3),
+    Param('design_speeds_kt', NO_DEFAULT, 'kt', 'calibrated airspeeds of the gain-schedule design '
+          '(`autoflight design-inner-loop`; absent: 70..150 kt every 10 kt); not read by the node',
+          min=0.0, type='float[]', read_only=True),
+    Param('schedule.cas_kt', NO_DEFAULT, 'kt', 'gain schedule (generated, <aircraft>_inner_loop.yaml): '
+          'its calibrated airspeeds, strictly increasing; every schedule list has one value each',
+          min=0.0, type='float[]'),
+] + [Param(f'schedule.{k}', NO_DEFAULT, u, f'gain schedule: {d}, per schedule.cas_kt', type='float[]')
+     for k, (u, d) in _SCHEDULE.items()]
+  + [Param(f'schedule.{k}', NO_DEFAULT, u, f'gain schedule: {d}', type='float')
+     for k, (u, d) in _META.items()]
+  + _LIMITS)
 
 
 class InnerLoopStep:
@@ -36,7 +98,7 @@ class InnerLoopStep:
             schedule = GainSchedule.from_dict(params['schedule'])
             lim = params.get('limits', {})
             limits = InnerLoopLimits(**{k: float(v) for k, v in lim.items()}) if lim else None
-            dt = 1.0 / float(params.get('rate_hz', 100.0))
+            dt = 1.0 / float(params.get('rate_hz', SCHEMA.default('rate_hz')))
             self.core = InnerLoop(schedule, dt=dt, limits=limits)
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
