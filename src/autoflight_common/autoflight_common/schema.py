@@ -63,6 +63,8 @@ class Param:
     type: str = None
     #: for a list: its length (None: any)
     length: int = None
+    #: a float parameter may be +-inf (e.g. 'never'); NaN never
+    allow_inf: bool = False
 
     def __post_init__(self):
         if self.type is None:
@@ -100,7 +102,8 @@ class Param:
         if self.is_list and self.length is not None and len(out) != self.length:
             raise ValueError(f'{self.name} must have {self.length} values, got {len(out)}')
         for v in vals:
-            if self.type.startswith('float') and not math.isfinite(v):
+            if self.type.startswith('float') and not (
+                    math.isfinite(v) or (self.allow_inf and not math.isnan(v))):
                 raise ValueError(f'{self.name} must be finite, got {v}')
             if self.min is not None and v < self.min:
                 raise ValueError(f'{self.name} must be >= {self.min:g}, got {v!r}')
