@@ -92,7 +92,15 @@ class HeadlessGraph:
         for key, value in outputs:
             t = nd.out_topic[key]
             if isinstance(value, bytes):
-                bus.setdefault(t, {})[decode_stamp(value)] = value
+                slots = bus.get(t)
+                if slots is None:
+                    bus[t] = {decode_stamp(value): value}
+                    continue
+                if slots:                           # the stamps that are over
+                    ns = self.plant.stamp_ns
+                    for st in [s for s in slots if s < ns]:
+                        del slots[st]
+                slots[decode_stamp(value)] = value
             elif t == 'mode':
                 self.mode_events.append(value)
             else:
@@ -102,11 +110,8 @@ class HeadlessGraph:
         """Every node's step for the plant's current stamp; returns (stamp_ns, the messages
         of the logged topics stamped with it)."""
         ns = self.plant.stamp_ns
-        bus = self.bus
-        for slots in bus.values():                  # the stamps that are over
-            for st in [s for s in slots if s < ns]:
-                del slots[st]
-        for key, b in self.plant.output_msgs():
+        bus = self.bus                              # (a topic's stamps that are over go when
+        for key, b in self.plant.output_msgs():     # it is published again: _publish)
             bus[key] = {ns: b}
         if not self._started:                       # the first stamp's messages sent before it
             self._started = True
