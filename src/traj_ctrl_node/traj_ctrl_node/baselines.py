@@ -539,6 +539,8 @@ class NDIAdapter:
 
 _NDI_FIELDS = tuple(f.name for f in fields(ControllerConfig) if f.name != 'variant')
 _LAT_CFG = {'l1': L1Config, 'npfg': NPFGConfig}
+#: the NDI variant of the baselines' vertical channel when ``vertical_variant`` is not given
+VERTICAL_VARIANT = 'ndi'
 _LAT_CLS = {'l1': L1Controller, 'npfg': NPFGController}
 
 
@@ -555,7 +557,7 @@ def make_controller(variant='ndi', **cfg):
         raise ValueError(f'variant must be one of {ALL_VARIANTS}, got {variant!r}')
     if variant in NDI_VARIANTS:
         return NDIAdapter(ControllerConfig(variant=variant, **cfg))
-    vert = cfg.pop('vertical_variant', 'ndi')
+    vert = cfg.pop('vertical_variant', VERTICAL_VARIANT)
     if vert not in NDI_VARIANTS:
         raise ValueError(f'vertical_variant must be one of {NDI_VARIANTS}, got {vert!r}')
     lat_names = {f.name for f in fields(_LAT_CFG[variant])}

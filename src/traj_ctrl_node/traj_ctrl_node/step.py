@@ -5,7 +5,8 @@ headless loop.
 ``step(stamp_ns, state, air, wind_ned, traj, traj_extra)`` returns u_ol,nrm,K (eq. 3): the
 measured Delta f_x,K (eq. 26), the baselines' extra inputs (wind, TAS, footpoint speed), and
 wings level / level flight when the input is rejected.  ``on_msgs(stamp_ns, msgs)`` is the
-lockstep step on the serialized inputs (registry.NODES).
+lockstep step on the serialized inputs (registry.NODES).  ``SCHEMA`` declares the node's
+parameters (autoflight_common.schema): each variant's gains are the section of its name.
 """
 import dataclasses
 import math
@@ -13,12 +14,128 @@ import math
 from autoflight_common import codec, frames
 from autoflight_common.params import ConfigError
 from autoflight_common.registry import CONTROLLER_VARIANTS
+from autoflight_common.schema import LOCKSTEP, Param, Schema, from_dataclass
 from autoflight_common.units import DEG_TO_RAD, G0
 
-from .ndi import ControllerConfig, TrajectoryController
+from . import baselines
+from .ndi import VARIANTS as NDI_VARIANTS, ControllerConfig, TrajectoryController
 
 VARIANTS = CONTROLLER_VARIANTS
 NAN = float('nan')
+
+#: the fields of ``ndi.ControllerConfig`` as parameters: (unit, description, Param arguments)
+CONTROLLER_FIELDS = {
+    'variant': ('', 'the NDI variant: ndi (u = G^-1 (v - f)), pd (u = G^-1 v), ndi_i (ndi with '
+                'integral action)', {'choices': NDI_VARIANTS}),
+    'omega_y': ('rad/s', 'lateral pseudo-control bandwidth: k_p = -omega^2, k_d = -2 omega '
+                '(eq. 51)', {'min': 0.0}),
+    'omega_z': ('rad/s', 'vertical pseudo-control bandwidth: k_p = -omega^2, k_d = -2 omega '
+                '(eq. 51)', {'min': 0.0}),
+    'dchi_max_deg': ('deg', 'limit of |dchi| used inside G and f (60 deg: det gain <= 2 at '
+                     'gamma = 0)', {'min': 0.0, 'max': 90.0}),
+    'bank_max_deg': ('deg', 'bound on the kinematic bank angle atan2(f_y, g n_z,K) of the '
+                     'command', {'min': 0.0, 'max': 90.0}),
+    'nz_min': ('', 'lower bound of the vertical load factor n_z,K of the command', {'min': 0.0}),
+    'nz_max': ('', 'upper bound of n_z,K and of the total load factor of the command',
+               {'min': 0.0}),
+    'ki_y': ('1/s^3', 'lateral integral gain (ndi_i), <= 0 like k_p, k_d; absent: '
+             '-KI_FACTOR omega_y^3', {'max': 0.0}),
+    'ki_z': ('1/s^3', 'vertical integral gain (ndi_i), <= 0 like k_p, k_d; absent: '
+             '-KI_FACTOR omega_z^3', {'max': 0.0}),
+    'integrator_limit_m': ('m', 'the integral may shift the PD equilibrium by at most this '
+                           '(ndi_i)', {'min': 0.0}),
+    'integrator_reset_m': ('m', 'the integrator of an axis is reset and held while |d| exceeds '
+                           'this (ndi_i)', {'min': 0.0}),
+    'reset_on_segment': ('', 'reset the integrators when the trajectory segment changes (ndi_i)',
+                         {}),
+    'k_gamma': ('1/s', 'gain of the flight-path-angle soft limit (rate towards the limit <= '
+                'k_gamma * margin)', {'min': 0.0}),
+    'det_min': ('', 'floor on det G (sign kept), a last guard', {'min': 0.0}),
+    'use_angular_accel': ('', 'use chi_T_ddot in f (the paper does not)', {}),
+    'lead_y_s': ('s', 'lead of the lateral curvature feedforward: inner-loop lag compensation '
+                 '(0: the paper\'s NDI)', {'min': 0.0, 'max': 5.0}),
+    'lead_z_s': ('s', 'lead of the vertical curvature feedforward: inner-loop lag compensation '
+                 '(0: the paper\'s NDI)', {'min': 0.0, 'max': 5.0}),
+    'dob_y_tau_s': ('s', 'time constant of the lateral disturbance observer\'s Q(s) '
+                    '(docs/ndi.md 5b; 0: off)', {'min': 0.0, 'max': 10.0}),
+    'dob_y_model_s': ('s', '(tau_1, tau_2) of the inner loop\'s designed lateral response '
+                      'M(s) = 1/((tau_1 s + 1)(tau_2 s + 1)) used by the observer',
+                      {'min': 0.0, 'max': 5.0, 'length': 2}),
+    'g': ('m/s^2', 'gravity used for normalisation and the limits', {'min': 0.0}),
+}
+
+
+def controller_params(prefix, skip=('variant',)):
+    """The parameters ``prefix.<field>`` of an ``ndi.ControllerConfig`` (its defaults), but
+    the fields ``skip``."""
+    return [p for p in from_dataclass(
+                prefix, ControllerConfig,
+                units={k: v[0] for k, v in CONTROLLER_FIELDS.items()},
+                descriptions={k: v[1] for k, v in CONTROLLER_FIELDS.items()},
+                **{k: v[2] for k, v in CONTROLLER_FIELDS.items()})
+            if p.name.rpartition('.')[2] not in skip]
+
+
+#: the fields of the baselines' lateral laws (baselines.L1Config, NPFGConfig)
+_LAT_FIELDS = {
+    'l1': {
+        'period_s': ('s', '[NAVL1_PERIOD] undamped natural period of the linearised tracking '
+                     'loop', {'min': 0.0}),
+        'damping': ('', '[NAVL1_DAMPING] damping ratio zeta (L1 = zeta T V_g / pi)',
+                    {'min': 0.0}),
+        'xtrack_i_gain': ('1/s', '[NAVL1_XTRACK_I] cross-track integrator gain of the straight '
+                          'law (0: off)', {'min': 0.0}),
+        'xtrack_i_max': ('rad', 'clamp of the cross-track integrator', {'min': 0.0}),
+        'capture_sin_max': ('', 'limit of sin(Nu1), the capture angle (0.7071: 45 deg)',
+                            {'min': 0.0, 'max': 1.0}),
+        'kappa_straight': ('1/m', 'a path curvature |kappa| below this is flown with the '
+                           'straight (waypoint) law', {'min': 0.0}),
+    },
+    'npfg': {
+        'period_s': ('s', '[NPFG_PERIOD] nominal period', {'min': 0.0}),
+        'damping': ('', '[NPFG_DAMPING] damping ratio', {'min': 0.0}),
+        'roll_time_constant_s': ('s', '[NPFG_ROLL_TC] the inner loop\'s roll time constant of '
+                                 'the period lower bound (0: no bound)', {'min': 0.0}),
+        'period_lb': ('', '[NPFG_LB_PERIOD] enable the period lower bound', {}),
+        'period_safety_factor': ('', '[NPFG_PERIOD_SF] multiplier on the period lower bound',
+                                 {'min': 0.0}),
+        'period_ub': ('', '[NPFG_UB_PERIOD] enable the period upper bound', {}),
+        'airspeed_buffer_mps': ('m/s', 'width of the bearing-feasibility transition',
+                                {'min': 0.0}),
+        'min_radius_m': ('m', 'smallest effective radius in the curvature feed-forward',
+                         {'min': 0.0}),
+        'project_to_kinematic': ('', 'map the acceleration normal to the air velocity to the '
+                                 'kinematic frame (f_y = a cos eps); false: f_y = a', {}),
+    },
+}
+
+
+def baseline_params(variant):
+    """The parameters of a baseline's section: its lateral law's, ``vertical_variant`` and the
+    NDI's of the vertical channel and the limits (baselines.make_controller)."""
+    lat = _LAT_FIELDS[variant]
+    return (from_dataclass(variant, baselines._LAT_CFG[variant],
+                           units={k: v[0] for k, v in lat.items()},
+                           descriptions={k: v[1] for k, v in lat.items()},
+                           **{k: v[2] for k, v in lat.items()})
+            + [Param(f'{variant}.vertical_variant', baselines.VERTICAL_VARIANT, '',
+                     'the NDI variant of the vertical channel (and the limits)',
+                     choices=NDI_VARIANTS)]
+            + controller_params(variant))
+
+
+SCHEMA = Schema('traj_ctrl_node', LOCKSTEP + [
+    Param('modes', True, '', 'follow the auto-flight modes: take the energy protection\'s '
+          '/autopilot/gamma_limits (optional input)', read_only=True),
+    Param('variant', 'ndi', '', 'the trajectory control law (--controller): ndi, pd, ndi_i '
+          '(reduced NDI, paper Sect. 3.3), l1, npfg (baseline lateral laws, docs/baselines.md); '
+          'its gains are the section of its name', choices=VARIANTS),
+    Param('gamma_min_deg', -10.0, 'deg', 'lowest permissible flight-path angle (narrowed by the '
+          'energy protection\'s limits)', min=-90.0, max=90.0),
+    Param('gamma_max_deg', 10.0, 'deg', 'highest permissible flight-path angle (narrowed by the '
+          'energy protection\'s limits)', min=-90.0, max=90.0),
+] + controller_params('ndi') + controller_params('pd') + controller_params('ndi_i')
+  + baseline_params('l1') + baseline_params('npfg'))
 
 
 def _ignore(msg):
@@ -30,7 +147,6 @@ def make_controller(variant, cfg):
         raise ConfigError(f'parameter variant must be one of {VARIANTS}, got {variant!r}')
     cfg = dict(cfg or {})
     if variant in ('l1', 'npfg'):
-        from . import baselines
         return baselines.make_controller(variant, **cfg)
     known = {f.name for f in dataclasses.fields(ControllerConfig)}
     bad = set(cfg) - known
@@ -49,15 +165,15 @@ class TrajCtrlStep:
         self.configure(params)
 
     def configure(self, params):
-        variant = str(params.get('variant', 'ndi'))
+        variant = str(params.get('variant', SCHEMA.default('variant')))
         try:
             cfg = params.get(variant, {}) if isinstance(params.get(variant), dict) else {}
             if self._core_key == (variant, cfg):
                 core = self.core     # same controller settings: keep its state (filters, integrators)
             else:
                 core = make_controller(variant, cfg)
-            gamma_min = float(params.get('gamma_min_deg', -10.0)) * DEG_TO_RAD
-            gamma_max = float(params.get('gamma_max_deg', 10.0)) * DEG_TO_RAD
+            gamma_min = float(params.get('gamma_min_deg', SCHEMA.default('gamma_min_deg'))) * DEG_TO_RAD
+            gamma_max = float(params.get('gamma_max_deg', SCHEMA.default('gamma_max_deg'))) * DEG_TO_RAD
             if not gamma_min < gamma_max:
                 raise ValueError('need gamma_min_deg < gamma_max_deg')
         except (TypeError, ValueError) as e:
