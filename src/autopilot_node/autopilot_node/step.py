@@ -14,16 +14,21 @@ a wings-level, level-flight backup) and ``gamma_limits`` the energy protection's
 flight-path angles (gamma_min, gamma_max) for the trajectory controller at the next stamp.
 ``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES):
 the last mode command is kept while system automation is silent or unreadable, and the first
-step also publishes the limits of its own stamp.
+step also publishes the limits of its own stamp.  ``SCHEMA`` declares the node's parameters
+(autoflight_common.schema).
 """
 import dataclasses
+import inspect
 import math
 
 from autoflight_common import codec, frames
 from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.modes import ModeCommand, uses_modes
 from autoflight_common.params import ConfigError
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
 from autoflight_common.units import KT_TO_MPS
+from traj_ctrl_node.ndi import ControllerConfig, TrajectoryController
+from traj_ctrl_node.step import controller_params
 
 from .autothrust import Autothrust
 from .modes import (EnergyProtection, EnergyProtectionConfig, FlightLevelChange,
@@ -31,6 +36,104 @@ from .modes import (EnergyProtection, EnergyProtectionConfig, FlightLevelChange,
                     altitude_hold_command, specific_force_K)
 
 NAN = float('nan')
+
+
+def _fields(prefix, cls, table):
+    """``from_dataclass`` with a {field: (unit, description, Param arguments)} table."""
+    return from_dataclass(prefix, cls, units={k: v[0] for k, v in table.items()},
+                          descriptions={k: v[1] for k, v in table.items()},
+                          **{k: v[2] for k, v in table.items()})
+
+
+_G = ('m/s^2', 'gravity', {'min': 0.0})
+_UNIT_LEVER = {'min': 0.0, 'max': 1.0}
+
+_HEADING_HOLD = {
+    'tau_s': ('s', 'desired first-order course (heading) time constant', {'min': 0.0}),
+    'bank_max_deg': ('deg', 'bank limit of the heading hold', {'min': 0.0, 'max': 80.0}),
+    'use_heading': ('', 'hold the heading Psi instead of the course chi_K', {}),
+    'v_min_mps': ('m/s', 'speed floor of the gain V / (g tau)', {'min': 0.0}),
+    'g': _G,
+}
+_FLIGHT_LEVEL_CHANGE = {
+    'k_v': ('1/s', 'speed error -> along-path acceleration gain', {'min': 0.0}),
+    'tau_gamma_s': ('s', 'flight-path angle time constant', {'min': 0.0}),
+    'fx_filter_tau_s': ('s', 'time constant of the filter of the measured f_x,K', {'min': 0.0}),
+    'throttle_climb': ('', 'lever of the climb (max. continuous power)', _UNIT_LEVER),
+    'throttle_idle': ('', 'lever of the descent (idle)', _UNIT_LEVER),
+    'throttle_rate_ps': ('1/s', 'rate at which the lever moves to climb power / idle',
+                         {'min': 0.0}),
+    'dfz_max_g': ('g', 'limit of |Delta f_z / g| of the mode (comfort)', {'min': 0.0}),
+    'gamma_abs_max_deg': ('deg', 'limit of |gamma_cmd| of the mode', {'min': 0.0, 'max': 90.0}),
+    'capture_min_m': ('m', 'capture band into altitude hold: max(capture_min_m, capture_tau_s '
+                      '|h_dot|)', {'min': 0.0}),
+    'capture_tau_s': ('s', 'capture band into altitude hold: max(capture_min_m, capture_tau_s '
+                      '|h_dot|)', {'min': 0.0}),
+    'g': _G,
+}
+_ENERGY_PROTECTION = {
+    'v_s_kt': ('kt', 'stall speed (CAS, clean); the low-speed limit is v_lo_factor * v_s_kt',
+               {'min': 0.0}),
+    'v_no_kt': ('kt', 'V_NO (CAS), the high-speed limit', {'min': 0.0}),
+    'v_lo_factor': ('', 'the low-speed limit as a multiple of v_s_kt', {'min': 0.0}),
+    'k_e': ('1/s', 'allowed approach rate of the speed to a limit per margin', {'min': 0.0}),
+    'gamma_abs_max_deg': ('deg', 'largest |gamma| the protection permits', {'min': 0.0,
+                                                                           'max': 60.0}),
+    'estimator': ('', 'the speed-change estimate: measured (f_x,K and the lever) or model '
+                  '(thrust and drag model)', {'choices': ('measured', 'model')}),
+    'accel_per_throttle_mps2': ('m/s^2', 'dV_dot / dthrottle at v_ref_mps (measured estimator)',
+                                {'min': 0.0}),
+    'v_ref_mps': ('m/s', 'speed of accel_per_throttle_mps2 (thrust ~ P / V)', {'min': 0.0}),
+    'throttle_max': ('', 'the lever at full power', _UNIT_LEVER),
+    'throttle_idle': ('', 'the lever at idle', _UNIT_LEVER),
+    'fx_filter_tau_s': ('s', 'time constant of the filter of the measured f_x,K', {'min': 0.0}),
+    'cas_filter_tau_s': ('s', 'time constant of the CAS low pass of the margins (gusts are not '
+                         'energy)', {'min': 0.0}),
+    'mass_kg': ('kg', 'mass (model estimator)', {'min': 0.0}),
+    'wing_area_m2': ('m^2', 'wing area (model estimator)', {'min': 0.0}),
+    'cd0': ('', 'zero-lift drag coefficient (model estimator)', {'min': 0.0}),
+    'k_induced': ('', 'induced drag factor 1 / (pi e AR) (model estimator)', {'min': 0.0}),
+    'engines': ('', 'number of engines (model estimator)', {'min': 1}),
+    'engine_power_max_w': ('W', 'maximum power of one engine (model estimator)', {'min': 0.0}),
+    'prop_efficiency': ('', 'propeller efficiency (model estimator)', {'min': 0.0, 'max': 1.0}),
+    'prop_v_static_mps': ('m/s', 'speed floor of the thrust model T = n eta P lever / max(V, '
+                          'v_static)', {'min': 0.0}),
+    'g': _G,
+}
+
+#: Autothrust's own defaults (its signature): throttle_min, throttle_max, rate_limit_ps
+_AT_DEFAULT = {k: p.default for k, p in inspect.signature(Autothrust).parameters.items()}
+
+SCHEMA = Schema('autopilot_node', LOCKSTEP + [
+    Param('modes', True, '', 'fly the auto-flight modes (the mode command in; the autopilot\'s '
+          'u_ol_nrm_K and gamma limits out); false: the autothrust alone', read_only=True),
+    Param('rate_hz', NO_DEFAULT, 'Hz', 'the node\'s own rate: where given, it must equal '
+          'outer_rate_hz (an outer loop computes at outer_rate_hz)', type='float', min=1e-3,
+          read_only=True),
+    Param('cas_cmd_kt', 90.0, 'kt', 'commanded calibrated airspeed (a mode\'s target replaces '
+          'it; autoflight fly: the plan\'s)', min=40.0, max=250.0),
+    Param('autothrust.kp', NO_DEFAULT, '1/(m/s)', 'proportional gain on the CAS error (throttle '
+          'per m/s; `autoflight design-inner-loop` prints it)', type='float', min=0.0),
+    Param('autothrust.ki', NO_DEFAULT, '1/m', 'integral gain on the CAS error (throttle per m/s '
+          'per s)', type='float', min=0.0),
+    Param('autothrust.throttle_min', _AT_DEFAULT['throttle_min'], '', 'lower lever limit',
+          min=0.0, max=1.0),
+    Param('autothrust.throttle_max', _AT_DEFAULT['throttle_max'], '', 'upper lever limit',
+          min=0.0, max=1.0),
+    Param('autothrust.rate_limit_ps', _AT_DEFAULT['rate_limit_ps'], '1/s', 'lever rate limit',
+          min=0.0),
+    Param('autothrust.command_filter_tau_s', NO_DEFAULT, 's', 'time constant of the CAS command '
+          'filter (0: none; absent: kp / ki, which cancels the PI zero)', type='float', min=0.0),
+    Param('autothrust.k_gamma_ff', 0.0, '', 'flight-path feedforward: throttle per unit '
+          'sin(gamma_K) at v_ref_mps (g / (dV_dot / dthrottle))', min=0.0),
+    Param('autothrust.v_ref_mps', 46.3, 'm/s', 'true airspeed of k_gamma_ff (it scales with '
+          'TAS / v_ref_mps)', min=0.0),
+] + _fields('heading_hold', HeadingHoldConfig, _HEADING_HOLD)
+  + _fields('flight_level_change', FlightLevelChangeConfig, _FLIGHT_LEVEL_CHANGE)
+  + _fields('energy_protection', EnergyProtectionConfig, _ENERGY_PROTECTION)
+  # the altitude hold flies the trajectory controller's NDI on a level line; its dob_y_model_s
+  # (a list) is not read here
+  + controller_params('altitude_hold', skip=('dob_y_model_s',)))
 
 
 def _dc(cls, d, name):
@@ -64,13 +167,13 @@ class AutopilotStep:
     def configure(self, params):
         """Validate and apply the parameters (nothing changes when they are rejected)."""
         try:
-            cas_kt = float(params.get('cas_cmd_kt', 90.0))
+            cas_kt = float(params.get('cas_cmd_kt', SCHEMA.default('cas_cmd_kt')))
             if not (math.isfinite(cas_kt) and 40.0 <= cas_kt <= 250.0):
                 raise ValueError(f'parameter cas_cmd_kt must be within 40..250 kt, got {cas_kt}')
             dt = 1.0 / outer_rate_hz(params)          # an outer loop (docs/architecture.md)
             at = dict(params.get('autothrust', {}))
-            k_gamma_ff = float(at.pop('k_gamma_ff', 0.0))
-            v_ref_mps = float(at.pop('v_ref_mps', 46.3))
+            k_gamma_ff = float(at.pop('k_gamma_ff', SCHEMA.default('autothrust.k_gamma_ff')))
+            v_ref_mps = float(at.pop('v_ref_mps', SCHEMA.default('autothrust.v_ref_mps')))
             if not (math.isfinite(k_gamma_ff) and k_gamma_ff >= 0.0 and v_ref_mps > 0.0):
                 raise ValueError('autothrust.k_gamma_ff must be >= 0 and v_ref_mps > 0')
             core = Autothrust(**{k: float(v) for k, v in at.items()})
@@ -80,9 +183,8 @@ class AutopilotStep:
                                         'flight_level_change'))
             ep = EnergyProtection(_dc(EnergyProtectionConfig, params.get('energy_protection'),
                                       'energy_protection'))
-            from traj_ctrl_node.ndi import ControllerConfig, TrajectoryController
-            ah = dict(params.get('altitude_hold') or {'omega_y': 0.23, 'omega_z': 0.45})
-            ah.setdefault('variant', 'ndi')
+            # ControllerConfig's defaults: variant ndi, omega_y 0.23, omega_z 0.45
+            ah = dict(params.get('altitude_hold') or {})
             alt_ctrl = TrajectoryController(_dc(ControllerConfig, ah, 'altitude_hold'))
         except (TypeError, ValueError) as e:
             raise ConfigError(str(e)) from None
