@@ -152,6 +152,7 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
     aircraft whose speed range excludes it) and is checked against the aircraft's limits."""
     from traj_gen_node.generator import GeneratorConfig, min_leg_fn
     from traj_gen_node.plan import load_plan
+    from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
     if controller not in CONTROLLERS:
         raise ValueError(f'--controller must be one of {", ".join(CONTROLLERS)}, got {controller!r}')
     for name, v in (('--wind-kt', wind_kt), ('--wind-from-deg', wind_from_deg), ('--max-sim-s', max_sim_s),
@@ -174,7 +175,7 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
         raise ValueError(f'--log-rate-hz must be within 1..100, got {log_rate_hz:g}')
     files = config.aircraft_files(aircraft)
     tg = config.load_node_params(files, 'traj_gen_node')
-    lim = tg.get('airspeed_limits_kt', [70.0, 170.0])
+    lim = tg.get('airspeed_limits_kt', TRAJ_GEN_SCHEMA.default('airspeed_limits_kt'))
     if airspeed_kt is None:
         plan = load_plan(plan_path, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
     else:

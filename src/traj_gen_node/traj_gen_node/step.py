@@ -8,6 +8,7 @@ footpoint_speed)`` and sets ``path_changed`` (planning added to the path: publis
 ``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES): the
 trajectory's bytes, and the planned path (points every PATH_SPACING_M) and the status (a dict)
 when they changed; the last mode command is kept while system automation is silent.
+``SCHEMA`` declares the node's parameters (autoflight_common.schema).
 """
 import dataclasses
 import json
@@ -15,9 +16,58 @@ import json
 from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
 from autoflight_common.params import ConfigError
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
 
 from .generator import GeneratorConfig, TrajectoryGenerator
-from .plan import PlanError, load_plan
+from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan
+
+#: GeneratorConfig's fields as parameters: (unit, description, further Param arguments)
+_GENERATOR = {
+    'turn_rate_dps': ('deg/s', 'design turn rate of fly-by / fly-over turns and loiters (paper: 5)',
+                      {'min': 0.0}),
+    'roll_rate_max_dps': ('deg/s', 'roll-rate limit of the inner loop (the clothoid length)',
+                          {'min': 0.0}),
+    'roll_time_constant_s': ('s', 'roll-mode time constant tau of the inner loop', {'min': 0.0}),
+    'clothoid_tau_factor': ('', 'the bank builds over at least clothoid_tau_factor * tau',
+                            {'min': 0.0}),
+    'max_gamma_dot_dps': ('deg/s', 'limit of the flight-path-angle rate in the vertical blends '
+                          '(absent: max_vert_accel_g instead)', {'min': 0.0}),
+    'max_vert_accel_g': ('g', 'vertical acceleration of the vertical blends (h\'\' = a g / V^2)',
+                         {'min': 0.0}),
+    'max_climb_deg': ('deg', 'steepest flight-path angle of a climb on a leg', {'min': 0.0,
+                                                                               'max': 90.0}),
+    'max_descent_deg': ('deg', 'steepest descent angle (absent: max_climb_deg); not steeper than '
+                        'the idle glide', {'min': 0.0, 'max': 90.0}),
+    'g': ('m/s^2', 'gravity', {'min': 0.0}),
+    'flyover_intercept_deg': ('deg', 'largest intercept angle of the fly-over rejoin',
+                              {'min': 0.0, 'max': 180.0}),
+    'min_radius_factor': ('', 'a fly-by radius may be shrunk to this fraction to fit a short leg',
+                          {'min': 0.0}),
+    'max_flyby_turn_deg': ('deg', 'larger course changes at fly-by waypoints are flown as '
+                           'fly-over', {'min': 0.0, 'max': 180.0}),
+    'default_loiter_turns': ('', 'turns of a loiter with neither turns nor duration_s',
+                             {'min': 0.0}),
+    'min_denominator': ('', 'lower bound of the footpoint-speed denominator (1 - kappa dy ...)',
+                        {'min': 0.0}),
+}
+
+#: read-only: a change at run time is not applied (configure keeps flying the plan; a new
+#: plan_file starts its generator with these values as they were at the start)
+_WITH_PLAN = {'read_only': True}
+
+SCHEMA = Schema('traj_gen_node', LOCKSTEP + [
+    Param('modes', True, '', 'follow the auto-flight modes (the mode command in: suspend, rejoin, '
+          'loiter here)', read_only=True),
+    Param('plan_file', NO_DEFAULT, '', 'the flight plan YAML (autoflight fly sets it); required',
+          type='str'),
+    Param('airspeed_limits_kt', list(DEFAULT_AIRSPEED_LIMITS_KT), 'kt', '[min, max] of the '
+          'plan\'s commanded airspeed (and of airspeed_kt)', min=0.0, length=2, **_WITH_PLAN),
+    Param('airspeed_kt', 0.0, 'kt', 'replaces the plan\'s commanded airspeed (autoflight fly '
+          '--airspeed-kt; 0: the plan\'s)', min=0.0, **_WITH_PLAN),
+] + from_dataclass('generator', GeneratorConfig,
+                   units={k: v[0] for k, v in _GENERATOR.items()},
+                   descriptions={k: v[1] for k, v in _GENERATOR.items()},
+                   **{k: dict(v[2], **_WITH_PLAN) for k, v in _GENERATOR.items()}))
 
 
 def generator_config(d):
@@ -54,13 +104,13 @@ class TrajGenStep:
         self.configure(params)
 
     def configure(self, params):
-        plan_file = params.get('plan_file', '')
+        plan_file = params.get('plan_file')
         if not plan_file:
             raise ConfigError('missing parameter plan_file (the flight plan YAML)')
-        lim = params.get('airspeed_limits_kt', [70.0, 170.0])
+        lim = params.get('airspeed_limits_kt', SCHEMA.default('airspeed_limits_kt'))
         lo, hi = float(lim[0]), float(lim[1])
         try:
-            v_over = float(params.get('airspeed_kt', 0.0) or 0.0)
+            v_over = float(params.get('airspeed_kt', SCHEMA.default('airspeed_kt')) or 0.0)
         except (TypeError, ValueError):
             raise ConfigError(f'parameter airspeed_kt must be a number, got {params.get("airspeed_kt")!r}') from None
         try:
