@@ -11,8 +11,12 @@ consumers apply at the *next* stamp k+1 (so the mode never adds a hop to the loc
 Staleness is judged twice per stamp: before the new samples are taken (a gap in the stamps,
 e.g. the plant's outputs were not delivered, shows as a stale signal at the first stamp after
 it) and after (NaN, range, frozen, a signal that did not come).
+
+``SCHEMA`` declares the node's parameters (autoflight_common.schema); ``signals.<name>.<key>``
+of every monitored signal of SIGNALS, with its values as the defaults.
 """
 import copy
+import inspect
 import json
 import math
 
@@ -21,10 +25,11 @@ from autoflight_common.modes import (FAILSAFE_MODES, NEEDS_TRAJECTORY, STANDBY, 
                                      ModeCommand)
 from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.params import ConfigError
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema
 from autoflight_common.units import KT_TO_MPS
 
 from .modes import ModeMachine, RequestRejected
-from .monitor import ERROR, Monitor
+from .monitor import _SIGNAL_KEYS, ERROR, Monitor, SignalMonitor
 
 #: the monitored signals and their vectors (docs/modes.md#input-monitoring):
 #: odom = [north, east, down, vn, ve, vd, p, q, r], imu = specific force f_B,
@@ -49,6 +54,78 @@ SIGNALS = {
 
 #: the signals a suspended trajectory (an operator mode that does not fly it) stops monitoring
 TRAJECTORY_SIGNALS = ('trajectory', 'traj_ctrl')
+
+#: engage: the mode engaged at the first stamp ('' and standby: none)
+ENGAGE = ('', STANDBY, WAYPOINT_NAV)
+
+
+def _defaults(fn):
+    return {k: p.default for k, p in inspect.signature(fn).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
+#: the keys of a monitored signal: (unit, description, type, further Param arguments)
+_SIGNAL = {
+    'group': ('', 'the validity the signal counts for: plant (failsafe_plant) or trajectory '
+              '(failsafe_trajectory)', 'str', {}),
+    'period_s': ('s', 'expected sample period', 'float', {'min': 0.0}),
+    'lo': ('', 'lower bound per component (the signal\'s units: docs/modes.md#input-monitoring)',
+           'float[]', {}),
+    'hi': ('', 'upper bound per component (the signal\'s units: docs/modes.md#input-monitoring)',
+           'float[]', {}),
+    'stale_after_s': ('s', 'a last sample older than this is an error (stale)', 'float',
+                      {'min': 0.0}),
+    'frozen_after_s': ('s', 'every component unchanged for longer than this is an error (frozen; '
+                       'absent: not checked)', 'float', {'min': 0.0}),
+    'frozen_tol': ('', 'a change within this does not count as a change (frozen check)', 'float',
+                   {'min': 0.0}),
+    'warn_late_periods': ('', 'a last sample older than this many periods is a warning (late)',
+                          'float', {'min': 0.0}),
+}
+assert set(_SIGNAL) == set(_SIGNAL_KEYS)
+_SIGNAL_DEFAULT = dict(_defaults(SignalMonitor), period_s=NO_DEFAULT, lo=NO_DEFAULT,
+                       hi=NO_DEFAULT, stale_after_s=NO_DEFAULT)
+
+
+def _signal_params():
+    """signals.<name>.<key> of every monitored signal, with SIGNALS' values as defaults."""
+    out = []
+    for name, sig in SIGNALS.items():
+        for key, (unit, desc, typ, kw) in _SIGNAL.items():
+            default = copy.deepcopy(sig.get(key, _SIGNAL_DEFAULT[key]))
+            if typ == 'float[]' and default is not NO_DEFAULT:
+                kw = dict(kw, length=len(default))      # one bound per component
+            out.append(Param(f'signals.{name}.{key}', default, unit, f'{name}: {desc}', type=typ,
+                             read_only=True, **kw))
+    return out
+
+
+_MODES = {
+    'recover_after_s': ('s', 'validity must have lasted this long before a failsafe is left',
+                        {'min': 0.0}),
+    'alt_limits_m': ('m', '[min, max] altitude targets accepted (MSL)', {'length': 2}),
+    'airspeed_limits_kt': ('kt', '[min, max] airspeed targets accepted', {'min': 0.0,
+                                                                         'length': 2}),
+    'capture_min_m': ('m', 'flight level change: capture into altitude hold when |h - h_target| '
+                      '< max(capture_min_m, capture_tau_s |h_dot|)', {'min': 0.0}),
+    'capture_tau_s': ('s', 'flight level change: capture into altitude hold when |h - h_target| '
+                      '< max(capture_min_m, capture_tau_s |h_dot|)', {'min': 0.0}),
+    'airspeed_kt': ('kt', 'the initial airspeed target (autoflight fly: the plan\'s)',
+                    {'min': 0.0}),
+}
+_MODES_DEFAULT = _defaults(ModeMachine)
+
+SCHEMA = Schema('system_automation_node', LOCKSTEP + [
+    Param('rate_hz', NO_DEFAULT, 'Hz', 'the node\'s own rate: where given, it must equal '
+          'outer_rate_hz (an outer loop computes at outer_rate_hz)', type='float', min=1e-3,
+          read_only=True),
+    Param('engage', WAYPOINT_NAV, '', 'the mode engaged at the first stamp: waypoint_nav (the '
+          'flight plan), standby or \'\' (none)', choices=ENGAGE, read_only=True),
+    Param('events', '', '', 'the plan\'s scheduled mode requests: a JSON list of {t_s, mode, '
+          'heading_rad?, alt_m?, airspeed_kt?} (\'\': none; autoflight fly: the plan\'s events)'),
+] + [Param(f'modes.{k}', _MODES_DEFAULT[k], unit, desc, read_only=True, **kw)
+     for k, (unit, desc, kw) in _MODES.items()]
+  + _signal_params())
 
 
 def _ignore(msg):
@@ -100,10 +177,10 @@ class SystemAutomationStep:
                 sig[name].update(over or {})
             monitor = Monitor.from_params({'signals': sig})
             machine = ModeMachine.from_params(p.get('modes') or {})
-            engage = str(p.get('engage', WAYPOINT_NAV))
-            if engage not in ('', STANDBY, WAYPOINT_NAV):
+            engage = str(p.get('engage', SCHEMA.default('engage')))
+            if engage not in ENGAGE:
                 raise ValueError(f"parameter engage must be 'waypoint_nav', 'standby' or '', got {engage!r}")
-            events = parse_events(p.get('events', ''))
+            events = parse_events(p.get('events', SCHEMA.default('events')))
         except ConfigError:
             raise
         except (TypeError, ValueError) as e:
