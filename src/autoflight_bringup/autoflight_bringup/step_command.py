@@ -7,8 +7,9 @@ nz:   n_z,cmd steps from the trim value (the n_z measured at the first step) by 
       ``t_step_s`` and back at ``t_back_s``; Phi_cmd stays 0.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
+from autoflight_common.params import unknown_names
 from autoflight_common.schema import LOCKSTEP, Schema, from_dataclass
 from autoflight_common.units import G0
 
@@ -39,9 +40,9 @@ class StepConfig:
     @classmethod
     def from_dict(cls, d):
         d = dict(d or {})
-        unknown = set(d) - {'axis', 'amplitude', 't_step_s', 't_back_s'}
+        unknown = unknown_names(d, [f.name for f in fields(cls)], 'step')
         if unknown:
-            raise ValueError(f'unknown step parameter(s) {sorted(unknown)}')
+            raise ValueError('; '.join(unknown))
         if 't_back_s' in d and (d['t_back_s'] is None or d['t_back_s'] <= 0):
             d['t_back_s'] = float('inf')      # 0 or negative: never step back
         return cls(**d)

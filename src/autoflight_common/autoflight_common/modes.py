@@ -40,10 +40,14 @@ MODE_CMD_NAMES = ('mode_code', 'heading_rad', 'alt_m', 'airspeed_mps', 'plant_va
                   'traj_valid', 'epoch')
 
 
+#: the default of the node parameter ``modes``
+MODES_DEFAULT = True
+
+
 def uses_modes(params):
     """The node parameter ``modes`` (default true): follow /autoflight/mode_cmd."""
     from .params import ConfigError
-    v = params.get('modes', True)
+    v = params.get('modes', MODES_DEFAULT)
     if not isinstance(v, bool):
         raise ConfigError(f'parameter modes must be true or false, got {v!r}')
     return v

@@ -251,6 +251,13 @@ class Schema:
         return '\n'.join(x.rstrip() for x in lines)
 
 
+def modes_param(description):
+    """The parameter ``modes`` of a node whose wiring follows the auto-flight modes (read by
+    ``registry.NodeSpec`` to choose its inputs: fixed once the node runs)."""
+    from .modes import MODES_DEFAULT
+    return Param('modes', MODES_DEFAULT, '', description, read_only=True)
+
+
 #: the parameters of every lockstep node (``ros.node_base.LockstepNode``, the headless loop)
 LOCKSTEP = [
     Param('outer_rate_hz', 100.0, 'Hz', 'rate of the outer loops (trajectory generation and '

@@ -17,15 +17,14 @@ the last mode command is kept while system automation is silent or unreadable, a
 step also publishes the limits of its own stamp.  ``SCHEMA`` declares the node's parameters
 (autoflight_common.schema).
 """
-import dataclasses
 import inspect
 import math
 
 from autoflight_common import codec, frames
 from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.modes import ModeCommand, uses_modes
-from autoflight_common.params import ConfigError
-from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
+from autoflight_common.params import ConfigError, dataclass_from
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 from autoflight_common.units import KT_TO_MPS
 from traj_ctrl_node.ndi import ControllerConfig, TrajectoryController
 from traj_ctrl_node.step import controller_params
@@ -105,8 +104,8 @@ _ENERGY_PROTECTION = {
 _AT_DEFAULT = {k: p.default for k, p in inspect.signature(Autothrust).parameters.items()}
 
 SCHEMA = Schema('autopilot_node', LOCKSTEP + [
-    Param('modes', True, '', 'fly the auto-flight modes (the mode command in; the autopilot\'s '
-          'u_ol_nrm_K and gamma limits out); false: the autothrust alone', read_only=True),
+    modes_param('fly the auto-flight modes (the mode command in; the autopilot\'s '
+          'u_ol_nrm_K and gamma limits out); false: the autothrust alone'),
     Param('rate_hz', NO_DEFAULT, 'Hz', 'the node\'s own rate: where given, it must equal '
           'outer_rate_hz (an outer loop computes at outer_rate_hz)', type='float', min=1e-3,
           read_only=True),
@@ -137,18 +136,7 @@ SCHEMA = Schema('autopilot_node', LOCKSTEP + [
 
 
 def _dc(cls, d, name):
-    d = dict(d or {})
-    known = {f.name for f in dataclasses.fields(cls)}
-    bad = sorted(set(d) - known)
-    if bad:
-        raise ValueError(f'unknown parameter {name}.{bad[0]} (known: {", ".join(sorted(known))})')
-    conv = {}
-    for k, v in d.items():
-        conv[k] = v if isinstance(v, (str, bool)) else float(v)
-    try:
-        return cls(**conv)
-    except TypeError as e:
-        raise ValueError(f'{name}: {e}') from None
+    return dataclass_from(cls, d, name)
 
 
 def _ignore(msg):

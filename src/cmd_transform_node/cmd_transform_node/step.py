@@ -18,7 +18,7 @@ import math
 from autoflight_common import codec, frames
 from autoflight_common.modes import ModeCommand
 from autoflight_common.params import ConfigError
-from autoflight_common.schema import LOCKSTEP, Param, Schema, from_dataclass
+from autoflight_common.schema import LOCKSTEP, Schema, from_dataclass, modes_param
 
 from .transform import CommandTransform, CommandTransformConfig
 
@@ -31,9 +31,9 @@ def _ignore(msg):
 SCHEMA = Schema('cmd_transform_node', LOCKSTEP + [
     # read by the registry's wiring (NodeSpec.triggers: autoflight_common.modes.uses_modes) when
     # the node is built
-    Param('modes', True, '', "fly the auto-flight modes: per the mode command's laws the "
+    modes_param("fly the auto-flight modes: per the mode command's laws the "
           "trajectory controller's or the autopilot's command (false: the trajectory "
-          "controller's only)", read_only=True),
+          "controller's only)"),
 ] + from_dataclass(
     'limits', CommandTransformConfig,
     units={'bank_max_rad': 'rad'},

@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from autoflight_common import frames
+from autoflight_common.params import dataclass_from
 
 
 @dataclass
@@ -63,11 +64,7 @@ class CommandTransformConfig:
     @classmethod
     def from_mapping(cls, m):
         """Build from a dict (unknown keys raise ValueError, missing keys take defaults)."""
-        known = set(cls.__dataclass_fields__)
-        bad = set(m) - known
-        if bad:
-            raise ValueError(f'unknown command-transform parameter(s): {sorted(bad)}')
-        return cls(**{k: float(v) for k, v in m.items()}).validate()
+        return dataclass_from(cls, m, 'limits').validate()
 
     def to_dict(self):
         return asdict(self)

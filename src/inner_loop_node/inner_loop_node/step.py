@@ -10,7 +10,7 @@ outer loops' commands are held between their stamps and when their publishers ar
 import math
 
 from autoflight_common import codec
-from autoflight_common.params import ConfigError
+from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
 
 from .control import META_KEYS, TABLE_KEYS, GainSchedule, InnerLoop, InnerLoopLimits
@@ -97,7 +97,7 @@ class InnerLoopStep:
         try:
             schedule = GainSchedule.from_dict(params['schedule'])
             lim = params.get('limits', {})
-            limits = InnerLoopLimits(**{k: float(v) for k, v in lim.items()}) if lim else None
+            limits = dataclass_from(InnerLoopLimits, lim, 'limits') if lim else None
             dt = 1.0 / float(params.get('rate_hz', SCHEMA.default('rate_hz')))
             self.core = InnerLoop(schedule, dt=dt, limits=limits)
         except (TypeError, ValueError) as e:

@@ -12,9 +12,9 @@ import dataclasses
 import math
 
 from autoflight_common import codec, frames
-from autoflight_common.params import ConfigError
+from autoflight_common.params import ConfigError, unknown_names
 from autoflight_common.registry import CONTROLLER_VARIANTS
-from autoflight_common.schema import LOCKSTEP, Param, Schema, from_dataclass
+from autoflight_common.schema import LOCKSTEP, Param, Schema, from_dataclass, modes_param
 from autoflight_common.units import DEG_TO_RAD, G0
 
 from . import baselines
@@ -125,8 +125,8 @@ def baseline_params(variant):
 
 
 SCHEMA = Schema('traj_ctrl_node', LOCKSTEP + [
-    Param('modes', True, '', 'follow the auto-flight modes: take the energy protection\'s '
-          '/autopilot/gamma_limits (optional input)', read_only=True),
+    modes_param('follow the auto-flight modes: take the energy protection\'s '
+          '/autopilot/gamma_limits (optional input)'),
     Param('variant', 'ndi', '', 'the trajectory control law (--controller): ndi, pd, ndi_i '
           '(reduced NDI, paper Sect. 3.3), l1, npfg (baseline lateral laws, docs/baselines.md); '
           'its gains are the section of its name', choices=VARIANTS),
@@ -148,10 +148,9 @@ def make_controller(variant, cfg):
     cfg = dict(cfg or {})
     if variant in ('l1', 'npfg'):
         return baselines.make_controller(variant, **cfg)
-    known = {f.name for f in dataclasses.fields(ControllerConfig)}
-    bad = set(cfg) - known
+    bad = unknown_names(cfg, [f.name for f in dataclasses.fields(ControllerConfig)], variant)
     if bad:
-        raise ConfigError(f'unknown controller parameter(s) {sorted(bad)} for variant {variant}')
+        raise ConfigError('; '.join(bad))
     return TrajectoryController(ControllerConfig(variant=variant, **cfg))
 
 

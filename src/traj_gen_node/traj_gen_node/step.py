@@ -15,8 +15,8 @@ import json
 
 from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
-from autoflight_common.params import ConfigError
-from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass
+from autoflight_common.params import ConfigError, dataclass_from
+from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 
 from .generator import GeneratorConfig, TrajectoryGenerator
 from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan
@@ -56,8 +56,8 @@ _GENERATOR = {
 _WITH_PLAN = {'read_only': True}
 
 SCHEMA = Schema('traj_gen_node', LOCKSTEP + [
-    Param('modes', True, '', 'follow the auto-flight modes (the mode command in: suspend, rejoin, '
-          'loiter here)', read_only=True),
+    modes_param('follow the auto-flight modes (the mode command in: suspend, rejoin, '
+          'loiter here)'),
     Param('plan_file', NO_DEFAULT, '', 'the flight plan YAML (autoflight fly sets it); required',
           type='str'),
     Param('airspeed_limits_kt', list(DEFAULT_AIRSPEED_LIMITS_KT), 'kt', '[min, max] of the '
@@ -71,15 +71,7 @@ SCHEMA = Schema('traj_gen_node', LOCKSTEP + [
 
 
 def generator_config(d):
-    d = dict(d or {})
-    known = {f.name for f in dataclasses.fields(GeneratorConfig)}
-    bad = set(d) - known
-    if bad:
-        raise ConfigError(f'unknown generator parameter(s) {sorted(bad)}')
-    try:
-        return GeneratorConfig(**{k: (None if v is None else float(v)) for k, v in d.items()})
-    except (TypeError, ValueError) as e:
-        raise ConfigError(f'generator: {e}') from None
+    return dataclass_from(GeneratorConfig, d, 'generator')
 
 
 #: spacing [m] of the points of the planned path (/traj_gen/path)
