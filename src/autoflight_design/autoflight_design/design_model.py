@@ -1,7 +1,7 @@
 """The plant as a design model: trim and linearization of whichever backend a configuration
 selects, so the design tools (``autoflight_design.inner_loop``) never need to know which plant
 it is.  The trim and the linearization themselves are the plant's (``plant_sim_node.trim``,
-``plant_sim_node.linearize``, ``plant_sim_node.jsbsim_plant``)."""
+``plant_sim_node.linearize``, ``plant_sim_node.jsbsim_trim``, ``plant_sim_node.jsbsim_linearize``)."""
 import yaml
 
 from plant_sim_node.aircraft import AircraftParams
@@ -25,14 +25,14 @@ class DesignModel:
 
     def trim(self, tas_mps, alt_m, mass_kg=None):
         if self.backend == 'jsbsim':
-            from plant_sim_node.jsbsim_plant import trim_jsbsim
+            from plant_sim_node.jsbsim_trim import trim_jsbsim
             return trim_jsbsim(self.name, tas_mps, alt_m, mass_kg=mass_kg)
         from plant_sim_node.trim import trim_level
         return trim_level(self.params, tas_mps, alt_m, mass_kg=mass_kg)
 
     def linearize(self, tp):
         if self.backend == 'jsbsim':
-            from plant_sim_node.jsbsim_plant import linearize_jsbsim
+            from plant_sim_node.jsbsim_linearize import linearize_jsbsim
             return linearize_jsbsim(self.name, tp)
         from plant_sim_node.linearize import linearize
         return linearize(self.params, tp)

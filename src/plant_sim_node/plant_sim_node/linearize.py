@@ -158,42 +158,73 @@ class LinearModel:
 
 
 def linearize(params, trim_point):
-    """Central finite differences of the rigid-body dynamics at ``trim_point``."""
+    """Central finite differences (``fd_jacobians``) of the rigid-body dynamics at ``trim_point``."""
     tp = trim_point
     model = PlantModel(params, tp.mass_kg)
     psi, theta, phi = frames.euler_from_quat(tp.x[6:10])
     z0 = np.array([tp.tas_mps, tp.alpha, 0.0, 0.0, 0.0, 0.0, phi, theta, psi,
                    tp.x[0], tp.x[1], -tp.x[2]])
     u0 = np.array([tp.elevator, tp.aileron, tp.rudder, tp.throttle])
-    _, y0 = _f(model, z0, u0)
-    nx, nu, ny = len(z0), len(u0), len(y0)
+    return fd_linear_model(lambda z, u: _f(model, z, u), z0, u0, _DX, _DU, tp)
+
+
+def fd_jacobians(f, x0, u0, dx, du):
+    """Central finite differences of ``f(x, u) -> (x_dot, y)`` (two arrays) at ``(x0, u0)``
+    with the steps ``dx`` (one per state) and ``du`` (one per input).
+
+    Returns ``(A, B, C, D, y0)``: A = dx_dot/dx, B = dx_dot/du, C = dy/dx, D = dy/du and the
+    outputs y0 = y(x0, u0). ``f`` is called at (x0, u0) first, then at x0 + dx_j, x0 - dx_j for
+    each state j in turn, then at u0 + du_j, u0 - du_j for each input: a fixed order, as a
+    backend whose evaluation depends on the one before (JSBSim) needs."""
+    _, y0 = f(x0, u0)
+    nx, nu, ny = len(x0), len(u0), len(y0)
     A, C = np.zeros((nx, nx)), np.zeros((ny, nx))
     B, D = np.zeros((nx, nu)), np.zeros((ny, nu))
     for j in range(nx):
         dz = np.zeros(nx)
-        dz[j] = _DX[j]
-        fp, yp = _f(model, z0 + dz, u0)
-        fm, ym = _f(model, z0 - dz, u0)
-        A[:, j] = (fp - fm) / (2.0 * _DX[j])
-        C[:, j] = (yp - ym) / (2.0 * _DX[j])
+        dz[j] = dx[j]
+        fp, yp = f(x0 + dz, u0)
+        fm, ym = f(x0 - dz, u0)
+        A[:, j] = (fp - fm) / (2.0 * dx[j])
+        C[:, j] = (yp - ym) / (2.0 * dx[j])
     for j in range(nu):
-        du = np.zeros(nu)
-        du[j] = _DU[j]
-        fp, yp = _f(model, z0, u0 + du)
-        fm, ym = _f(model, z0, u0 - du)
-        B[:, j] = (fp - fm) / (2.0 * _DU[j])
-        D[:, j] = (yp - ym) / (2.0 * _DU[j])
-    return LinearModel(A, B, C, D, STATE_NAMES, INPUT_NAMES, OUTPUT_NAMES, z0, u0, y0, tp)
+        dv = np.zeros(nu)
+        dv[j] = du[j]
+        fp, yp = f(x0, u0 + dv)
+        fm, ym = f(x0, u0 - dv)
+        B[:, j] = (fp - fm) / (2.0 * du[j])
+        D[:, j] = (yp - ym) / (2.0 * du[j])
+    return A, B, C, D, y0
 
 
-def mode_table_parts(modes):
-    """(short period, phugoid, roll, dutch roll, spiral, spiral text) of ``LinearModel.modes()``
-    for the mode tables of the docs (shared by the native and the JSBSim plant)."""
+def fd_linear_model(f, z0, u0, dx, du, trim_point=None):
+    """The LinearModel (states, inputs and outputs of this module) of ``fd_jacobians`` of
+    ``f(z, u) -> (z_dot, y)`` about ``(z0, u0)``; shared by the native and the JSBSim plant."""
+    A, B, C, D, y0 = fd_jacobians(f, z0, u0, dx, du)
+    return LinearModel(A, B, C, D, STATE_NAMES, INPUT_NAMES, OUTPUT_NAMES, z0, u0, y0, trim_point)
+
+
+def mode_row_cells(modes, eigenvalues=True):
+    """The cells of a mode-table row of ``LinearModel.modes()`` (shared by the tables of the
+    native and the JSBSim plant): short period, phugoid, roll and dutch roll, each with its
+    eigenvalue first if ``eigenvalues``, then the spiral's eigenvalue and its T2 or tau (two
+    cells with the eigenvalues, else one: ``eigenvalue (T2 = ...)``)."""
     sp, ph, rs, dr, sl = (modes[k] for k in ('short_period', 'phugoid', 'roll_subsidence',
                                               'dutch_roll', 'spiral'))
     t2 = (f'T2 = {sl["time_to_double_s"]:.0f} s' if sl['time_to_double_s']
           else f'tau = {sl["tau_s"]:.0f} s')
-    return sp, ph, rs, dr, sl, t2
+    groups = ((f'{sp["eigenvalue"]:.3f}', f'{sp["wn"]:.2f}', f'{sp["zeta"]:.2f}'),
+              (f'{ph["eigenvalue"]:.4f}', f'{ph["period_s"] or float("nan"):.1f}', f'{ph["zeta"]:.3f}'),
+              (f'{rs["eigenvalue"].real:.2f}', f'{rs["tau_s"]:.3f}'),
+              (f'{dr["eigenvalue"]:.3f}', f'{dr["wn"]:.2f}', f'{dr["zeta"]:.3f}'))
+    cells = [c for g in groups for c in (g if eigenvalues else g[1:])]
+    spiral = f'{sl["eigenvalue"].real:.4f}'
+    return cells + ([spiral, t2] if eigenvalues else [f'{spiral} ({t2})'])
+
+
+def table_row(cells):
+    """A markdown table row."""
+    return '| ' + ' | '.join(cells) + ' |'
 
 
 def _tables(params, speeds_kt=(70.0, 90.0, 120.0, 150.0), alt_m=1000.0):
@@ -209,13 +240,7 @@ def _tables(params, speeds_kt=(70.0, 90.0, 120.0, 150.0), alt_m=1000.0):
         lines.append(f'| {kt:.0f} | {tp.cas_mps * MPS_TO_KT:.1f} | {tp.alpha * d:.2f} | '
                      f'{tp.theta * d:.2f} | {tp.elevator * d:.2f} | {tp.throttle:.3f} | '
                      f'{tp.CL:.3f} | {tp.thrust_n:.0f} | {tp.residual:.1e} |')
-        md = linearize(params, tp).modes()
-        sp, ph, rs, dr, sl, t2 = mode_table_parts(md)
-        mode_rows.append(
-            f'| {kt:.0f} | {sp["eigenvalue"]:.3f} | {sp["wn"]:.2f} | {sp["zeta"]:.2f} | '
-            f'{ph["eigenvalue"]:.4f} | {ph["period_s"] or float("nan"):.1f} | {ph["zeta"]:.3f} | '
-            f'{rs["eigenvalue"].real:.2f} | {rs["tau_s"]:.3f} | {dr["eigenvalue"]:.3f} | '
-            f'{dr["wn"]:.2f} | {dr["zeta"]:.3f} | {sl["eigenvalue"].real:.4f} | {t2} |')
+        mode_rows.append(table_row([f'{kt:.0f}'] + mode_row_cells(linearize(params, tp).modes())))
     lines += ['', 'Modes (linearisation at the trims above)', '',
               '| TAS kt | short period lambda | wn rad/s | zeta | phugoid lambda | period s | '
               'zeta | roll lambda | tau s | dutch roll lambda | wn rad/s | zeta | '

@@ -18,7 +18,7 @@ from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
 
 from .aircraft import _SPEC as AIRCRAFT_SPEC, AircraftParams
 from .dynamics import Plant
-from .jsbsim_plant import _DEFAULTS as JSBSIM_DEFAULTS, AIRCRAFT as JSBSIM_AIRCRAFT, TURBULENCE_SOURCES
+from .jsbsim_adapter import _DEFAULTS as JSBSIM_DEFAULTS, AIRCRAFT as JSBSIM_AIRCRAFT, TURBULENCE_SOURCES
 from .trim import trim_level
 from .wind import TURBULENCE_LEVELS, WindModel
 
@@ -54,7 +54,7 @@ def _aircraft_params():
                           **{n: _SPEC_RANGES[c] for n, (_, c) in AIRCRAFT_SPEC.items()})
 
 
-#: jsbsim.* given to JSBSimPlant (its defaults: jsbsim_plant._DEFAULTS): unit, description, range
+#: jsbsim.* given to JSBSimPlant (its defaults: jsbsim_adapter._DEFAULTS): unit, description, range
 _JSBSIM = {
     'servo_omega_radps': ('rad/s', 'natural frequency of the project servo model in front of '
                           "JSBSim's FCS", {'min': 0.0}),
