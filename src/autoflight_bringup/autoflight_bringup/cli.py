@@ -5,6 +5,7 @@ Exit codes: 0 done, 2 bad input (one-line message naming the problem), 1 failure
 """
 import argparse
 import functools
+import os
 import sys
 
 
@@ -184,7 +185,11 @@ def main(argv=None):
         return info_main(argv[1:])
     args = build_parser().parse_args(argv)
     if args.command == 'params':
-        return params_main(args)
+        try:
+            return params_main(args)
+        except BrokenPipeError:             # e.g. | head: the reader has what it wanted
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
     if getattr(args, 'plant', None):
         # the plant is chosen by its configuration: the controller nodes are the same executables
         plant = args.plant
