@@ -96,8 +96,12 @@ def main(argv=None):
     ap.add_argument('--realtime-s', type=float, default=600.0, help='length of each real-time run')
     ap.add_argument('--outer-rates', default='100,50',
                     help='outer-loop rates [Hz] to measure, comma separated (default 100,50)')
+    ap.add_argument('--realtime-rates', default=None,
+                    help='outer-loop rates [Hz] of the real-time runs (default: --outer-rates)')
     args = ap.parse_args(argv)
     rates = [float(r) for r in args.outer_rates.split(',') if r.strip()]
+    rt_rates = rates if args.realtime_rates is None else [
+        float(r) for r in args.realtime_rates.split(',') if r.strip()]
     print(f'machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()}', flush=True)
     for turb, (rtf, us) in plant_rtf().items():
         print(f'plant alone (turbulence {turb}): real-time factor {rtf:7.1f}  ({us:6.1f} us/step)', flush=True)
@@ -118,7 +122,7 @@ def main(argv=None):
                 print(_row(f'{S} @{rate:g} Hz, --nodes {mode}, ' + ('recording' if record else '--no-record'), res)
                       + f'  {res["wall_time_s"] / bound:.2f} x (floor + headless computation)',
                       flush=True)
-    for rate in rates:
+    for rate in rt_rates:
         for hog in (False, True):
             stop = multiprocessing.Event()
             p = None
