@@ -208,7 +208,7 @@ def main(argv=None):
                   f"overshoot {st['overshoot_pct']:.1f} %, settling {st['settling_time_s']:.2f} s, "
                   f"real-time factor {res['realtime_factor']:.1f}; results in {args.out}")
         elif args.command == 'report':
-            from .fly_experiment import report
+            from .fly_report import report
             res = report(args.bag, args.out)
             lat = res.get('lateral_deviation_m', {})
             print(f"rebuilt {res['plan']} ({res['controller']}) from {args.bag}: {res['samples']} samples, "

@@ -59,6 +59,14 @@ def load_node_params(files, node):
     return out
 
 
+def plant_rate_hz(files=()):
+    """The plant's rate [Hz] (plant_sim_node ``rate_hz``: one lockstep stamp a step) in a run's
+    parameter files, or its declared default where none sets it."""
+    from autoflight_common import registry
+    plant = load_node_params(files, 'plant_sim_node')
+    return float(plant.get('rate_hz', registry.NODES['plant_sim_node'].schema().default('rate_hz')))
+
+
 def _deep_update(dst, src):
     for k, v in src.items():
         if isinstance(v, dict) and isinstance(dst.get(k), dict):

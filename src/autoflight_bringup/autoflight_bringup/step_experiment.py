@@ -122,7 +122,7 @@ def run_step(axis, amplitude, airspeed_kt, alt_m=1000.0, duration_s=None, nodes=
                           log_topics=LOG_KEYS)
         samples = hl.samples
     else:
-        from .fly_experiment import outer_rate
+        from .run_inputs import outer_rate
         outer_ns = period_ns(outer_rate(files))
         samples, _ = graph.run_graph(NODES, [str(f) for f in files] + [params], log_topics(),
                                      on_sample, done=done, mode=nodes,

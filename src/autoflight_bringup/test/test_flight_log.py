@@ -1,0 +1,63 @@
+"""The flight log of `autoflight fly` (flight_log.py) and the report's sample rate
+(fly_report.py), without a graph."""
+import math
+
+import numpy as np
+import pytest
+
+from autoflight_bringup import config
+from autoflight_bringup.flight_log import FailureLimits, FlightLog
+from autoflight_bringup.fly_report import grid_rate_hz
+from autoflight_common.state import ActuatorCommand, AircraftState, AirData, TrajectoryData
+
+
+def _sample(alt_m=1000.0, cas_mps=50.0, dy=0.0, complete=False):
+    """A data-model sample of level flight north (the headless loop's kind)."""
+    s = AircraftState(0.0, np.array([0.0, 0.0, -alt_m]), np.array([50.0, 0.0, 0.0]),
+                      np.array([1.0, 0.0, 0.0, 0.0]), np.zeros(3), np.array([0.0, 0.0, -9.80665]))
+    air = AirData(0.0, 50.0, cas_mps, 0.05, 0.0, 1500.0, 90000.0, 1.1, 280.0)
+    td = TrajectoryData.nan(0.0)
+    td.dy, td.complete = dy, complete
+    return {'state': s, 'air': air, 'traj': td, 'act': ActuatorCommand(), 'wind_ned': (0.0, 0.0),
+            'traj_active': True}
+
+
+def _fly(log, n, period_ns, **kw):
+    for k in range(n):
+        log.on_data(k * period_ns, _sample(**kw))
+    return log
+
+
+def test_the_log_rate_decimates_the_plants_grid():
+    assert config.plant_rate_hz() == 100.0            # the plant's declared default
+    log = _fly(FlightLog(20.0), 100, 10_000_000)
+    assert log.rate_hz == 100.0 and log.every == 5
+    assert len(log.full['t_s']) == 100 and len(log.rows) == 20
+    assert [r['t_s'] for r in log.rows[:3]] == pytest.approx([0.0, 0.05, 0.1])
+    # a plant at 200 Hz (the run's rate_hz): a row every 10 of its 5 ms stamps
+    log = _fly(FlightLog(20.0, rate_hz=200.0), 200, 5_000_000)
+    assert log.every == 10 and len(log.rows) == 20
+    assert [r['t_s'] for r in log.rows[:3]] == pytest.approx([0.0, 0.05, 0.1])
+
+
+def test_the_failure_limits_end_the_flight():
+    log = _fly(FlightLog(20.0), 3, 10_000_000, cas_mps=20.0)
+    assert log.ended and len(log.full['t_s']) == 1
+    assert log.failure == 't=0.00 s: airspeed 38.9 kt below 45 kt (stall)'
+    log = _fly(FlightLog(20.0, limits=FailureLimits(min_airspeed_kt=30.0)), 3, 10_000_000,
+               cas_mps=20.0)
+    assert log.failure is None and not log.ended
+    assert FlightLog(20.0).limits == FailureLimits(45.0, 30.0, 2000.0)
+    log = _fly(FlightLog(20.0), 2, 10_000_000, alt_m=20.0)
+    assert log.failure == 't=0.00 s: altitude 20 m (ground)'
+    log = _fly(FlightLog(20.0), 2, 10_000_000, dy=-2500.0)
+    assert log.failure == 't=0.00 s: lateral deviation -2500 m'
+    log = _fly(FlightLog(20.0), 2, 10_000_000, alt_m=math.nan)
+    assert log.failure == 't=0.00 s: the flown state is not finite'
+
+
+def test_the_report_takes_the_rate_of_the_bags_stamps():
+    assert grid_rate_hz([0, 10_000_000, 20_000_000, 40_000_000]) == 100.0
+    assert grid_rate_hz([0, 20_000_000, 40_000_000]) == 50.0
+    assert grid_rate_hz([5]) is None and grid_rate_hz([]) is None
+
