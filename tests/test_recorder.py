@@ -418,23 +418,23 @@ def test_the_fly_ack_gate_waits_until_the_bag_has_the_stamp(tmp_path, rclpy_cont
                 time.sleep(0.02)
 
         pubs = {}
-        assert not rec.ready(0, logged)                  # no publishers, nothing recorded
+        assert not rec.gate.ready(0, logged)             # no publishers, nothing recorded
         pubs.update({t: pub_node.create_publisher(mt, t, qos.STREAM if t != '/clock' else qos.CLOCK)
                      for t, mt in topics.items()})
         wait_matched(pubs.values())
         late = '/autoflight/mode_cmd'          # e.g. its first message went out before the match
         publish_and_wait(0, skip=[late])
-        assert not rec.ready(0, logged)                  # mode_cmd's stamp 0 is not in the bag
-        assert rec.ready(0, [t for t in logged if t != late])
+        assert not rec.gate.ready(0, logged)             # mode_cmd's stamp 0 is not in the bag
+        assert rec.gate.ready(0, [t for t in logged if t != late])
         publish_and_wait(0, skip=[t for t in pubs if t != late])     # the re-sent first stamp
-        assert rec.ready(0, logged)
+        assert rec.gate.ready(0, logged)
         # later: a restarted node's first answer reached only the supervisor
         publish_and_wait(10, skip=['/traj_ctrl/u_ol_nrm_K'])
-        assert not rec.ready(100_000_000, logged)
-        assert rec.ready(100_000_000, [t for t in logged if t != '/traj_ctrl/u_ol_nrm_K'])
+        assert not rec.gate.ready(100_000_000, logged)
+        assert rec.gate.ready(100_000_000, [t for t in logged if t != '/traj_ctrl/u_ol_nrm_K'])
         publish_and_wait(10, skip=[t for t in pubs if t != '/traj_ctrl/u_ol_nrm_K'])
-        assert rec.ready(100_000_000, logged)
-        assert rec.ready(50_000_000, logged)             # an older (re-sent) stamp
+        assert rec.gate.ready(100_000_000, logged)
+        assert rec.gate.ready(50_000_000, logged)        # an older (re-sent) stamp
     finally:
         harness.stop()
 
@@ -444,16 +444,17 @@ def test_the_supervisor_withholds_its_ack_until_the_gate_opens(rclpy_context):
     gate open (the recorder calls it after each message written), once."""
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Header
-    from autoflight_bringup.graph import ACK_TOPIC, Supervisor
+    from autoflight_bringup.graph import ACK_TOPIC, AckGate, Supervisor
     sup = Supervisor({'odom': (Odometry, '/plant/odom')}, lambda *a: None, context=rclpy_context)
     acks, allowed, asked = [], set(), []
     try:
         sub = sup.create_subscription(Header, ACK_TOPIC, acks.append, qos.STREAM)
 
-        def gate(st, tps):
-            asked.append((st, tuple(tps)))
-            return st in allowed
-        sup.ack_gate = gate
+        class Gate(AckGate):
+            def ready(self, st, tps):
+                asked.append((st, tuple(tps)))
+                return st in allowed
+        sup.add_gate(Gate())
         ex = _executor(rclpy_context)
         ex.add_node(sup)
         sup._on_msg('odom', serialize_message(make_msg(Odometry, 2)))  # as taken: serialized

@@ -7,7 +7,7 @@ and leaves an existing results directory untouched.
 the options), ``run_overrides`` (the run's parameters), ``graph``/``headless`` (the flight),
 ``fly_samples`` (the logged topics, decoded), ``flight_log`` (samples -> timeseries rows,
 failures), ``fly_report`` (metrics.json, timeseries.csv, ``fly_plots``; ``autoflight report``
-from a bag), and the bag recorder (``recorder_node``).
+from a bag), and the bag recorder (``recorder_node``, gating the supervisor's acks).
 """
 import json
 import math
@@ -150,7 +150,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
 
 def _recorder(bag_dir, info, context, namespace=''):
     """The rosbag2 recorder of a fly run (all topics, under its namespace), with the run's
-    description latched."""
+    description latched; its :attr:`~recorder_node.RecorderNode.gate` is the supervisor's ack
+    gate (``recorder_node.StampGate``): every logged stamp the supervisor acknowledges is in the
+    bag, once all the logged topics, /clock and the run's description have a publisher."""
     from autoflight_common.ros import qos
     from .recorder_node import RecorderNode
     # one line ("recording into OUT/bag"), not one per topic: the topics are in the bag
@@ -159,28 +161,6 @@ def _recorder(bag_dir, info, context, namespace=''):
     pub = rec.create_publisher(String, RUN_INFO_TOPIC, qos.LATCHED)
     pub.publish(String(data=json.dumps(info)))
     rec._run_info_pub = pub
-    must = [rec.resolve_topic_name(t) for t in
-            [t for _, t in LOG_TOPICS.values()] + [registry.topic('clock'), RUN_INFO_TOPIC]]
-
-    rec.track_stamps([t for _, t in LOG_TOPICS.values()])
-    newest = rec.newest_stamp
-    state = {'matched': False}
-
-    def ready(stamp_ns, topics):
-        # the supervisor's ack gate: every topic has a publisher (start-up: all nodes are up),
-        # and the bag already has stamp ``stamp_ns`` on each of ``topics`` (where the supervisor
-        # has it). A publisher can reach the supervisor before it has matched the recorder (at
-        # start-up, and for a node restarted after a kill): the plant re-sends the stamp and its
-        # nodes their answers until the recorder has them; nothing the supervisor saw is lost.
-        if not state['matched']:
-            subs = rec.subscriptions_by_topic
-            state['matched'] = all(t in subs and subs[t].get_publisher_count() > 0 for t in must)
-            if not state['matched']:
-                return False
-        for t in topics:
-            got = newest.get(t)
-            if got is None or got < stamp_ns:
-                return False
-        return True
-    rec.ready = ready
+    rec.make_gate([t for _, t in LOG_TOPICS.values()],
+                  required=[registry.topic('clock'), RUN_INFO_TOPIC])
     return rec

@@ -54,6 +54,7 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 
 
 from .errors import GraphError  # noqa: E402 - re-exported (ROS-free, for headless.py)
+from .ack_gate import AckGate  # noqa: E402 - re-exported: the supervisor's gates
 from . import domain as domains  # noqa: E402
 
 
@@ -62,7 +63,8 @@ class Supervisor(Node):
     ``tap``: a recorder in this process (recorder_node.RecorderNode) that feeds the supervisor
     each message of the logged topics once it has written it: the supervisor then has no
     subscription of its own to them (no topic is taken twice in one process), and every stamp
-    it joins is in the bag."""
+    it joins is in the bag.  :meth:`add_gate`: an ack gate (``ack_gate.AckGate``) that may hold
+    the ack of a stamp back."""
 
     def __init__(self, topics, on_sample, name='autoflight_supervisor', latched=None,
                  optional=(), collect=None, input_timeout_s=1.0, periods=None, tap=None,
@@ -83,8 +85,8 @@ class Supervisor(Node):
         self.last_sample_wall = time.monotonic()
         self.samples = 0
         self.pub_ack = self.create_publisher(Header, ACK_TOPIC, LOG_QOS)
-        #: ack_gate(stamp_ns, topics): may the stamp (received on ``topics``) be acknowledged?
-        self.ack_gate = None
+        #: the ack gates (add_gate), asked in this order
+        self.gates = []
         self._pending_ack = None
         # serialized: a sample is decoded once it is complete (autoflight_common.codec)
         if tap is not None:
@@ -138,21 +140,33 @@ class Supervisor(Node):
         # (retry_ack); a stamp that never reaches it is re-sent by the plant.
         if self.stopped:
             return                              # the run is over: the plant steps no more
-        if self.ack_gate is None:
+        if not self.gates:
             self.pub_ack.publish(encode_header(st, 'supervisor'))
             return
         self._pending_ack = (st, [self._topic_of[k] for k, got in self.stamps.items()
                                   if st in got])
         self.retry_ack()
 
+    def add_gate(self, gate):
+        """Acknowledge a stamp only once ``gate`` (an ``ack_gate.AckGate``) is ready for it, as
+        every gate added before it; ``gate.bind(self.retry_ack)``."""
+        if not isinstance(gate, AckGate):
+            raise TypeError(f'an ack gate has ready(stamp_ns, topics) and bind(retry), got {gate!r}')
+        self.gates.append(gate)
+        gate.bind(self.retry_ack)
+
+    def ack_ready(self, stamp_ns, topics):
+        """Do the gates let the ack of ``stamp_ns`` (received on ``topics``) through?"""
+        return all(g.ready(stamp_ns, topics) for g in self.gates)
+
     def retry_ack(self):
-        """Publish the withheld ack once the gate lets it through (called again by the gate's
-        node, e.g. after the recorder has written a message)."""
+        """Publish the withheld ack once the gates let it through (called again by a gate,
+        e.g. after the recorder has written a message, and by the runner's loop)."""
         pending = self._pending_ack
         if pending is None or self.stopped:
             return
         st, topics = pending
-        if self.ack_gate(st, topics):
+        if self.ack_ready(st, topics):
             self._pending_ack = None
             self.pub_ack.publish(encode_header(st, 'supervisor'))
 
@@ -344,6 +358,27 @@ class Graph:
             self._ns_dir = None
 
 
+class EventGate(AckGate):
+    """The ack gate of fault injection: a kill or restart happens at its stamp exactly, so the
+    sample of that stamp is not acknowledged (the lockstep plant waits) until the runner's loop
+    has done it (and retries the ack).  ``kills`` [(node, t_s, t_restart_s)] and ``restarts``
+    [(t_s, node)]: the runner's lists of the events to come, which it empties."""
+
+    def __init__(self, kills, restarts, spinner):
+        self.kills, self.restarts, self.spinner = kills, restarts, spinner
+
+    def next_event_ns(self):
+        ts = [k[1] for k in self.kills] + [r[0] for r in self.restarts]
+        return int(round(min(ts) * 1e9)) if ts else None
+
+    def ready(self, stamp_ns, topics):
+        ne = self.next_event_ns()
+        if ne is not None and stamp_ns >= ne - 1000:
+            self.spinner.wake()                 # the loop does the event now
+            return False
+        return True
+
+
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
@@ -352,9 +387,12 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
     is completed without them after a wall-clock time-out); ``collect`` topics are kept in
-    full (``sup.collected``).  ``kills``: [(node, t_s, t_restart_s or None)] stop a node at
-    sim time t_s and start it again at t_restart_s (fault injection); ``on_event(dict)`` is
-    told of each.  Raises GraphError when a node dies unexpectedly or the lockstep stalls,
+    full (``sup.collected``).  ``extra_nodes``: factories ``f(context)`` of nodes spun in this
+    process (the recorder); the ``gate`` of one (an ``ack_gate.AckGate``, e.g.
+    ``RecorderNode.gate``) is added to the supervisor (``Supervisor.add_gate``).  ``kills``:
+    [(node, t_s, t_restart_s or None)] stop a node at sim time t_s and start it again at
+    t_restart_s (fault injection, :class:`EventGate`); ``on_event(dict)`` is told of each.
+    Raises GraphError when a node dies unexpectedly or the lockstep stalls,
     KeyboardInterrupt propagates after everything is stopped.  The run has a ROS domain of its
     own (printed on stderr): ``ROS_DOMAIN_ID`` when set, else a free one of domain.DOMAINS;
     domain.DomainError (a ValueError: exit 2) when it is another autoflight run's.
@@ -397,31 +435,15 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
                          periods=periods, tap=tap, context=context, namespace=ns or None,
                          realtime=realtime)
         executor.add_node(sup)
-        if extras:
-            gates = [n for n in extras if hasattr(n, 'ready')]
-            sup.ack_gate = lambda st, topics: all(n.ready(st, topics) for n in gates)
-            for n in gates:
-                if hasattr(n, 'on_written'):
-                    n.on_written = sup.retry_ack
         spinner = Spinner(executor, sup, 0.02)
         pending_kills = sorted(kills, key=lambda k: k[1])
         restarts = []
         if pending_kills:
-            # a kill or restart happens at its stamp exactly: the sample of that stamp is not
-            # acknowledged (the lockstep plant waits) until this loop has done it
-            base_gate = sup.ack_gate
-
-            def next_event_ns():
-                ts = [k[1] for k in pending_kills] + [r[0] for r in restarts]
-                return int(round(min(ts) * 1e9)) if ts else None
-
-            def event_gate(st, topics):
-                ne = next_event_ns()
-                if ne is not None and st >= ne - 1000:
-                    spinner.wake()
-                    return False
-                return base_gate is None or base_gate(st, topics)
-            sup.ack_gate = event_gate
+            # asked first: a stamp held for its event is not asked of the recorder
+            sup.add_gate(EventGate(pending_kills, restarts, spinner))
+        for node in extras:                 # e.g. the recorder's (recorder_node.StampGate)
+            if getattr(node, 'gate', None) is not None:
+                sup.add_gate(node.gate)
         graph.start(executor=executor, context=context)
         started = False
         next_check = 0.0

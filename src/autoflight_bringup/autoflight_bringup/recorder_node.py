@@ -25,6 +25,9 @@
 * Ctrl-C / SIGTERM: the MCAP file is finished and ``metadata.yaml`` written in ``finally``;
   ``metadata.yaml`` is also rewritten every ``metadata_period_s`` (10 s) while recording (PyYAML
   takes ~50 ms for it: every 2 s that was ~5 % of a recorded flight's CPU).
+* In the process of a lockstep supervisor (``autoflight fly``): :meth:`RecorderNode.make_gate`
+  makes its ``gate`` (:class:`StampGate`, an ``ack_gate.AckGate``) that the runner adds to the
+  supervisor (``Supervisor.add_gate``): a stamp is acknowledged once the bag has it.
 """
 import argparse
 import importlib
@@ -45,6 +48,7 @@ from autoflight_common.cdr import decode_stamp
 from autoflight_common.ros.node_base import make_executor
 
 from . import bag
+from .ack_gate import AckGate
 
 DEFAULT_NODE_NAME = 'autoflight_recorder'
 
@@ -137,6 +141,8 @@ class RecorderNode(Node):
         #: {topic: callable(data)} given each message of the topic once it is written: a
         #: lockstep supervisor in this process joins what the bag has, taking no topic twice
         self.taps = {}
+        #: the lockstep supervisor's ack gate of this recorder (:meth:`make_gate`; None: none)
+        self.gate = None
         wall = Clock(clock_type=ClockType.STEADY_TIME)   # timers must run without /clock too
         self._discovery_timer = self.create_timer(discovery_period_s, self.discover, clock=wall)
         self._metadata_timer = self.create_timer(metadata_period_s, self._write_metadata,
@@ -244,6 +250,14 @@ class RecorderNode(Node):
         for t in topics:
             self.newest_stamp.setdefault(self.resolve_topic_name(t), None)
 
+    def make_gate(self, stamped, required=()):
+        """Make :attr:`gate` a :class:`StampGate` of this recorder (and return it): a lockstep
+        supervisor in this process (``Supervisor.add_gate``) acknowledges a stamp only once
+        the bag has it on each of the ``stamped`` topics it was received on, and, first, every
+        ``stamped`` and ``required`` topic has a publisher the recorder has subscribed to."""
+        self.gate = StampGate(self, stamped, required)
+        return self.gate
+
     # -- bag -------------------------------------------------------------------------------
     @property
     def message_count(self):
@@ -291,6 +305,42 @@ class RecorderNode(Node):
     def destroy_node(self):
         self.close()
         return super().destroy_node()
+
+
+class StampGate(AckGate):
+    """The ack gate (``ack_gate.AckGate``) of a recorder in the supervisor's process
+    (:meth:`RecorderNode.make_gate`): nothing the supervisor saw is missing from the bag.
+
+    :meth:`ready` for a stamp: every topic (``stamped`` + ``required``) has a publisher the
+    recorder has subscribed to (start-up: all nodes are up; once true it stays so), and the bag
+    already has the stamp on each of the topics the supervisor has it on.  A publisher can reach
+    the supervisor before it has matched the recorder (at start-up, and for a node restarted
+    after a kill): the plant re-sends the stamp and its nodes their answers until the recorder
+    has them.  :meth:`bind`: the supervisor's retry after each message the recorder writes."""
+
+    def __init__(self, recorder, stamped, required=()):
+        self.recorder = recorder
+        stamped = list(stamped)
+        self.must = [recorder.resolve_topic_name(t) for t in stamped + list(required)]
+        recorder.track_stamps(stamped)
+        self._newest = recorder.newest_stamp
+        self._matched = False
+
+    def ready(self, stamp_ns, topics):
+        if not self._matched:
+            subs = self.recorder.subscriptions_by_topic
+            self._matched = all(t in subs and subs[t].get_publisher_count() > 0 for t in self.must)
+            if not self._matched:
+                return False
+        newest = self._newest
+        for t in topics:
+            got = newest.get(t)
+            if got is None or got < stamp_ns:
+                return False
+        return True
+
+    def bind(self, retry):
+        self.recorder.on_written = retry
 
 
 def build_parser(prog='recorder_node'):

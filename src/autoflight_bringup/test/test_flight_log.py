@@ -1,11 +1,12 @@
-"""The flight log of `autoflight fly` (flight_log.py) and the report's sample rate
-(fly_report.py), without a graph."""
+"""The flight log of `autoflight fly` (flight_log.py), the report's sample rate (fly_report.py)
+and the ack gates (ack_gate.py), without a graph."""
 import math
 
 import numpy as np
 import pytest
 
 from autoflight_bringup import config
+from autoflight_bringup.ack_gate import AckGate
 from autoflight_bringup.flight_log import FailureLimits, FlightLog
 from autoflight_bringup.fly_report import grid_rate_hz
 from autoflight_common.state import ActuatorCommand, AircraftState, AirData, TrajectoryData
@@ -61,3 +62,26 @@ def test_the_report_takes_the_rate_of_the_bags_stamps():
     assert grid_rate_hz([0, 20_000_000, 40_000_000]) == 50.0
     assert grid_rate_hz([5]) is None and grid_rate_hz([]) is None
 
+
+def test_the_ack_gates():
+    from autoflight_bringup.graph import EventGate
+    from autoflight_bringup.recorder_node import StampGate
+
+    class Woken:
+        n = 0
+
+        def wake(self):
+            self.n += 1
+    spinner = Woken()
+    kills, restarts = [('traj_ctrl_node', 2.0, 3.0)], []
+    g = EventGate(kills, restarts, spinner)
+    assert isinstance(g, AckGate) and issubclass(StampGate, AckGate)
+    assert g.ready(1_990_000_000, []) and spinner.n == 0
+    assert not g.ready(2_000_000_000, []) and spinner.n == 1      # held for its event
+    kills.pop(0)
+    restarts.append((3.0, 'traj_ctrl_node'))
+    assert g.ready(2_000_000_000, []) and not g.ready(3_000_000_000, [])
+    restarts.pop(0)
+    assert g.ready(3_000_000_000, [])
+    assert g.bind(lambda: None) is None
+    assert not isinstance(lambda st, topics: True, AckGate)
