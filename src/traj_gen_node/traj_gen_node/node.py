@@ -1,6 +1,6 @@
-"""traj_gen_node: the waypoint trajectory generation as a lockstep node (core in generator.py,
-per-step logic in step.py, shared with the headless loop; inputs, outputs and rate in
-autoflight_common.registry).
+"""traj_gen_node: the waypoint trajectory generation as a lockstep node (core in generator.py
+and the modules it composes, per-step logic in step.py, shared with the headless loop; inputs,
+outputs and rate in autoflight_common.registry).
 
 Lockstep trigger: /plant/odom and /plant/air_data (TAS and the wind estimate for planning)
 and, with ``modes: true`` (default), the mode command /autoflight/mode_cmd (optional: the last
