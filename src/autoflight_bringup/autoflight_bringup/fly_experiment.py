@@ -36,9 +36,11 @@ from .fly_report import report  # noqa: F401
 from .run_inputs import CONTROLLERS, MAX_WIND_KT, TURBULENCE  # noqa: F401
 
 NODES = list(registry.FLY_NODES)
-#: --clock realtime --nodes processes: the outer loops' processes at a lower priority than the
-#: plant's and the inner loop's (rate-monotonic: the inner loop's answer is the deadline)
-REALTIME_NICE = {n: 10 for n in registry.FLY_NODES if registry.NODES[n].outer}
+#: --clock realtime --nodes processes: the outer loops' processes and the runner's (recorder,
+#: supervisor) at a lower priority than the plant's and the inner loop's, which run higher
+#: where the system permits it (rate-monotonic: the inner loop's answer is the deadline)
+REALTIME_NICE = dict({n: 10 for n in registry.FLY_NODES if registry.NODES[n].outer},
+                     plant_sim_node=-5, inner_loop_node=-5, **{graph.RUNNER: 5})
 
 
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,

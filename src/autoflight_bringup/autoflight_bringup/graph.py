@@ -379,6 +379,27 @@ class EventGate(AckGate):
         return True
 
 
+#: the key of ``nice`` (run_graph) for the runner's own process: its recorder and supervisor
+RUNNER = 'autoflight'
+
+
+def _renice_threads(value):
+    """Set the nice value of every thread of this process (Linux: nice is per thread, a DDS
+    thread keeps the value it was created with); returns the previous one (None: unchanged)."""
+    if value is None:
+        return None
+    try:
+        old = os.getpriority(os.PRIO_PROCESS, 0)
+        for tid in os.listdir('/proc/self/task'):
+            try:
+                os.setpriority(os.PRIO_PROCESS, int(tid), int(value))
+            except OSError:
+                pass                        # not permitted (lower than now) or gone
+        return old
+    except OSError:
+        return None
+
+
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
@@ -421,6 +442,7 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
     graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=lock_fds,
                   namespace=ns, nice=nice)
     sup = None
+    reniced = None
     extras = []
     t0 = time.monotonic()
     try:
@@ -445,6 +467,9 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
             if getattr(node, 'gate', None) is not None:
                 sup.add_gate(node.gate)
         graph.start(executor=executor, context=context)
+        # the runner's own threads (recorder, supervisor, DDS) after the nodes it started,
+        # e.g. yielding to the plant and the inner loop in real time (key RUNNER of ``nice``)
+        reniced = _renice_threads(graph.nice.get(RUNNER)) if mode == 'processes' else None
         started = False
         next_check = 0.0
         loop_gap = CheckGap(1.0)
@@ -499,6 +524,8 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
                 raise GraphError(f'the lockstep stalled: no sample for {stall_timeout_s:.0f} s')
         return sup.samples, time.monotonic() - t0
     finally:
+        if reniced is not None:
+            _renice_threads(reniced)                  # back, where permitted
         if sup is not None:
             sup.stopped = True                        # no ack from the recorder's last drain
         if on_finish is not None and sup is not None:
