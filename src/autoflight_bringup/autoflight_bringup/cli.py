@@ -82,6 +82,9 @@ def build_parser():
                     help='check ROS parameter files against the schemas of the nodes named '
                          '(default: of every node with a section in them); exit 2 on a problem')
 
+    from .campaign.cli import add_parser as add_campaign_parser
+    add_campaign_parser(sub)
+
     r = sub.add_parser('record', add_help=False,
                        help='record topics into a rosbag2 (MCAP) bag: autoflight record --out DIR [TOPIC ...]')
     r.add_argument('rest', nargs=argparse.REMAINDER)
@@ -106,7 +109,7 @@ PLUGIN_GROUP = 'autoflight.commands'
 PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
 PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
 #: the commands of this package (no plugin replaces them)
-BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info', 'params')
+BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info', 'params', 'campaign')
 
 
 @functools.lru_cache(maxsize=None)
@@ -190,6 +193,22 @@ def main(argv=None):
         except BrokenPipeError:             # e.g. | head: the reader has what it wanted
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 0
+    if args.command == 'campaign':
+        from .campaign.cli import main as campaign_main
+        try:
+            return campaign_main(args)
+        except KeyboardInterrupt:
+            print('autoflight: interrupted', file=sys.stderr)
+            return 130
+        except (ValueError, FileNotFoundError) as e:
+            print(f'autoflight: error: {e}', file=sys.stderr)
+            return 2
+        except Exception as e:
+            from .errors import GraphError
+            if isinstance(e, GraphError):
+                print(f'autoflight: failure in flight: {e}', file=sys.stderr)
+                return 1
+            raise
     if getattr(args, 'plant', None):
         # the plant is chosen by its configuration: the controller nodes are the same executables
         plant = args.plant

@@ -253,15 +253,20 @@ def parse_injections(specs, nodes):
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None):
+            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
+            mass_kg=None, plots=True):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
     ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
-    graph's namespace (its topics under it: two aircraft on one ROS domain)."""
+    graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
+    plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
+    writes no plots/ (Monte Carlo campaigns)."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
+    if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
+        raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
     ns = registry.namespace_of(namespace)
     if ns and not all(part.isidentifier() for part in ns.strip('/').split('/')):
@@ -312,6 +317,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'system_automation_node': {'events': event_params(plan),
                                    'modes': {'airspeed_kt': float(plan.airspeed_kt)}},
     }
+    if mass_kg is not None:
+        overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
     if outer_rate_hz is not None:
         for n in NODES:
             overrides.setdefault(n, {})['outer_rate_hz'] = outer_hz
@@ -407,7 +414,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         if hl is not None:
             res['headless_us_per_step'] = hl.us_per_step
             res['headless_cpu_us_per_step'] = hl.cpu_us_per_step
-    return finalize(out_dir, log, res, latest, error)
+    return finalize(out_dir, log, res, latest, error, plots=plots)
 
 
 class FlightLog:
@@ -472,8 +479,9 @@ class FlightLog:
         self.ended = self.complete or self.failure is not None or self.t >= self.t_max - 1e-6
 
 
-def finalize(out_dir, log, res, latest, error=None):
-    """metrics.json, timeseries.csv and plots of a flight log (live or rebuilt from a bag)."""
+def finalize(out_dir, log, res, latest, error=None, plots=True):
+    """metrics.json, timeseries.csv and plots of a flight log (live or rebuilt from a bag);
+    ``plots=False``: no plots/."""
     planned = latest['planned'] if 'planned' in latest else _planned(latest.get('status'))
     path_pts = latest['path_pts'] if 'path_pts' in latest else _path_points(latest.get('path'))
     res = dict(res)
@@ -499,6 +507,8 @@ def finalize(out_dir, log, res, latest, error=None):
     res['mode_time_s'] = _mode_times(full)
     outputs.write_csv(os.path.join(out_dir, 'timeseries.csv'), log.rows, FLY_COLUMNS)
     outputs.write_json(os.path.join(out_dir, 'metrics.json'), res)
+    if not plots:
+        return res
     try:
         plot_fly(log.rows, path_pts, os.path.join(out_dir, 'plots'), res)
     except Exception as e:

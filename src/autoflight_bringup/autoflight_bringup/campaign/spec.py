@@ -1,0 +1,559 @@
+"""A campaign's spec (YAML): what is flown, and its rows; ROS-free.
+
+The rows are the full factorial of ``plans`` x ``controllers`` x ``plants`` x the values of
+``factorial:`` (the *cells*), each crossed with the ``samples`` draws of the dispersions (the
+same draws in every cell: common random numbers, so that two controllers meet the same winds).
+Row K is cell ``K // samples``, draw ``K % samples``.  The draws depend on ``seed`` and
+``sampling`` alone: the same spec gives the same rows on any machine and any number of workers.
+
+:func:`load_spec` checks everything before anything flies and raises :class:`SpecError` with
+every problem, one line each, each naming the field.
+"""
+import dataclasses
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import os
+
+import numpy as np
+import yaml
+
+#: top-level fields of a spec
+FIELDS = ('name', 'plans', 'controllers', 'plants', 'samples', 'seed', 'sampling', 'factorial',
+          'dispersions', 'max_sim_s', 'keep', 'worst_by', 'retries', 'log_rate_hz')
+SAMPLING = ('random', 'lhs')
+#: the dispersed inputs of a flight, in the order of the draws' columns (whatever the spec's order)
+DISPERSED = ('wind_speed_kt', 'wind_from_deg', 'turbulence', 'turbulence_seed', 'airspeed_kt',
+             'mass_kg')
+DISTRIBUTIONS = ('fixed', 'uniform', 'normal', 'choice')
+DIST_FIELDS = {'fixed': (), 'uniform': ('lo', 'hi'), 'normal': ('mean', 'std', 'lo', 'hi'),
+               'choice': ('values', 'weights')}
+#: the default of an input that the spec neither disperses nor lists in factorial
+#: (None: the plan's commanded airspeed, the aircraft file's mass; turbulence_seed: one
+#: seed per draw, from the spec's seed)
+DEFAULTS = {'wind_speed_kt': 0.0, 'wind_from_deg': 0.0, 'turbulence': 'none',
+            'turbulence_seed': 'per_draw', 'airspeed_kt': None, 'mass_kg': None}
+#: the inputs of a row (the columns before the results)
+INPUT_COLUMNS = ('index', 'cell', 'draw', 'plan', 'controller', 'plant') + DISPERSED
+MAX_SAMPLES = 1_000_000
+MAX_ROWS = 1_000_000
+#: the metrics a campaign can rank its worst flights by (columns of the results)
+WORST_BY = ('lateral_deviation_m.max_abs', 'lateral_deviation_m.rms', 'vertical_deviation_m.max_abs',
+            'vertical_deviation_m.rms', 'envelope.max_bank_deg')
+
+
+class SpecError(ValueError):
+    """A bad spec: ``problems`` is every problem found, one line each, each naming its field."""
+
+    def __init__(self, problems):
+        self.problems = list(problems)
+        super().__init__('\n'.join(self.problems))
+
+
+@dataclasses.dataclass(frozen=True)
+class Dist:
+    """One input's distribution: kind in DISTRIBUTIONS and its fields."""
+    kind: str
+    value: object = None            # fixed
+    lo: float = -math.inf
+    hi: float = math.inf
+    mean: float = 0.0
+    std: float = 1.0
+    values: tuple = ()
+    weights: tuple = ()
+
+    @property
+    def sampled(self):
+        return self.kind != 'fixed'
+
+    def support(self):
+        """(lowest, highest) value it can give (numeric inputs)."""
+        if self.kind == 'fixed':
+            return self.value, self.value
+        if self.kind == 'choice':
+            return min(self.values), max(self.values)
+        return self.lo, self.hi
+
+    def ppf(self, u):
+        """The values at the probabilities ``u`` (array in [0, 1)): the inverse CDF."""
+        u = np.asarray(u, float)
+        if self.kind == 'uniform':
+            return self.lo + u * (self.hi - self.lo)
+        if self.kind == 'normal':          # truncated to [lo, hi] (not clipped)
+            from scipy.stats import truncnorm
+            a, b = (self.lo - self.mean) / self.std, (self.hi - self.mean) / self.std
+            return truncnorm.ppf(u, a, b, loc=self.mean, scale=self.std)
+        if self.kind == 'choice':
+            w = np.asarray(self.weights if self.weights else [1.0] * len(self.values), float)
+            cum = np.cumsum(w) / np.sum(w)
+            idx = np.minimum(np.searchsorted(cum, u, side='right'), len(self.values) - 1)
+            return [self.values[i] for i in idx]
+        return [self.value] * len(u)
+
+    def as_dict(self):
+        if self.kind == 'fixed':
+            return {'fixed': self.value}
+        if self.kind == 'choice':
+            d = {'values': list(self.values)}
+            if self.weights:
+                d['weights'] = list(self.weights)
+            return {'choice': d}
+        return {self.kind: {k: getattr(self, k) for k in DIST_FIELDS[self.kind]}}
+
+
+@dataclasses.dataclass
+class Spec:
+    name: str
+    plans: dict                 # name -> absolute path
+    controllers: list
+    plants: list
+    samples: int
+    seed: int
+    sampling: str
+    factorial: dict             # input -> [values]
+    dispersions: dict           # input -> Dist
+    max_sim_s: float | None
+    keep: int
+    worst_by: str
+    retries: int
+    log_rate_hz: float
+    plan_texts: dict = dataclasses.field(default_factory=dict)   # name -> YAML text
+    source: str = ''            # the spec file
+
+    @property
+    def cells(self):
+        """[{plan, controller, plant, <factorial input>: value}] in row order."""
+        fact = list(self.factorial.items())
+        out = []
+        for plan, ctrl, plant in itertools.product(self.plans, self.controllers, self.plants):
+            for values in itertools.product(*[v for _, v in fact]):
+                c = {'plan': plan, 'controller': ctrl, 'plant': plant}
+                c.update({k: v for (k, _), v in zip(fact, values)})
+                out.append(c)
+        return out
+
+    @property
+    def n_rows(self):
+        return len(self.cells) * self.samples
+
+    def draws(self):
+        """[{input: value}] of the ``samples`` draws (the same in every cell)."""
+        return draws(self)
+
+    def rows(self):
+        """Every row: {index, cell, draw, plan, controller, plant, <every dispersed input>}."""
+        ds = self.draws()
+        out = []
+        for ci, cell in enumerate(self.cells):
+            for j, d in enumerate(ds):
+                r = {'index': ci * self.samples + j, 'cell': ci, 'draw': j}
+                r.update({k: cell[k] for k in ('plan', 'controller', 'plant')})
+                for k in DISPERSED:
+                    r[k] = cell[k] if k in cell else d[k]
+                out.append(r)
+        return out
+
+    def canonical(self):
+        """The spec as plain data (what a resumed campaign must have the same of)."""
+        return {'name': self.name,
+                'plans': {n: hashlib.sha256(self.plan_texts[n].encode()).hexdigest()
+                          for n in self.plans},
+                'controllers': list(self.controllers), 'plants': list(self.plants),
+                'samples': self.samples, 'seed': self.seed, 'sampling': self.sampling,
+                'factorial': {k: list(v) for k, v in self.factorial.items()},
+                'dispersions': {k: d.as_dict() for k, d in self.dispersions.items()},
+                'max_sim_s': self.max_sim_s, 'keep': self.keep, 'worst_by': self.worst_by,
+                'log_rate_hz': self.log_rate_hz}
+
+    def digest(self):
+        """A hash of :meth:`canonical` (retries aside: how often Dask retries does not change a row)."""
+        return hashlib.sha256(json.dumps(self.canonical(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def draws(spec):
+    """The dispersion draws: one probability per sampled input and draw (numpy Generator
+    ``random``, or scipy's LatinHypercube ``lhs``, both seeded by ``seed``), through each
+    input's inverse CDF; turbulence_seed, unless given, one integer per draw from a stream of
+    its own."""
+    n = spec.samples
+    sampled = [k for k in DISPERSED if k in spec.dispersions and spec.dispersions[k].sampled]
+    ss = np.random.SeedSequence(spec.seed)
+    s_u, s_seed = ss.spawn(2)
+    if sampled:
+        if spec.sampling == 'lhs':
+            from scipy.stats import qmc
+            u = qmc.LatinHypercube(d=len(sampled), rng=np.random.default_rng(s_u)).random(n)
+        else:
+            u = np.random.default_rng(s_u).random((n, len(sampled)))
+    else:
+        u = np.zeros((n, 0))
+    cols = {k: spec.dispersions[k].ppf(u[:, i]) for i, k in enumerate(sampled)}
+    per_draw = np.random.default_rng(s_seed).integers(0, 2**31 - 1, size=n)
+    out = []
+    for j in range(n):
+        d = {}
+        for k in DISPERSED:
+            if k in cols:
+                v = cols[k][j]
+            elif k in spec.dispersions:
+                v = spec.dispersions[k].value
+            elif k == 'turbulence_seed':
+                v = int(per_draw[j])
+            else:
+                v = DEFAULTS[k]
+            d[k] = _typed(k, v)
+        out.append(d)
+    return out
+
+
+def _typed(k, v):
+    if v is None:
+        return None
+    if k == 'turbulence':
+        return str(v)
+    if k == 'turbulence_seed':
+        return int(math.floor(float(v)))
+    return float(v)
+
+
+# ---------------------------------------------------------------------------
+# loading and validation
+# ---------------------------------------------------------------------------
+
+def shipped_plans():
+    """{name: path} of the plans the package ships (plans/*.yaml)."""
+    from .. import config
+    d = config.share_dir() / 'plans'
+    return {p.stem: str(p) for p in sorted(d.glob('*.yaml'))}
+
+
+def _closest(name, known):
+    c = difflib.get_close_matches(str(name), list(known), n=1)
+    return f' (did you mean {c[0]}?)' if c else ''
+
+
+def _num(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _list(raw, field, problems, default):
+    v = raw.get(field, default)
+    if isinstance(v, (str, int, float)) and not isinstance(v, bool):
+        v = [v]
+    if not isinstance(v, list) or not v:
+        problems.append(f'{field}: expected a non-empty list, got {v!r}')
+        return []
+    if len(set(map(str, v))) != len(v):
+        problems.append(f'{field}: a value is listed twice: {v!r}')
+    return v
+
+
+def parse_dist(field, raw, problems):
+    """A Dist from the spec's form: a plain value (fixed), ``{fixed: V}``, ``{uniform: {lo,
+    hi}}``, ``{normal: {mean, std, lo, hi}}`` or ``{choice: {values, weights}}``."""
+    if not isinstance(raw, dict):
+        return Dist('fixed', raw)
+    if len(raw) != 1:
+        problems.append(f'{field}: expected one of {", ".join(DISTRIBUTIONS)} (one key), '
+                        f'got {", ".join(map(str, raw)) or "nothing"}')
+        return None
+    kind, body = next(iter(raw.items()))
+    if kind not in DISTRIBUTIONS:
+        problems.append(f'{field}: unknown distribution {kind!r}{_closest(kind, DISTRIBUTIONS)}; '
+                        f'one of {", ".join(DISTRIBUTIONS)}')
+        return None
+    if kind == 'fixed':
+        return Dist('fixed', body)
+    if not isinstance(body, dict):
+        problems.append(f'{field}.{kind}: expected a mapping of {", ".join(DIST_FIELDS[kind])}, '
+                        f'got {body!r}')
+        return None
+    bad = [k for k in body if k not in DIST_FIELDS[kind]]
+    for k in bad:
+        problems.append(f'{field}.{kind}: unknown field {k!r}{_closest(k, DIST_FIELDS[kind])}; '
+                        f'{kind} takes {", ".join(DIST_FIELDS[kind])}')
+    if bad:
+        return None
+    if kind == 'choice':
+        values = body.get('values')
+        if not isinstance(values, list) or not values:
+            problems.append(f'{field}.choice.values: expected a non-empty list, got {values!r}')
+            return None
+        weights = body.get('weights')
+        if weights is not None:
+            if (not isinstance(weights, list) or len(weights) != len(values)
+                    or not all(_num(w) and w >= 0 for w in weights) or not sum(weights) > 0):
+                problems.append(f'{field}.choice.weights: expected {len(values)} non-negative '
+                                f'numbers (one per value) with a positive sum, got {weights!r}')
+                return None
+        return Dist('choice', values=tuple(values), weights=tuple(float(w) for w in weights or ()))
+    need = ('lo', 'hi') if kind == 'uniform' else ('mean', 'std')
+    vals, ok = {}, True
+    for k in DIST_FIELDS[kind]:
+        if k not in body:
+            if k in need:
+                problems.append(f'{field}.{kind}.{k}: missing')
+                ok = False
+            continue
+        if not _num(body[k]):
+            problems.append(f'{field}.{kind}.{k}: expected a finite number, got {body[k]!r}')
+            ok = False
+            continue
+        vals[k] = float(body[k])
+    if not ok:
+        return None
+    lo, hi = vals.get('lo', -math.inf), vals.get('hi', math.inf)
+    if not lo < hi:
+        problems.append(f'{field}.{kind}: lo ({lo:g}) must be below hi ({hi:g})')
+        return None
+    if kind == 'normal':
+        if not vals['std'] > 0:
+            problems.append(f'{field}.normal.std: must be positive, got {vals["std"]:g}')
+            return None
+        return Dist('normal', lo=lo, hi=hi, mean=vals['mean'], std=vals['std'])
+    return Dist('uniform', lo=lo, hi=hi)
+
+
+def _aircraft(plant):
+    return plant.split(':', 1)[1] if plant.startswith('jsbsim:') else plant
+
+
+def _check_values(field, k, values, problems):
+    """The values an input can take (support bounds, or the listed values) by its own bounds."""
+    from ..fly_experiment import MAX_WIND_KT, TURBULENCE
+    for v in values:
+        if k == 'turbulence':
+            if v not in TURBULENCE:
+                problems.append(f'{field}: turbulence must be one of {", ".join(TURBULENCE)}, '
+                                f'got {v!r}{_closest(v, TURBULENCE)}')
+            continue
+        if not _num(v):
+            problems.append(f'{field}: {k} must be a finite number, got {v!r}'
+                            + (' (give lo and hi)' if isinstance(v, float) and math.isinf(v) else ''))
+            continue
+        if k == 'wind_speed_kt' and not 0.0 <= v <= MAX_WIND_KT:
+            problems.append(f'{field}: wind_speed_kt must be within 0..{MAX_WIND_KT:g} kt, got {v:g}')
+        elif k == 'wind_from_deg' and not 0.0 <= v <= 360.0:
+            problems.append(f'{field}: wind_from_deg must be within 0..360 deg, got {v:g}')
+        elif k == 'turbulence_seed' and v < 0:
+            problems.append(f'{field}: turbulence_seed must be non-negative, got {v:g}')
+        elif k == 'mass_kg' and not v > 0:
+            problems.append(f'{field}: mass_kg must be positive, got {v:g}')
+        elif k == 'airspeed_kt' and not v > 0:
+            problems.append(f'{field}: airspeed_kt must be positive, got {v:g}')
+
+
+def _ranges(spec):
+    """{input: (where it is set, lowest, highest)} of the numeric inputs that are set."""
+    out = {}
+    for k, d in spec.dispersions.items():
+        if k == 'turbulence':
+            continue
+        lo, hi = d.support()
+        out[k] = (f'dispersions.{k}', lo, hi)
+    for k, vals in spec.factorial.items():
+        if k != 'turbulence':
+            out[k] = (f'factorial.{k}', min(vals), max(vals))
+    return out
+
+
+def _check_flights(spec, problems):
+    """Every plan on every plant, at the ends of the dispersed wind, airspeed and mass, as
+    ``autoflight fly`` checks it (fly_experiment.validate), before anything flies."""
+    from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
+    from .. import config
+    from ..fly_experiment import validate
+    rng = _ranges(spec)
+    wind_field, _, wind_hi = rng.get('wind_speed_kt', ('wind_speed_kt', 0.0, DEFAULTS['wind_speed_kt']))
+    if not _num(wind_hi):
+        return
+    speeds = rng.get('airspeed_kt')
+    for plant in spec.plants:
+        aircraft = _aircraft(plant)
+        try:
+            files = config.aircraft_files(aircraft)
+        except ValueError:
+            continue                                  # named under plants already
+        tg = config.load_node_params(files, 'traj_gen_node')
+        lim = [float(x) for x in tg.get('airspeed_limits_kt',
+                                        TRAJ_GEN_SCHEMA.default('airspeed_limits_kt'))]
+        ends = [None]
+        if speeds is not None and _num(speeds[1]) and _num(speeds[2]):
+            field, lo, hi = speeds
+            if lo < lim[0] or hi > lim[1]:
+                problems.append(f'{field}: airspeed_kt {lo:g}..{hi:g} kt is outside the limits '
+                                f'of plant {plant}, {lim[0]:g}..{lim[1]:g} kt')
+                ends = []
+            else:
+                ends = sorted({lo, hi})
+        if 'mass_kg' in rng and not plant.startswith('jsbsim:'):
+            field, lo, hi = rng['mass_kg']
+            ac = config.load_node_params(files, 'plant_sim_node').get('aircraft') or {}
+            mmax = ac.get('mass_max_kg')
+            if mmax is not None and _num(hi) and hi > float(mmax):
+                problems.append(f'{field}: mass_kg up to {hi:g} kg is above the maximum mass of '
+                                f'plant {plant}, {float(mmax):g} kg (aircraft.mass_max_kg)')
+        for name, path in spec.plans.items():
+            for v in ends:
+                try:
+                    validate(path, spec.controllers[0], float(wind_hi), 0.0, 'none', 0, 'none',
+                             spec.max_sim_s, aircraft, spec.log_rate_hz, airspeed_kt=v)
+                except (ValueError, OSError) as e:
+                    what = wind_field if v is None else (
+                        f'{speeds[0]} (at {v:g} kt; {wind_field} up to {wind_hi:g} kt)')
+                    msg = str(e).splitlines()[0]
+                    problems.append(f'{what}: plan {name} on plant {plant}: {msg}')
+                    break
+
+
+def load_spec(path):
+    """The Spec of a YAML file; SpecError with every problem found."""
+    try:
+        with open(path) as f:
+            raw = yaml.safe_load(f)
+    except FileNotFoundError:
+        raise SpecError([f'{path}: no such spec file']) from None
+    except OSError as e:
+        raise SpecError([f'{path}: cannot read the spec: {e.strerror}']) from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, 'problem_mark', None)
+        where = f' (line {mark.line + 1})' if mark is not None else ''
+        raise SpecError([f'{path}: not YAML{where}: {getattr(e, "problem", e)}']) from None
+    if not isinstance(raw, dict):
+        raise SpecError([f'{path}: expected a mapping of {", ".join(FIELDS)}'])
+    return spec_from_dict(raw, base_dir=os.path.dirname(os.path.abspath(path)), source=path)
+
+
+def spec_from_dict(raw, base_dir='.', source=''):
+    from ..fly_experiment import CONTROLLERS
+    from .. import config
+    problems = []
+    for k in raw:
+        if k not in FIELDS:
+            problems.append(f'{k}: unknown field{_closest(k, FIELDS)}; the fields: {", ".join(FIELDS)}')
+    name = str(raw.get('name') or os.path.splitext(os.path.basename(source or 'campaign'))[0])
+    # plans: shipped names or paths (relative to the spec's folder)
+    shipped = shipped_plans()
+    plans, texts = {}, {}
+    if 'plans' not in raw:
+        problems.append('plans: missing (a list of plan files or shipped names: '
+                        + ', '.join(shipped) + ')')
+    for p in _list(raw, 'plans', problems, None) if 'plans' in raw else []:
+        p = str(p)
+        if p in shipped:
+            path = shipped[p]
+        else:
+            path = os.path.abspath(os.path.join(base_dir, os.path.expanduser(p)))
+            if not os.path.isfile(path):
+                problems.append(f'plans: no plan {p!r} (not a file, not a shipped plan: '
+                                f'{", ".join(shipped)}){_closest(p, shipped)}')
+                continue
+        pname = os.path.splitext(os.path.basename(path))[0]
+        if pname in plans:
+            problems.append(f'plans: two plans named {pname} ({plans[pname]}, {path})')
+            continue
+        plans[pname] = path
+        with open(path) as f:
+            texts[pname] = f.read()
+    controllers = [str(c) for c in _list(raw, 'controllers', problems, ['ndi'])]
+    for c in controllers:
+        if c not in CONTROLLERS:
+            problems.append(f'controllers: unknown controller {c!r}{_closest(c, CONTROLLERS)}; '
+                            f'one of {", ".join(CONTROLLERS)}')
+    plants = [str(p) for p in _list(raw, 'plants', problems, ['da42'])]
+    known_ac = config.available_aircraft()
+    for p in plants:
+        ac = _aircraft(p)
+        if ac not in known_ac:
+            problems.append(f'plants: unknown plant {p!r}; da42 or jsbsim:<aircraft> '
+                            f'({", ".join(a for a in known_ac if a != "da42")})')
+        elif p.startswith('jsbsim:') == (ac == 'da42'):
+            want = 'da42' if ac == 'da42' else f'jsbsim:{ac}'
+            problems.append(f'plants: {p!r} is not a plant (did you mean {want}?)')
+
+    def integer(field, default, lo, hi):
+        v = raw.get(field, default)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            problems.append(f'{field}: expected a whole number within {lo}..{hi}, got {v!r}')
+            return default
+        return v
+    samples = integer('samples', 1, 1, MAX_SAMPLES)
+    seed = integer('seed', 0, 0, 2**63 - 1)
+    keep = integer('keep', 10, 0, 100_000)
+    retries = integer('retries', 2, 0, 100)
+    sampling = raw.get('sampling', 'random')
+    if sampling not in SAMPLING:
+        problems.append(f'sampling: expected one of {", ".join(SAMPLING)}, got {sampling!r}'
+                        f'{_closest(sampling, SAMPLING)}')
+        sampling = 'random'
+    worst_by = raw.get('worst_by', WORST_BY[0])
+    if worst_by not in WORST_BY:
+        problems.append(f'worst_by: expected one of {", ".join(WORST_BY)}, got {worst_by!r}'
+                        f'{_closest(worst_by, WORST_BY)}')
+        worst_by = WORST_BY[0]
+    max_sim_s = raw.get('max_sim_s')
+    if max_sim_s is not None and not (_num(max_sim_s) and max_sim_s > 0):
+        problems.append(f'max_sim_s: expected a positive number of seconds, got {max_sim_s!r}')
+        max_sim_s = None
+    log_rate_hz = raw.get('log_rate_hz', 20.0)
+    if not (_num(log_rate_hz) and 1.0 <= log_rate_hz <= 100.0):
+        problems.append(f'log_rate_hz: expected a number within 1..100, got {log_rate_hz!r}')
+        log_rate_hz = 20.0
+    # dispersions and factorial
+    dispersions = {}
+    disp_raw = raw.get('dispersions') or {}
+    if not isinstance(disp_raw, dict):
+        problems.append(f'dispersions: expected a mapping of {", ".join(DISPERSED)}, got {disp_raw!r}')
+        disp_raw = {}
+    for k, v in disp_raw.items():
+        if k not in DISPERSED:
+            problems.append(f'dispersions.{k}: unknown input{_closest(k, DISPERSED)}; the inputs: '
+                            f'{", ".join(DISPERSED)}')
+            continue
+        d = parse_dist(f'dispersions.{k}', v, problems)
+        if d is None:
+            continue
+        if k == 'turbulence' and d.kind not in ('fixed', 'choice'):
+            problems.append(f'dispersions.turbulence: a level is a name: fixed or choice, not {d.kind}')
+            continue
+        vals = [d.value] if d.kind == 'fixed' else list(d.values) if d.kind == 'choice' \
+            else list(d.support())
+        before = len(problems)
+        _check_values(f'dispersions.{k}', k, vals, problems)
+        if len(problems) == before:
+            dispersions[k] = d
+    factorial = {}
+    fact_raw = raw.get('factorial') or {}
+    if not isinstance(fact_raw, dict):
+        problems.append(f'factorial: expected a mapping of input: [values], got {fact_raw!r}')
+        fact_raw = {}
+    for k, v in fact_raw.items():
+        if k not in DISPERSED:
+            problems.append(f'factorial.{k}: unknown input{_closest(k, DISPERSED)}; the inputs: '
+                            f'{", ".join(DISPERSED)}')
+            continue
+        if k in disp_raw:
+            problems.append(f'factorial.{k}: also in dispersions (an input is either listed or dispersed)')
+            continue
+        if not isinstance(v, list) or not v:
+            problems.append(f'factorial.{k}: expected a non-empty list of values, got {v!r}')
+            continue
+        before = len(problems)
+        _check_values(f'factorial.{k}', k, v, problems)
+        if len(problems) == before:
+            factorial[k] = [_typed(k, x) for x in v]
+    spec = Spec(name=name, plans=plans, controllers=controllers, plants=plants, samples=samples,
+                seed=seed, sampling=sampling, factorial=factorial, dispersions=dispersions,
+                max_sim_s=float(max_sim_s) if max_sim_s is not None else None, keep=keep,
+                worst_by=worst_by, retries=retries, log_rate_hz=float(log_rate_hz),
+                plan_texts=texts, source=os.path.abspath(source) if source else '')
+    if spec.n_rows > MAX_ROWS:
+        problems.append(f'samples: {spec.n_rows} rows ({len(spec.cells)} cells x {samples}) '
+                        f'is more than {MAX_ROWS}')
+    if plans and not any(p.startswith(('plants:', 'controllers:')) for p in problems):
+        _check_flights(spec, problems)
+    if problems:
+        raise SpecError(problems)
+    return spec
