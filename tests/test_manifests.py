@@ -45,9 +45,13 @@ THIRD_PARTY = {
     'mcap_ros2': 'mcap-ros2-support',
     'mcap': 'python3-mcap-pip',           # rosdep.yaml
     'jsbsim': 'python3-jsbsim-pip',       # rosdep.yaml
+    'dask': 'python3-dask-pip',           # rosdep.yaml
+    'distributed': 'python3-distributed-pip',   # rosdep.yaml
+    'pyarrow': 'python3-pyarrow-pip',     # rosdep.yaml
 }
 #: the keys of THIRD_PARTY that rosdep.yaml of this repository defines
-LOCAL_ROSDEP_KEYS = ('python3-mcap-pip', 'python3-jsbsim-pip')
+LOCAL_ROSDEP_KEYS = ('python3-mcap-pip', 'python3-jsbsim-pip', 'python3-dask-pip',
+                     'python3-distributed-pip', 'python3-pyarrow-pip')
 
 #: ROS packages, imported (and declared) under their own name
 ROS_PACKAGES = {

@@ -26,6 +26,10 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>mcap-ros2-support</test_depend>
   <test_depend>python3-pytest</test_depend>

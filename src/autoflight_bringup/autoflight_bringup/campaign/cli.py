@@ -128,7 +128,8 @@ def run(args):
         nw = len(client.scheduler_info().get('workers', {}))
         where = f'scheduler {args.scheduler}' if args.scheduler else 'a local cluster'
         print(f'campaign {spec.name}: {spec.n_rows} rows ({len(spec.cells)} cells x {spec.samples} '
-              f'samples), {len(done_before)} done, flying {len(todo)} on {nw} workers of {where}'
+              f'samples), {len(done_before)} done, flying {len(todo)} on {nw} '
+              f'worker{"s" if nw != 1 else ""} of {where}'
               + (f'; dashboard {dash}' if dash else '; no dashboard (pip install bokeh for it)'),
               flush=True)
         from .run import CampaignProgress

@@ -354,7 +354,7 @@ def start_client(workers=None, scheduler=None):
     else:
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, scheduler_port=0, silence_logs=logging.ERROR)
+                               dashboard_address=':0', scheduler_port=0, silence_logs=logging.ERROR)
         client = Client(cluster)
     services = client.scheduler_info().get('services', {})
     dash = client.dashboard_link if 'dashboard' in services else None
@@ -416,11 +416,14 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
 
 
 def _running(client, keys):
+    """The campaign's flights running now: its tasks the scheduler has given the workers, at
+    most as many per worker as it has threads (the others wait there)."""
     try:
         proc = client.processing()
+        threads = {w: v.get('nthreads', 1) for w, v in client.scheduler_info()['workers'].items()}
     except Exception:
         return 0
-    return sum(1 for ks in proc.values() for k in ks if k in keys)
+    return sum(min(sum(1 for k in ks if k in keys), threads.get(w, 1)) for w, ks in proc.items())
 
 
 __all__ = ['DISPERSED', 'fly_task', 'run_rows', 'source_version', 'start_client']

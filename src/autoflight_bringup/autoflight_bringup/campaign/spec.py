@@ -370,8 +370,11 @@ def _check_flights(spec, problems):
     if not _num(wind_hi):
         return
     speeds = rng.get('airspeed_kt')
+    known = config.available_aircraft()
     for plant in spec.plants:
         aircraft = _aircraft(plant)
+        if aircraft not in known:
+            continue                                  # named under plants already
         try:
             files = config.aircraft_files(aircraft)
         except ValueError:
@@ -396,15 +399,25 @@ def _check_flights(spec, problems):
                 problems.append(f'{field}: mass_kg up to {hi:g} kg is above the maximum mass of '
                                 f'plant {plant}, {float(mmax):g} kg (aircraft.mass_max_kg)')
         for name, path in spec.plans.items():
-            for v in ends:
+            def problem(v):
                 try:
-                    validate(path, spec.controllers[0], float(wind_hi), 0.0, 'none', 0, 'none',
-                             spec.max_sim_s, aircraft, spec.log_rate_hz, airspeed_kt=v)
+                    validate(path, 'ndi', float(wind_hi), 0.0, 'none', 0, 'none', spec.max_sim_s,
+                             aircraft, spec.log_rate_hz, airspeed_kt=v)
                 except (ValueError, OSError) as e:
-                    what = wind_field if v is None else (
-                        f'{speeds[0]} (at {v:g} kt; {wind_field} up to {wind_hi:g} kt)')
-                    msg = str(e).splitlines()[0]
-                    problems.append(f'{what}: plan {name} on plant {plant}: {msg}')
+                    return str(e).splitlines()[0]
+                return None
+            msg = problem(None)                       # the plan's own airspeed, the most wind
+            if msg is not None:
+                what = wind_field if wind_hi > 0 else 'plans'
+                problems.append(f'{what}: plan {name} on plant {plant}'
+                                + (f' (wind up to {wind_hi:g} kt)' if wind_hi > 0 else '') + f': {msg}')
+                continue
+            for v in ends:
+                msg = problem(v) if v is not None else None
+                if msg is not None:
+                    wind = f'; {wind_field} up to {wind_hi:g} kt' if wind_hi > 0 else ''
+                    problems.append(f'{speeds[0]} (at {v:g} kt{wind}): plan {name} on plant '
+                                    f'{plant}: {msg}')
                     break
 
 
@@ -552,7 +565,7 @@ def spec_from_dict(raw, base_dir='.', source=''):
     if spec.n_rows > MAX_ROWS:
         problems.append(f'samples: {spec.n_rows} rows ({len(spec.cells)} cells x {samples}) '
                         f'is more than {MAX_ROWS}')
-    if plans and not any(p.startswith(('plants:', 'controllers:')) for p in problems):
+    if plans:
         _check_flights(spec, problems)
     if problems:
         raise SpecError(problems)
