@@ -108,12 +108,7 @@ def run(args):
     rows = spec.rows()
     done_before = finished_rows(out) if args.resume else {}
     todo = [r for r in rows if r['index'] not in done_before]
-    try:
-        client, cluster, dash = start_client(args.workers, args.scheduler)
-    except ValueError as e:
-        return _err(str(e))
-    interrupted = False
-    try:
+    def prepare():                              # once the workers are there
         if not args.resume:
             os.makedirs(os.path.join(out, 'plans'), exist_ok=True)
             for n, text in spec.plan_texts.items():
@@ -125,24 +120,40 @@ def run(args):
         elif info.get('src_version') != src:
             info.setdefault('resumed_with_src', []).append(src)
             _write_info(info_path, info)
-        nw = len(client.scheduler_info().get('workers', {}))
-        where = f'scheduler {args.scheduler}' if args.scheduler else 'a local cluster'
-        print(f'campaign {spec.name}: {spec.n_rows} rows ({len(spec.cells)} cells x {spec.samples} '
-              f'samples), {len(done_before)} done, flying {len(todo)} on {nw} '
-              f'worker{"s" if nw != 1 else ""} of {where}'
-              + (f'; dashboard {dash}' if dash else '; no dashboard (pip install bokeh for it)'),
-              flush=True)
-        from .run import CampaignProgress
-        progress = CampaignProgress(spec.n_rows, already=len(done_before), dashboard=dash,
-                                    quiet=args.quiet)
-        t0 = time.monotonic()
+    t0 = time.monotonic()
+    interrupted, flown = False, 0
+    if todo:
+        client = cluster = None
         try:
+            client, cluster, dash = start_client(args.workers, args.scheduler)
+            prepare()
+            nw = len(client.scheduler_info().get('workers', {}))
+            where = f'scheduler {args.scheduler}' if args.scheduler else 'a local cluster'
+            print(f'campaign {spec.name}: {spec.n_rows} rows ({len(spec.cells)} cells x '
+                  f'{spec.samples} samples), {len(done_before)} done, flying {len(todo)} on {nw} '
+                  f'worker{"s" if nw != 1 else ""} of {where}'
+                  + (f'; dashboard {dash}' if dash else '; no dashboard (pip install bokeh for it)'),
+                  flush=True)
+            from .run import CampaignProgress
+            progress = CampaignProgress(spec.n_rows, already=len(done_before), dashboard=dash,
+                                        quiet=args.quiet)
             flown, _ = run_rows(spec, todo, out, client, progress=progress)
         except KeyboardInterrupt:
             interrupted = True
-            flown = None
-    finally:
-        _close(client, cluster)
+        except ValueError as e:                 # the scheduler cannot be reached
+            print(f'autoflight: error: {e}', file=sys.stderr)
+            return 2
+        finally:
+            try:
+                _close(client, cluster)
+            except KeyboardInterrupt:
+                interrupted = True
+        if not os.path.isfile(info_path):       # interrupted before the workers were there
+            print('autoflight: interrupted before anything flew', file=sys.stderr)
+            return 130
+    else:
+        prepare()
+        print(f'campaign {spec.name}: all {spec.n_rows} rows done; writing the results')
     rows_done = finished_rows(out)
     t = report.write_results(out, list(rows_done.values()), spec.seed) if rows_done else None
     report.write_summary(out, t, info, spec.n_rows, spec.keep, spec.worst_by)

@@ -18,9 +18,11 @@ import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from .spec import DISPERSED, INPUT_COLUMNS
@@ -353,8 +355,18 @@ def start_client(workers=None, scheduler=None):
         cluster = None
     else:
         n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=':0', scheduler_port=0, silence_logs=logging.ERROR)
+        # the worker processes ignore SIGINT (inherited: Python then installs no handler of its
+        # own): Ctrl-C on a terminal interrupts the campaign, which closes them, instead of
+        # each of them dying with a traceback
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=':0', scheduler_port=0,
+                                   silence_logs=logging.ERROR)
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         client = Client(cluster)
     services = client.scheduler_info().get('services', {})
     dash = client.dashboard_link if 'dashboard' in services else None
