@@ -287,13 +287,17 @@ def test_a_scheduler_and_two_workers_one_killed_give_the_same_table(reference, t
         from distributed import Client
         with Client(addr, timeout=60) as c:
             c.wait_for_workers(2, timeout=90)
-        camp = popen(CLI + [reference['spec'], '--out', out, '--scheduler', addr, '--quiet'],
-                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        procs.append(camp)
-        wait_for_parts(out, 1, camp)
-        os.killpg(workers[0].pid, signal.SIGKILL)     # the worker and its nanny: it is gone
-        stdout, stderr = camp.communicate(timeout=150)
-        assert camp.returncode == 0, stderr
+            w0 = next(a for a, w in c.scheduler_info()['workers'].items() if w['name'] == 'w0')
+            camp = popen(CLI + [reference['spec'], '--out', out, '--scheduler', addr, '--quiet'],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            procs.append(camp)
+            wait_for_parts(out, 1, camp)
+            lost = c.processing(workers=[w0])[w0]
+            os.killpg(workers[0].pid, signal.SIGKILL)     # the worker and its nanny: it is gone
+            assert lost, 'w0 had no flight to lose'      # ... with the flight it was flying
+            stdout, stderr = camp.communicate(timeout=150)
+            assert camp.returncode == 0, stderr
+            assert len(c.scheduler_info()['workers']) == 1
     assert 'flying 12 on 2 workers' in stdout
     assert same_tables(flight_table(out), reference['table'])
 
