@@ -366,3 +366,4 @@ def test_replay_gives_the_rows_metrics(reference, tmp_path, capsys):
     assert m['wind']['speed_kt'] == t['wind_speed_kt'][i]
     assert cli.main(['campaign', reference['out'], '--replay', '99', '--out', str(tmp_path / 'x')]) == 2
     assert 'is not a row of' in capsys.readouterr().err
+

@@ -1,5 +1,5 @@
 """A campaign's results: results.parquet / results.csv (one row per flight, sorted by sample
-index), summary.md and figures/; ROS-free."""
+index), summary.md and figures/ (no ROS module)."""
 import csv
 import math
 import os

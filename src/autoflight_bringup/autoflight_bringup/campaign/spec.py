@@ -1,4 +1,4 @@
-"""A campaign's spec (YAML): what is flown, and its rows; ROS-free.
+"""A campaign's spec (YAML): what is flown, and its rows (no ROS module).
 
 The rows are the full factorial of ``plans`` x ``controllers`` x ``plants`` x the values of
 ``factorial:`` (the *cells*), each crossed with the ``samples`` draws of the dispersions (the
