@@ -130,8 +130,12 @@ def write_summary(out_dir, t, info, n_rows, keep, by=LAT):
                  f'source {info["src_version"]}' + (f' (git {info["git"]})' if info.get('git') else '')
                  + '.')
     srcs = sorted(set(t['src_version'])) if n else []
+    if info.get('resumed_with_src'):
+        lines.append(f'Resumed with another source version (--resume-any-src): '
+                     f'{", ".join(info["resumed_with_src"])}.')
     if len(srcs) > 1:
-        lines.append(f'The flights come from {len(srcs)} source versions: {", ".join(srcs)}.')
+        lines.append(f'The flights come from {len(srcs)} source versions: {", ".join(srcs)} '
+                     '(column src_version).')
     lines += ['', 'Results: `results.parquet`, `results.csv` (one row per flight, by sample index).', '']
     if not n:
         lines.append('No flight has finished yet.')

@@ -1,4 +1,4 @@
-"""Flying a campaign's rows on Dask (``distributed``) (no ROS graph: the flights are headless).
+"""Flying a campaign's rows on Dask (``distributed``); no ROS graph: the flights are headless.
 
 Each task flies one row headless (``run_fly(..., nodes='none')``) in a worker process, in a
 temporary folder of that worker, and returns the row: its inputs, completed / failure reason,
