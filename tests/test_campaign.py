@@ -367,3 +367,18 @@ def test_replay_gives_the_rows_metrics(reference, tmp_path, capsys):
     assert cli.main(['campaign', reference['out'], '--replay', '99', '--out', str(tmp_path / 'x')]) == 2
     assert 'is not a row of' in capsys.readouterr().err
 
+
+
+@pytest.mark.campaign
+@pytest.mark.graph
+@pytest.mark.slow
+def test_replay_through_the_node_graph_with_a_bag(reference, tmp_path, capfd):
+    """The graph (all nodes in one process here; processes by default) flies the row's flight."""
+    t = reference['table']
+    k = t['index'][-1]
+    rc = cli.main(['campaign', reference['out'], '--replay', str(k), '--out', str(tmp_path / 'g'),
+                   '--nodes', 'single'])
+    out, err = capfd.readouterr()
+    assert rc == 0, err
+    assert 'columns of the row are the same in the replay' in out, out
+    assert (tmp_path / 'g' / 'bag' / 'metadata.yaml').is_file()
