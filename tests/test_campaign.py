@@ -382,3 +382,11 @@ def test_replay_through_the_node_graph_with_a_bag(reference, tmp_path, capfd):
     assert rc == 0, err
     assert 'columns of the row are the same in the replay' in out, out
     assert (tmp_path / 'g' / 'bag' / 'metadata.yaml').is_file()
+
+
+def test_the_spec_in_docs_campaigns_md_is_valid():
+    text = open(os.path.join(HERE, '..', 'docs', 'campaigns.md')).read()
+    block = text.split('## The spec', 1)[1].split('```yaml', 1)[1].split('```', 1)[0]
+    docs = os.path.join(HERE, '..', 'docs')
+    s = spec_from_dict(yaml.safe_load(block), base_dir=docs, source=os.path.join(docs, 'x.yaml'))
+    assert s.n_rows == 3 * 2 * 2 * 3 * 200 and s.sampling == 'lhs'
