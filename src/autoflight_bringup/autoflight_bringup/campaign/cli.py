@@ -60,7 +60,8 @@ def _campaign_info(spec, src, git):
 
 
 def run(args):
-    from .run import finished_rows, git_describe, run_rows, source_version, start_client
+    from .run import (DASK_FAILURE, finished_rows, git_describe, run_rows, source_version,
+                      start_client)
     try:
         spec = load_spec(args.spec)
     except SpecError as e:
@@ -106,7 +107,9 @@ def run(args):
         except ImportError:
             return _err('autoflight campaign needs dask and distributed (pip install -r requirements.txt)')
     rows = spec.rows()
-    done_before = finished_rows(out) if args.resume else {}
+    # a row the cluster lost (not the flight: 'dask: KilledWorker ...') is flown again
+    done_before = {k: r for k, r in finished_rows(out).items()
+                   if not str(r.get('failure') or '').startswith(DASK_FAILURE)} if args.resume else {}
     todo = [r for r in rows if r['index'] not in done_before]
     def prepare():                              # once the workers are there
         if not args.resume:

@@ -42,6 +42,8 @@ NOT_METRICS = {'plan', 'plan_file', 'controller', 'plant', 'aircraft', 'nodes', 
 #: the columns of the machine, not of the flight: they differ between two runs of one spec
 MACHINE_COLUMNS = ('wall_time_s',)
 PARTS = 'parts'
+#: the failure reasons of rows the cluster lost, not the flight (--resume flies them again)
+DASK_FAILURE = 'dask: '
 TIMESERIES = 'timeseries'
 
 
@@ -404,7 +406,7 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
                     except Exception as e:  # e.g. cancelled
                         exc = e
                     idx = int(fut.key.rsplit('-', 1)[1])
-                    row = result_row(by_index[idx], None, f'dask: {type(exc).__name__}: {exc}',
+                    row = result_row(by_index[idx], None, f'{DASK_FAILURE}{type(exc).__name__}: {exc}',
                                      None, spec.max_sim_s)
                     row['wall_time_s'] = math.nan
                     ts = None
