@@ -129,6 +129,13 @@ def run(args):
         client = cluster = None
         try:
             client, cluster, dash = start_client(args.workers, args.scheduler)
+            other = {w: v for w, v in client.run(source_version).items() if v != src}
+            if other:                           # a worker machine built from other code
+                w, v = sorted(other.items())[0]
+                print(f'autoflight: error: --scheduler: {len(other)} worker(s) run another source '
+                      f'version than this client ({w}: {v}, here {src}): build the same '
+                      'code on every machine', file=sys.stderr)
+                return 2
             prepare()
             nw = len(client.scheduler_info().get('workers', {}))
             where = f'scheduler {args.scheduler}' if args.scheduler else 'a local cluster'
