@@ -292,9 +292,11 @@ def test_a_scheduler_and_two_workers_one_killed_give_the_same_table(reference, t
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             procs.append(camp)
             wait_for_parts(out, 1, camp)
-            lost = c.processing(workers=[w0])[w0]
-            os.killpg(workers[0].pid, signal.SIGKILL)     # the worker and its nanny: it is gone
-            assert lost, 'w0 had no flight to lose'      # ... with the flight it was flying
+            t_end = time.monotonic() + 30
+            while not c.processing(workers=[w0])[w0]:   # (between two of its flights)
+                assert time.monotonic() < t_end, 'w0 had no flight to lose'
+                time.sleep(0.02)
+            os.killpg(workers[0].pid, signal.SIGKILL)     # the worker and its nanny, mid-flight
             stdout, stderr = camp.communicate(timeout=150)
             assert camp.returncode == 0, stderr
             assert len(c.scheduler_info()['workers']) == 1
