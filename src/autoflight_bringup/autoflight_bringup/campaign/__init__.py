@@ -1,0 +1,1 @@
+"""Monte Carlo campaigns on Dask: ``autoflight campaign`` (docs/campaigns.md)."""

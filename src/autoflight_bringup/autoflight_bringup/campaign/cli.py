@@ -189,7 +189,7 @@ def _close(client, cluster):
         if what is None:
             continue
         try:
-            what.close(timeout=20) if what is client else what.close(timeout=20)
+            what.close(timeout=20)
         except Exception:
             pass
 

@@ -25,7 +25,7 @@ import tempfile
 import threading
 import time
 
-from .spec import DISPERSED, INPUT_COLUMNS
+from .spec import INPUT_COLUMNS
 
 #: the project's packages whose installed sources make the source version
 SOURCE_PACKAGES = ('autoflight_common', 'autoflight_bringup', 'plant_sim_node', 'inner_loop_node',
@@ -439,5 +439,3 @@ def _running(client, keys):
         return 0
     return sum(min(sum(1 for k in ks if k in keys), threads.get(w, 1)) for w, ks in proc.items())
 
-
-__all__ = ['DISPERSED', 'fly_task', 'run_rows', 'source_version', 'start_client']
