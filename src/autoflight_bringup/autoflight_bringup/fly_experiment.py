@@ -46,15 +46,20 @@ REALTIME_NICE = dict({n: 10 for n in registry.FLY_NODES if registry.NODES[n].out
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
-            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None):
+            inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
+            mass_kg=None, plots=True):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
     ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
-    graph's namespace (its topics under it: two aircraft on one ROS domain)."""
+    graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
+    plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
+    writes no plots/ (Monte Carlo campaigns)."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
+    if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
+        raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
     ns, faults = check_graph_options(namespace, inject, nodes, clock, NODES)
     t_max = float(max_sim_s) if max_sim_s else estimate_duration_s(plan)
@@ -66,6 +71,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                               seed, t_max, clock, airspeed_kt=airspeed_kt,
                               outer_rate_hz=outer_hz if outer_rate_hz is not None else None,
                               faults=faults, ns=ns, extra_overrides=extra_overrides)
+    if mass_kg is not None:
+        overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
     os.makedirs(out_dir, exist_ok=True)
     params = config.write_overrides(os.path.join(out_dir, 'params.yaml'), overrides,
                                     [n for n in NODES if n != 'plant_sim_node'])
@@ -147,7 +154,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         if hl is not None:
             res['headless_us_per_step'] = hl.us_per_step
             res['headless_cpu_us_per_step'] = hl.cpu_us_per_step
-    return finalize(out_dir, log, res, latest, error)
+    return finalize(out_dir, log, res, latest, error, plots=plots)
 
 
 def _recorder(bag_dir, info, context, namespace=''):

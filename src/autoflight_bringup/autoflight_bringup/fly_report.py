@@ -17,8 +17,9 @@ from .fly_samples import (LATCHED, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, RUN_
                           diag_values, mode_history_from_msgs, path_points, planned_from_status)
 
 
-def finalize(out_dir, log, res, latest, error=None):
-    """metrics.json, timeseries.csv and plots of a flight log (live or rebuilt from a bag)."""
+def finalize(out_dir, log, res, latest, error=None, plots=True):
+    """metrics.json, timeseries.csv and plots of a flight log (live or rebuilt from a bag);
+    ``plots=False``: no plots/."""
     planned = latest['planned'] if 'planned' in latest else planned_from_status(latest.get('status'))
     path_pts = latest['path_pts'] if 'path_pts' in latest else path_points(latest.get('path'))
     res = dict(res)
@@ -44,6 +45,8 @@ def finalize(out_dir, log, res, latest, error=None):
     res['mode_time_s'] = mode_times(full)
     outputs.write_csv(os.path.join(out_dir, 'timeseries.csv'), log.rows, FLY_COLUMNS)
     outputs.write_json(os.path.join(out_dir, 'metrics.json'), res)
+    if not plots:
+        return res
     try:
         plot_fly(log.rows, path_pts, os.path.join(out_dir, 'plots'), res)
     except Exception as e:
