@@ -15,7 +15,8 @@ Printed in one run, on this machine, side by side:
   alone; next to each graph row its ratio to floor + the headless computation time;
 - ``--clock realtime --nodes processes`` (the plant steps on the wall clock at 100 Hz): latency
   of the inner loop's answer p50/p99/max and deadline misses over ``--realtime-s`` (default 600 s),
-  on an idle machine and with one core busy with an unrelated CPU hog.
+  on an idle machine, with one core busy with an unrelated CPU hog, and the floor (idle: the
+  same graph, every node passing the stamp on) — the latency of the messages alone.
 """
 import argparse
 import multiprocessing
@@ -123,14 +124,15 @@ def main(argv=None):
                       + f'  {res["wall_time_s"] / bound:.2f} x (floor + headless computation)',
                       flush=True)
     for rate in rt_rates:
-        for hog in (False, True):
+        for hog, floor in ((False, False), (True, False), (False, True)):
             stop = multiprocessing.Event()
             p = None
             if hog:
                 p = multiprocessing.Process(target=_hog, args=(stop,), daemon=True)
                 p.start()
             try:
-                res = fly('processes', args.realtime_s, clock='realtime', outer_rate_hz=rate)
+                res = fly('processes', args.realtime_s, clock='realtime', outer_rate_hz=rate,
+                          floor=floor)
             finally:
                 stop.set()
                 if p is not None:
@@ -138,8 +140,9 @@ def main(argv=None):
             lat = res.get('latency_ms') or {}
             n = res.get('plant_steps') or 0
             miss = res.get('deadline_misses') or 0
-            print(f'--clock realtime, --nodes processes, plant and inner loop 100 Hz, outer loops '
-                  f'{rate:g} Hz, {args.realtime_s:.0f} s{", one core busy (CPU hog)" if hog else ""}: '
+            print(f'--clock realtime, --nodes processes, --no-record, plant and inner loop 100 Hz, outer loops '
+                  f'{rate:g} Hz, {args.realtime_s:.0f} s{", one core busy (CPU hog)" if hog else ""}'
+                  f'{", floor (every node passes the stamp on)" if floor else ""}: '
                   f'latency p50 {lat.get("p50", float("nan")):.2f} ms, '
                   f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
                   f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)', flush=True)
