@@ -136,11 +136,7 @@ class Progress:
             return
         self.closed = True
         if self._shown and not self.quiet:
-            try:
-                self.stream.write('\r\x1b[K')
-                self.stream.flush()
-            except (OSError, ValueError):
-                pass
+            clear_line(self.stream)
         self._shown = False
 
     def __enter__(self):
@@ -161,3 +157,12 @@ def _segment_text(segment):
     if isinstance(segment, int) and segment < 0:
         return ''
     return f'segment {segment}'
+
+
+def clear_line(stream):
+    """Clear a terminal line written in place (a closed or broken stream: nothing)."""
+    try:
+        stream.write('\r\x1b[K')
+        stream.flush()
+    except (OSError, ValueError):
+        pass

@@ -25,6 +25,7 @@ import tempfile
 import threading
 import time
 
+from ..progress import clear_line
 from .spec import INPUT_COLUMNS
 
 #: the project's packages whose installed sources make the source version
@@ -244,15 +245,8 @@ class Keeper:
         it replaces."""
         keep_it = self.wants(row)
         if not row.get('failed') and self.n > 0 and keep_it:
-            heapq.heappush(self.heap, (self._score(row), -row['index']))
-            if len(self.heap) > self.n:
-                _, neg = heapq.heappop(self.heap)
-                try:
-                    os.remove(self.path(-neg))
-                except FileNotFoundError:
-                    pass
-                if -neg == row['index']:
-                    return
+            if self._push(row) == row['index']:
+                return
         if keep_it and ts_gz is not None:
             os.makedirs(self.dir, exist_ok=True)
             tmp = self.path(row['index']) + '.tmp'
@@ -264,13 +258,20 @@ class Keeper:
         """The worst so far from the rows of an interrupted campaign (--resume)."""
         for r in sorted(rows, key=lambda r: r['index']):
             if not r.get('failed') and self.n > 0:
-                heapq.heappush(self.heap, (self._score(r), -r['index']))
-                if len(self.heap) > self.n:
-                    _, neg = heapq.heappop(self.heap)
-                    try:
-                        os.remove(self.path(-neg))
-                    except FileNotFoundError:
-                        pass
+                self._push(r)
+
+    def _push(self, row):
+        """Count ``row`` among the worst; the index of the one no longer kept (its timeseries
+        removed), or None."""
+        heapq.heappush(self.heap, (self._score(row), -row['index']))
+        if len(self.heap) <= self.n:
+            return None
+        _, neg = heapq.heappop(self.heap)
+        try:
+            os.remove(self.path(-neg))
+        except FileNotFoundError:
+            pass
+        return -neg
 
 
 # ---------------------------------------------------------------------------
@@ -328,11 +329,7 @@ class CampaignProgress:
 
     def close(self):
         if self._shown and not self.quiet:
-            try:
-                self.stream.write('\r\x1b[K')
-                self.stream.flush()
-            except (OSError, ValueError):
-                pass
+            clear_line(self.stream)
         self._shown = False
 
 
