@@ -125,30 +125,25 @@ def _package_of(ep):
 
 def params_main(args):
     """``autoflight params``: the schemas, without ROS."""
-    import difflib
-    from autoflight_common.params import ConfigError
+    from autoflight_common.params import ConfigError, closest, read_params_file
     from autoflight_common.registry import NODES
-    from autoflight_common.schema import check_files
+    from autoflight_common.schema import check_files, section_node
     unknown = [n for n in args.node if n not in NODES]
     if unknown:
         for n in unknown:
-            close = difflib.get_close_matches(n, list(NODES), n=1)
-            print(f'autoflight: error: no node {n}' + (f' (did you mean {close[0]}?)' if close else '')
+            c = closest(n, NODES)
+            print(f'autoflight: error: no node {n}' + (f' (did you mean {c}?)' if c else '')
                   + f'; the nodes: {", ".join(NODES)}', file=sys.stderr)
         return 2
     if args.check:
         names = args.node
         if not names:
-            import yaml
             names = set()
             for f in args.check:
                 try:
-                    with open(f) as fh:
-                        data = yaml.safe_load(fh) or {}
-                except (OSError, yaml.YAMLError):
+                    names |= {section_node(k) for k in read_params_file(f)} & set(NODES)
+                except ConfigError:
                     continue                        # check_files names it
-                if isinstance(data, dict):
-                    names |= {str(k).strip('/').rpartition('/')[2] for k in data} & set(NODES)
             names = [n for n in NODES if n in names]
         try:
             check_files(args.check, names)

@@ -53,18 +53,42 @@ def merge_nested(base, dotted_updates):
     return out
 
 
-def load_params_files(files, node):
-    """The nested parameters of ``node`` from ROS 2 parameter files, merged in order per
-    dotted parameter name (what ``--params-file a --params-file b`` gives the node)."""
+def read_params_file(path):
+    """The mapping of one ROS 2 parameter file ({} when empty), or a ConfigError of one line
+    naming the file: missing, not valid YAML, not a mapping of node names."""
     import yaml
+    try:
+        with open(path) as fh:
+            data = yaml.safe_load(fh)
+    except OSError as e:
+        raise ConfigError(f'parameter file {path}: {e.strerror or e}') from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, 'problem_mark', None)
+        where = f' (line {mark.line + 1})' if mark is not None else ''
+        raise ConfigError(f'parameter file {path} is not valid YAML{where}: '
+                          f'{getattr(e, "problem", None) or e}') from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f'parameter file {path}: expected a mapping of node names, '
+                          f'got {type(data).__name__}')
+    return data
+
+
+def node_params(datas, node):
+    """The nested parameters of ``node`` from parsed parameter files (read_params_file), merged
+    in order per dotted parameter name (what ``--params-file a --params-file b`` gives it)."""
     dotted = {}
-    for f in files:
-        with open(f) as fh:
-            data = yaml.safe_load(fh) or {}
+    for data in datas:
         for key in ('/**', node, '/' + node):
             sec = (data.get(key) or {}).get('ros__parameters') or {}
             dotted.update(flatten(sec))
     return nest(dotted)
+
+
+def load_params_files(files, node):
+    """The nested parameters of ``node`` from ROS 2 parameter files (node_params)."""
+    return node_params([read_params_file(f) for f in files], node)
 
 
 def get(d, path, default=None, required=False):

@@ -9,11 +9,10 @@ a wrong type, a value out of range or not one of its choices.  The cores keep th
 checks of what only they can judge (a plan, a gain schedule's consistency).
 """
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass
 
-from .params import ConfigError, flatten
+from .params import ConfigError, closest, flatten
 
 #: a parameter without a default: declared only when given (the core says if it is needed)
 NO_DEFAULT = None
@@ -191,13 +190,12 @@ class Schema:
 
     def suggest(self, name):
         names = list(self._exact) + [w.name for w in self._wild]
-        close = difflib.get_close_matches(name, names, n=1, cutoff=0.6)
-        if not close:           # a misspelt last part under a known section
-            head, _, last = name.rpartition('.')
-            under = [n.rpartition('.')[2] for n in names if n.rpartition('.')[0] == head]
-            close = [f'{head}.{c}' if head else c
-                     for c in difflib.get_close_matches(last, under, n=1, cutoff=0.6)]
-        return close[0] if close else None
+        c = closest(name, names)
+        if c is not None:
+            return c
+        head, _, last = name.rpartition('.')    # a misspelt last part under a known section
+        c = closest(last, [n.rpartition('.')[2] for n in names if n.rpartition('.')[0] == head])
+        return None if c is None else (f'{head}.{c}' if head else c)
 
     def check(self, dotted, skip_ros=True):
         """(coerced {name: value}, [problems]) of given dotted values, every problem at once."""
@@ -278,39 +276,36 @@ LOCKSTEP = [
 ]
 
 
+def section_node(key):
+    """The node name of a parameter file's section (``/uav1/plant_sim_node`` -> plant_sim_node;
+    ``/**`` -> ``**``)."""
+    return str(key).strip('/').rpartition('/')[2]
+
+
 def check_files(files, node_names):
     """Every problem of ROS parameter files for the registry's nodes ``node_names`` at once, as
     one ConfigError: a file missing or not valid YAML, a section of no known node (with the
     closest node name), an undeclared or invalid parameter of a node (with the closest name)."""
-    import yaml
-    from .params import load_params_files
+    from .params import node_params, read_params_file
     from .registry import NODES
-    problems = []
+    problems, datas = [], []
     for f in files:
         try:
-            with open(f) as fh:
-                data = yaml.safe_load(fh) or {}
-        except OSError as e:
-            problems.append(f'parameter file {f}: {e.strerror or e}')
+            data = read_params_file(f)
+        except ConfigError as e:
+            problems.append(str(e))
             continue
-        except yaml.YAMLError as e:
-            mark = getattr(e, 'problem_mark', None)
-            problems.append(f'parameter file {f} is not valid YAML'
-                            + (f' (line {mark.line + 1})' if mark is not None else ''))
-            continue
-        if not isinstance(data, dict):
-            problems.append(f'parameter file {f}: expected a mapping of node names')
-            continue
+        datas.append(data)
         for key in data:
-            n = str(key).strip('/').rpartition('/')[2]
+            n = section_node(key)
             if n != '**' and n not in NODES:
-                close = difflib.get_close_matches(n, list(NODES), n=1)
+                c = closest(n, NODES)
                 problems.append(f'parameter file {f}: no node {key}'
-                                + (f' (did you mean {close[0]}?)' if close else ''))
+                                + (f' (did you mean {c}?)' if c else ''))
     if problems:
         raise ConfigError('; '.join(problems))
     for n in node_names:
-        _, pr = NODES[n].schema().check(flatten(load_params_files(files, n)))
+        _, pr = NODES[n].schema().check(flatten(node_params(datas, n)))
         problems += [f'{n}: {x}' for x in pr]
     if problems:
         raise ConfigError('parameters: ' + '; '.join(problems))

@@ -10,7 +10,6 @@ Row K is cell ``K // samples``, draw ``K % samples``.  The draws depend on ``see
 every problem, one line each, each naming the field.
 """
 import dataclasses
-import difflib
 import hashlib
 import itertools
 import json
@@ -19,6 +18,9 @@ import os
 
 import numpy as np
 import yaml
+
+from autoflight_common.params import closest
+from autoflight_common.schema import finite
 
 #: top-level fields of a spec
 FIELDS = ('name', 'plans', 'controllers', 'plants', 'samples', 'seed', 'sampling', 'factorial',
@@ -230,12 +232,11 @@ def shipped_plans():
 
 
 def _closest(name, known):
-    c = difflib.get_close_matches(str(name), list(known), n=1)
-    return f' (did you mean {c[0]}?)' if c else ''
+    c = closest(name, known)
+    return f' (did you mean {c}?)' if c else ''
 
 
-def _num(x):
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+_num = finite      # a real, finite number (not a bool)
 
 
 def _list(raw, field, problems, default):

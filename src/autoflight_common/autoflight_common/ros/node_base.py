@@ -22,7 +22,7 @@ from ..faults import FaultSchedule
 from ..cdr import decode_stamp, restamp
 from ..lockstep import StampSync, outer_period_ns
 from .faults import FaultFilter
-from ..params import ConfigError, merge_nested, nest
+from ..params import ConfigError, merge_nested, nest, read_params_file
 from ..registry import NODES, TOPICS
 from . import messages, qos
 
@@ -69,9 +69,9 @@ def declare_schema(node, schema):
     descriptor (``ros2 param describe``), with its default where it is not given."""
     given = {n: p.value for n, p in node._parameter_overrides.items()}
     values = schema.validate(given, what=f'node {node.get_name()}')
-    for name, value in schema.declared(values).items():
-        p = schema.find(name)
-        node.declare_parameter(name, value, descriptor(p, name), ignore_override=True)
+    node.declare_parameters('', [(name, value, descriptor(schema.find(name), name))
+                                 for name, value in schema.declared(values).items()],
+                            ignore_override=True)     # one parameter event for them all
     node._schema = schema
     node.add_pre_set_parameters_callback(partial(_say_undeclared, node))
     return nest(values)
@@ -508,24 +508,12 @@ def params_files_of(args):
 def check_params_files(args):
     """One line naming each ``--params-file`` that is missing or not valid YAML (None: all
     good): rcl would fail on it with a traceback."""
-    import yaml
     problems = []
     for f in params_files_of(args):
         try:
-            with open(f) as fh:
-                data = yaml.safe_load(fh)
-        except OSError as e:
-            problems.append(f'parameter file {f}: {e.strerror or e}')
-            continue
-        except yaml.YAMLError as e:
-            mark = getattr(e, 'problem_mark', None)
-            where = f' (line {mark.line + 1})' if mark is not None else ''
-            problems.append(f'parameter file {f} is not valid YAML{where}: '
-                            f'{getattr(e, "problem", None) or e}')
-            continue
-        if data is not None and not isinstance(data, dict):
-            problems.append(f'parameter file {f}: expected a mapping of node names, '
-                            f'got {type(data).__name__}')
+            read_params_file(f)
+        except ConfigError as e:
+            problems.append(str(e))
     return '; '.join(problems) or None
 
 
