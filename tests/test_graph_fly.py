@@ -195,8 +195,10 @@ def test_the_supervisor_joins_what_the_recorder_wrote(flown):
             for _, ch, msg in make_reader(fh).iter_messages(topics=list(logged.values())):
                 in_bag.setdefault(ch.topic, set()).add(decode_stamp(msg.data))
     for key, topic in logged.items():
-        got = sup.stamps.get(key, set())
-        assert got and got <= in_bag.get(topic, set()), topic
+        n = sup.received.get(key, 0)            # (distinct stamps, each one in the bag)
+        assert 0 < n <= len(in_bag.get(topic, ())), topic
+        assert not any(s <= sup.sync.last_done_ns for s in sup._pending_stamps.get(key, ())), \
+            'the stamps of completed samples are dropped'
     assert res['stamps_received']['/plant/odom'] == len(in_bag['/plant/odom'])
 
 

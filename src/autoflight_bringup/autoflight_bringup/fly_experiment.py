@@ -122,7 +122,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         else:
             def on_finish(sup):
                 latest.update(sup.latest)
-                latest['received'] = {sup._topic_of[k]: len(v) for k, v in sup.stamps.items()}
+                latest['received'] = {sup._topic_of[k]: n for k, n in sup.received.items()}
                 latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
                 latest['rejected_requests'] = mode_history_from_msgs(sup.collected.get('mode', []),
                                                                      rejected=True)

@@ -78,7 +78,11 @@ class Supervisor(Node):
         #: required topics: nothing waits for a node that skipped a stamp)
         self._required = [k for k in topics if k not in set(optional)] if realtime else None
         self._newest = {k: -1 for k in self._required or ()}
-        self.stamps = {}                        # the distinct stamps received per topic key
+        #: the number of distinct stamps received per topic key (metrics' stamps_received)
+        self.received = {}
+        #: the stamps of the samples to come per topic key (those of completed samples are
+        #: dropped: memory does not grow with the flight)
+        self._pending_stamps = {}
         self._topic_of = {key: self.resolve_topic_name(topic) for key, (_, topic) in topics.items()}
         self.stopped = False
         self.on_sample = on_sample
@@ -114,7 +118,12 @@ class Supervisor(Node):
             # a stamp of a sample to come; one that arrives after its sample was completed
             # without it (an optional topic expired: a restarted node's first answer) is in no
             # sample, and may reach no other subscriber that has not matched its writer yet
-            self.stamps.setdefault(key, set()).add(st)
+            got = self._pending_stamps.get(key)
+            if got is None:
+                got = self._pending_stamps[key] = set()
+            if st not in got:
+                got.add(st)
+                self.received[key] = self.received.get(key, 0) + 1
         done = self.sync.put(key, st, msg)
         if done is None:
             if self._required is not None and key in self._newest:
@@ -138,13 +147,16 @@ class Supervisor(Node):
         # acknowledge the complete sample (again, for a re-sent stamp): the plant steps on.
         # While the gate (the recorder) does not have the stamp yet, the ack waits for it
         # (retry_ack); a stamp that never reaches it is re-sent by the plant.
+        topics = [self._topic_of[k] for k, got in self._pending_stamps.items() if st in got]
+        for got in self._pending_stamps.values():   # the stamps up to this one are over
+            if got and min(got) <= st:
+                got.difference_update([s for s in got if s <= st])
         if self.stopped:
             return                              # the run is over: the plant steps no more
         if not self.gates:
             self.pub_ack.publish(encode_header(st, 'supervisor'))
             return
-        self._pending_ack = (st, [self._topic_of[k] for k, got in self.stamps.items()
-                                  if st in got])
+        self._pending_ack = (st, topics)
         self.retry_ack()
 
     def add_gate(self, gate):
