@@ -392,3 +392,85 @@ def test_the_spec_in_docs_campaigns_md_is_valid():
     docs = os.path.join(HERE, '..', 'docs')
     s = spec_from_dict(yaml.safe_load(block), base_dir=docs, source=os.path.join(docs, 'x.yaml'))
     assert s.n_rows == 3 * 2 * 2 * 3 * 200 and s.sampling == 'lhs'
+
+
+# ---------------------------------------------------------------------------
+# controller variants, cases, mode (make compare's spec)
+# ---------------------------------------------------------------------------
+
+VARIANTS = dict(SPEC, samples=2, factorial={}, dispersions={},
+                controllers=['ndi', {'name': 'ndi_idle', 'controller': 'ndi',
+                                     'params': {'inner_loop_node': {'limits': {'throttle_max': 0.2}}}}],
+                cases=[{'wind_speed_kt': 0, 'wind_from_deg': 180},
+                       {'wind_speed_kt': 20, 'wind_from_deg': 180, 'turbulence': 'light'}])
+
+
+def test_variants_and_cases_make_the_cells():
+    s = spec_from_dict(VARIANTS)
+    assert s.controllers == ['ndi', 'ndi_idle']
+    assert s.variant('ndi_idle') == ('ndi', {'inner_loop_node': {'limits': {'throttle_max': 0.2}}})
+    assert s.variant('ndi') == ('ndi', {})
+    cells = s.cells
+    assert len(cells) == 4 and s.n_rows == 8
+    # the cases vary fastest, after plan, controller and plant
+    assert [(c['controller'], c['wind_speed_kt'], c.get('turbulence')) for c in cells] == [
+        ('ndi', 0.0, None), ('ndi', 20.0, 'light'), ('ndi_idle', 0.0, None), ('ndi_idle', 20.0, 'light')]
+    rows = s.rows()
+    assert [r['turbulence'] for r in rows[:4]] == ['none', 'none', 'light', 'light']
+    assert all(r['wind_from_deg'] == 180.0 for r in rows)
+    # a spec without them keeps the digest it had (resume of older campaigns)
+    plain = spec_from_dict(dict(SPEC))
+    assert 'variants' not in plain.canonical() and 'cases' not in plain.canonical()
+    assert s.canonical()['variants']['ndi_idle']['controller'] == 'ndi'
+
+
+def test_bad_variants_and_cases_every_problem_at_once():
+    bad = dict(VARIANTS, mode='grap',
+               controllers=['ndi', {'name': 'x y', 'controller': 'l2', 'gains': 1,
+                                    'params': {'traj_ctrl_nod': {}, 'traj_ctrl_node': {'l1': {'period': 3}}}},
+                            {'name': 'ndi', 'controller': 'ndi'}],
+               cases=[{'wind_speed_kt': 90}, {'wind_sped_kt': 1}, 'calm'])
+    with pytest.raises(SpecError) as e:
+        spec_from_dict(bad)
+    text = '\n'.join(e.value.problems)
+    for want in ("controllers[1].name: expected a name", "controllers[1].controller: expected one of",
+                 'controllers[1].params.traj_ctrl_nod: no such node (did you mean traj_ctrl_node?)',
+                 'controllers[1].params.traj_ctrl_node: unknown parameter l1.period (did you mean l1.period_s?)',
+                 'controllers[1].gains: unknown field', 'controllers: a name is given twice',
+                 'mode: expected one of headless, graph', 'cases[0].wind_speed_kt: wind_speed_kt must be within',
+                 'cases[1].wind_sped_kt: unknown input (did you mean wind_speed_kt?)',
+                 'cases[2]: expected a mapping'):
+        assert want in text, (want, text)
+
+
+def test_a_variant_flies_with_its_parameters():
+    """fly_task of the same row as the plain controller and as a variant whose inner loop may
+    give 20 % throttle at most: the variant's parameters reach the nodes (the airspeed drops)."""
+    s = spec_from_dict(dict(VARIANTS, max_sim_s=20.0, cases=[{'wind_speed_kt': 0}]))
+    info = {'max_sim_s': 20.0, 'log_rate_hz': 20.0, 'variants': s.variants, 'nodes': s.nodes}
+    plain, idle = (crun.fly_task(r, info, s.plan_texts['triangle'], keep=0)['row']
+                   for r in (s.rows()[0], s.rows()[2]))
+    assert plain['controller'] == 'ndi' and idle['controller'] == 'ndi_idle'
+    assert not plain['failed'], plain['failure']
+    assert idle['envelope.min_airspeed_kt'] < plain['envelope.min_airspeed_kt'] - 2.0, \
+        (idle['envelope.min_airspeed_kt'], plain['envelope.min_airspeed_kt'])
+
+
+@pytest.mark.campaign
+@pytest.mark.slow
+def test_mode_graph_flies_the_rows_of_the_headless_campaign(tmp_path):
+    """``mode: graph``: each flight through the node graph (``--nodes single``, a ROS domain of
+    its own) on a LocalCluster; the metrics are those of the same rows flown headless."""
+    base = dict(plans=['triangle'], controllers=['ndi', 'l1'], samples=1, keep=0, max_sim_s=4,
+                cases=[{'wind_speed_kt': 15, 'wind_from_deg': 240}])
+    tables = {}
+    for mode in ('headless', 'graph'):
+        out = str(tmp_path / mode)
+        rc = cli.main(['campaign', write_spec(tmp_path / f'{mode}.yaml', dict(base, mode=mode)),
+                       '--out', out, '--workers', '1', '--quiet'])
+        assert rc == 0
+        tables[mode] = flight_table(out)
+    t = tables['graph']
+    assert t['controller'] == ['ndi', 'l1'] and not any(t['failed'])
+    assert same_tables({c: v for c, v in tables['headless'].items() if c != 'src_version'},
+                       {c: v for c, v in t.items() if c != 'src_version'})

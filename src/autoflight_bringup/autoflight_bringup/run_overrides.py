@@ -7,6 +7,7 @@ import math
 import os
 
 from autoflight_common import faults as faultmod, frames
+from autoflight_common.params import flatten, merge_nested
 from autoflight_common.units import KT_TO_MPS, RAD_TO_DEG
 
 from . import config, graph
@@ -99,6 +100,6 @@ def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_de
     if plan.origin is not None:
         overrides['plant_sim_node']['origin'] = {'lat_deg': plan.origin.lat_deg,
                                                  'lon_deg': plan.origin.lon_deg}
-    for node, p in (extra_overrides or {}).items():
-        overrides.setdefault(node, {}).update(p)
+    for node, p in (extra_overrides or {}).items():     # merged per dotted name
+        overrides[node] = merge_nested(overrides.get(node, {}), flatten(p))
     return overrides

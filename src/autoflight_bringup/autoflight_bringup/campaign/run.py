@@ -1,6 +1,7 @@
-"""Flying a campaign's rows on Dask (``distributed``); no ROS graph: the flights are headless.
+"""Flying a campaign's rows on Dask (``distributed``): headless flights by default.
 
-Each task flies one row headless (``run_fly(..., nodes='none')``) in a worker process, in a
+Each task flies one row headless (``run_fly(..., nodes='none')``; with the spec's ``mode:
+graph`` through the node graph, ``nodes='single'``, on a ROS domain of its own) in a worker process, in a
 temporary folder of that worker, and returns the row: its inputs, completed / failure reason,
 the metrics of metrics.json flattened, the source version of the worker's code, and the
 timeseries (gzip) where the campaign may keep it.  The client writes each finished row at once
@@ -124,10 +125,13 @@ def flatten_metrics(res):
 
 
 def fly_kwargs(row, spec_info):
-    """run_fly's arguments of a row (without plan and folder)."""
+    """run_fly's arguments of a row (without plan and folder); ``spec_info``: the campaign's
+    info (campaign.json: max_sim_s, log_rate_hz, the controller variants)."""
     plant = row['plant']
     aircraft = plant.split(':', 1)[1] if plant.startswith('jsbsim:') else plant
-    return dict(controller=row['controller'], wind_kt=row['wind_speed_kt'],
+    v = (spec_info.get('variants') or {}).get(row['controller'])
+    law, params = (row['controller'], None) if v is None else (v['controller'], v['params'] or None)
+    return dict(controller=law, extra_overrides=params, wind_kt=row['wind_speed_kt'],
                 wind_from_deg=row['wind_from_deg'], turbulence=row['turbulence'],
                 seed=int(row['turbulence_seed']), max_sim_s=spec_info['max_sim_s'],
                 aircraft=aircraft, log_rate_hz=spec_info['log_rate_hz'],
@@ -167,8 +171,8 @@ def fly_task(row, spec_info, plan_text, keep):
         out_dir = os.path.join(tmp, 'flight')
         res, error = None, None
         try:
-            res = run_fly(plan_path, out_dir, nodes='none', record=False, plots=False,
-                          **fly_kwargs(row, spec_info))
+            res = run_fly(plan_path, out_dir, nodes=spec_info.get('nodes', 'none'), record=False,
+                          plots=False, **fly_kwargs(row, spec_info))
         except Exception as e:          # a core refused the input or failed: the row says so
             error = f'{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ""}'.rstrip(': ')
         r = result_row(row, res, error, src, spec_info['max_sim_s'])
@@ -376,7 +380,8 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
     """Fly ``rows`` on ``client``; each finished row written to DIR/parts at once.
     Returns (number finished, number failed)."""
     from distributed import as_completed
-    info = {'max_sim_s': spec.max_sim_s, 'log_rate_hz': spec.log_rate_hz}
+    info = {'max_sim_s': spec.max_sim_s, 'log_rate_hz': spec.log_rate_hz,
+            'variants': spec.variants, 'nodes': spec.nodes}
     keeper = Keeper(out_dir, spec.keep, spec.worst_by)
     keeper.restore(finished_rows(out_dir).values())
     digest = spec.digest()

@@ -24,8 +24,14 @@ from autoflight_common.schema import finite
 
 #: top-level fields of a spec
 FIELDS = ('name', 'plans', 'controllers', 'plants', 'samples', 'seed', 'sampling', 'factorial',
-          'dispersions', 'max_sim_s', 'keep', 'worst_by', 'retries', 'log_rate_hz')
+          'cases', 'dispersions', 'max_sim_s', 'keep', 'worst_by', 'retries', 'log_rate_hz',
+          'mode')
 SAMPLING = ('random', 'lhs')
+#: how the flights fly: headless (the default; the graph's trajectory bit for bit) or through
+#: the node graph (``--nodes single``, each flight on a ROS domain of its own: domain.py)
+MODES = {'headless': 'none', 'graph': 'single'}
+#: the fields of a controller variant (an entry of ``controllers`` that is a mapping)
+VARIANT_FIELDS = ('name', 'controller', 'params')
 #: the dispersed inputs of a flight, in the order of the draws' columns (whatever the spec's order)
 DISPERSED = ('wind_speed_kt', 'wind_from_deg', 'turbulence', 'turbulence_seed', 'airspeed_kt',
              'mass_kg')
@@ -123,6 +129,21 @@ class Spec:
     log_rate_hz: float
     plan_texts: dict = dataclasses.field(default_factory=dict)   # name -> YAML text
     source: str = ''            # the spec file
+    #: controller name -> {'controller': the law, 'params': {node: nested parameters}} of the
+    #: entries of ``controllers`` that are variants (a plain name is the law with its defaults)
+    variants: dict = dataclasses.field(default_factory=dict)
+    cases: list = dataclasses.field(default_factory=list)       # [{input: value}], crossed
+    mode: str = 'headless'
+
+    @property
+    def nodes(self):
+        """``run_fly``'s ``nodes`` of the flights."""
+        return MODES[self.mode]
+
+    def variant(self, controller):
+        """(the law, {node: parameters}) of a controller name of the spec."""
+        v = self.variants.get(controller)
+        return (controller, {}) if v is None else (v['controller'], v['params'])
 
     @property
     def cells(self):
@@ -131,9 +152,11 @@ class Spec:
         out = []
         for plan, ctrl, plant in itertools.product(self.plans, self.controllers, self.plants):
             for values in itertools.product(*[v for _, v in fact]):
-                c = {'plan': plan, 'controller': ctrl, 'plant': plant}
-                c.update({k: v for (k, _), v in zip(fact, values)})
-                out.append(c)
+                for case in self.cases or [{}]:
+                    c = {'plan': plan, 'controller': ctrl, 'plant': plant}
+                    c.update({k: v for (k, _), v in zip(fact, values)})
+                    c.update(case)
+                    out.append(c)
         return out
 
     @property
@@ -159,15 +182,23 @@ class Spec:
 
     def canonical(self):
         """The spec as plain data (what a resumed campaign must have the same of)."""
-        return {'name': self.name,
-                'plans': {n: hashlib.sha256(self.plan_texts[n].encode()).hexdigest()
-                          for n in self.plans},
-                'controllers': list(self.controllers), 'plants': list(self.plants),
-                'samples': self.samples, 'seed': self.seed, 'sampling': self.sampling,
-                'factorial': {k: list(v) for k, v in self.factorial.items()},
-                'dispersions': {k: d.as_dict() for k, d in self.dispersions.items()},
-                'max_sim_s': self.max_sim_s, 'keep': self.keep, 'worst_by': self.worst_by,
-                'log_rate_hz': self.log_rate_hz}
+        out = {'name': self.name,
+               'plans': {n: hashlib.sha256(self.plan_texts[n].encode()).hexdigest()
+                         for n in self.plans},
+               'controllers': list(self.controllers), 'plants': list(self.plants),
+               'samples': self.samples, 'seed': self.seed, 'sampling': self.sampling,
+               'factorial': {k: list(v) for k, v in self.factorial.items()},
+               'dispersions': {k: d.as_dict() for k, d in self.dispersions.items()},
+               'max_sim_s': self.max_sim_s, 'keep': self.keep, 'worst_by': self.worst_by,
+               'log_rate_hz': self.log_rate_hz}
+        # (only where set: the digest of a spec without them is what it was before them)
+        if self.variants:
+            out['variants'] = {n: dict(v) for n, v in self.variants.items()}
+        if self.cases:
+            out['cases'] = [dict(c) for c in self.cases]
+        if self.mode != 'headless':
+            out['mode'] = self.mode
+        return out
 
     def digest(self):
         """A hash of :meth:`canonical` (retries aside: how often Dask retries does not change a row)."""
@@ -357,6 +388,13 @@ def _ranges(spec):
     for k, vals in spec.factorial.items():
         if k != 'turbulence':
             out[k] = (f'factorial.{k}', min(vals), max(vals))
+    for k in DISPERSED:
+        vals = [c[k] for c in spec.cases if k in c]
+        if vals and k != 'turbulence':
+            lo, hi = min(vals), max(vals)
+            if k in out:                               # (also a default of the other cases)
+                lo, hi = min(lo, out[k][1]), max(hi, out[k][2])
+            out[k] = ('cases', lo, hi)
     return out
 
 
@@ -422,6 +460,75 @@ def _check_flights(spec, problems):
                     break
 
 
+def _variant(field, raw, problems):
+    """(name, {'controller', 'params'}) of a controller variant: ``{name: l1_tuned, controller:
+    l1, params: {traj_ctrl_node: {l1: {period_s: 10}}}}`` (the parameters are checked against
+    the nodes' declarations, autoflight_common.schema), or None."""
+    from ..fly_experiment import CONTROLLERS
+    from autoflight_common.params import flatten
+    from autoflight_common.registry import NODES
+    n0 = len(problems)
+    for k in raw:
+        if k not in VARIANT_FIELDS:
+            problems.append(f'{field}.{k}: unknown field{_closest(str(k), VARIANT_FIELDS)}; a '
+                            f'variant has {", ".join(VARIANT_FIELDS)}')
+    name, law = raw.get('name'), raw.get('controller')
+    if not (isinstance(name, str) and name and all(ch.isalnum() or ch in '-_' for ch in name)):
+        problems.append(f'{field}.name: expected a name of letters, digits, - and _, got {name!r}')
+    if law not in CONTROLLERS:
+        problems.append(f'{field}.controller: expected one of {", ".join(CONTROLLERS)}, got '
+                        f'{law!r}{_closest(str(law), CONTROLLERS)}')
+    params = raw.get('params') or {}
+    if not isinstance(params, dict):
+        problems.append(f'{field}.params: expected a mapping of node: parameters, got {params!r}')
+        params = {}
+    for node, p in params.items():
+        if node not in NODES:
+            problems.append(f'{field}.params.{node}: no such node{_closest(str(node), NODES)}')
+        elif not isinstance(p, dict):
+            problems.append(f'{field}.params.{node}: expected a mapping of parameters, got {p!r}')
+        else:
+            _, pr = NODES[node].schema().check(flatten(p))
+            problems += [f'{field}.params.{node}: {x}' for x in pr]
+    if len(problems) > n0:
+        return None
+    return name, {'controller': law, 'params': params}
+
+
+def _cases(raw, disp_raw, fact_raw, problems):
+    """The ``cases:`` list: each a mapping of inputs, every one crossed with the cells (e.g. the
+    winds of a comparison: ``[{wind_speed_kt: 0}, {wind_speed_kt: 20, turbulence: light}]``)."""
+    v = raw.get('cases')
+    if v is None:
+        return []
+    if not isinstance(v, list) or not v:
+        problems.append(f'cases: expected a non-empty list of mappings of inputs, got {v!r}')
+        return []
+    out = []
+    for i, c in enumerate(v):
+        if not isinstance(c, dict) or not c:
+            problems.append(f'cases[{i}]: expected a mapping of inputs ({", ".join(DISPERSED)}), '
+                            f'got {c!r}')
+            continue
+        before = len(problems)
+        for k, x in c.items():
+            if k not in DISPERSED:
+                problems.append(f'cases[{i}].{k}: unknown input{_closest(str(k), DISPERSED)}; the '
+                                f'inputs: {", ".join(DISPERSED)}')
+            elif k in disp_raw or k in fact_raw:
+                where = 'dispersions' if k in disp_raw else 'factorial'
+                problems.append(f'cases[{i}].{k}: also in {where} (an input is listed, dispersed '
+                                'or in the cases)')
+            else:
+                _check_values(f'cases[{i}].{k}', k, [x], problems)
+        if len(problems) == before:
+            case = {k: _typed(k, x) for k, x in c.items()}
+            if case in out:
+                problems.append(f'cases[{i}]: the same as cases[{out.index(case)}]')
+            out.append(case)
+    return out
+
+
 def load_spec(path):
     """The Spec of a YAML file; SpecError with every problem found."""
     try:
@@ -471,11 +578,25 @@ def spec_from_dict(raw, base_dir='.', source=''):
         plans[pname] = path
         with open(path) as f:
             texts[pname] = f.read()
-    controllers = [str(c) for c in _list(raw, 'controllers', problems, ['ndi'])]
-    for c in controllers:
+    controllers, variants = [], {}
+    for i, c in enumerate(_list(raw, 'controllers', problems, ['ndi'])):
+        if isinstance(c, dict):
+            v = _variant(f'controllers[{i}]', c, problems)
+            if v is not None:
+                name, variants[name] = v
+                controllers.append(name)
+            continue
+        c = str(c)
+        controllers.append(c)
         if c not in CONTROLLERS:
             problems.append(f'controllers: unknown controller {c!r}{_closest(c, CONTROLLERS)}; '
                             f'one of {", ".join(CONTROLLERS)}')
+    if len(set(controllers)) != len(controllers):
+        problems.append(f'controllers: a name is given twice: {controllers!r}')
+    mode = raw.get('mode', 'headless')
+    if mode not in MODES:
+        problems.append(f'mode: expected one of {", ".join(MODES)}, got {mode!r}{_closest(str(mode), MODES)}')
+        mode = 'headless'
     plants = [str(p) for p in _list(raw, 'plants', problems, ['da42'])]
     known_ac = config.available_aircraft()
     for p in plants:
@@ -558,11 +679,13 @@ def spec_from_dict(raw, base_dir='.', source=''):
         _check_values(f'factorial.{k}', k, v, problems)
         if len(problems) == before:
             factorial[k] = [_typed(k, x) for x in v]
+    cases = _cases(raw, disp_raw, fact_raw, problems)
     spec = Spec(name=name, plans=plans, controllers=controllers, plants=plants, samples=samples,
                 seed=seed, sampling=sampling, factorial=factorial, dispersions=dispersions,
                 max_sim_s=float(max_sim_s) if max_sim_s is not None else None, keep=keep,
                 worst_by=worst_by, retries=retries, log_rate_hz=float(log_rate_hz),
-                plan_texts=texts, source=os.path.abspath(source) if source else '')
+                plan_texts=texts, source=os.path.abspath(source) if source else '',
+                variants=variants, cases=cases, mode=mode)
     if spec.n_rows > MAX_ROWS:
         problems.append(f'samples: {spec.n_rows} rows ({len(spec.cells)} cells x {samples}) '
                         f'is more than {MAX_ROWS}')
