@@ -6,20 +6,31 @@ and 40 kt of wind (from 180°) and at 20 kt with light turbulence, with ndi, ndi
 the period on the triangle at 20 kt, keeping the value with the smallest RMS |Δy|.
 Writes docs/results.md#comparison (appended section) and docs/figures/compare_*.png.
 
-`--nodes single` (default) flies every case through the node graph; `--nodes none` runs the same
-per-step code headless (bit-identical results, tests/test_headless.py) in a fraction of the time.
-`--plan [NAME=]PATH` and `--wind KT[@FROM_DEG][:TURBULENCE]` (repeatable) replace the plans and
-winds (the section then goes to OUT/comparison.md); `--tuned-periods L1_S,NPFG_S` skips the
-tuning pass.
+Both stages are campaigns (`autoflight campaign`, docs/campaigns.md) on a local Dask cluster of
+`--jobs` worker processes: the tuning pass (`OUT/tuning`: the l1 and npfg periods as controller
+variants on the triangle at 20 kt) and the comparison (`OUT/comparison`: the factorial of plans x
+controllers x winds, the winds as the spec's `cases:`), whose specs compare.py writes from
+benchmarks/compare.yaml and the tuning's result (`OUT/tuning.yaml`, `OUT/comparison.yaml`). The
+section is rendered from the campaigns' rows (results.parquet), the figures from their kept
+timeseries (every flight's).
+
+`--nodes single` (default) flies every case through the node graph (`mode: graph`, each flight on
+a ROS domain of its own); `--nodes none` runs the same per-step code headless (bit-identical
+results, tests/test_headless.py) in a fraction of the time. `--plan [NAME=]PATH` and
+`--wind KT[@FROM_DEG][:TURBULENCE]` (repeatable) replace the plans and winds (the section then
+goes to OUT/comparison.md); `--tuned-periods L1_S,NPFG_S` skips the tuning pass. `--resume` goes
+on with the campaigns in OUT (only the missing rows; refused when the code changed, unless
+`--resume-any-src`); without it, an earlier compare's campaigns in OUT are replaced.
 """
 import argparse
-import glob
-import concurrent.futures as cf
 import json
-import multiprocessing
+import math
 import os
+import shutil
 import sys
 import time
+
+import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PLANS = {
@@ -35,19 +46,6 @@ NPFG_PERIODS = (6.0, 8.0, 10.0, 12.0, 15.0)
 
 
 L1_DEFAULT_PERIOD_S, NPFG_DEFAULT_PERIOD_S = 17.0, 10.0   # docs/baselines.md
-#: rough sim duration of one flight per plan [min], to start the longest first
-PLAN_MINUTES = {'spiral': 23.0, 'triangle': 11.5, 'turn150': 7.5}
-
-
-def spec(plan, controller, wind, turb, lat_cfg, nodes, wind_from_deg=180.0, seed=1,
-         plan_file=None):
-    """What determines a flight (and nothing else): equal specs are flown once.  ``plan_file``
-    for a plan that is not one of PLANS (``--plan``)."""
-    sp = {'plan': plan, 'controller': controller, 'wind_kt': wind, 'turbulence': turb,
-          'lateral': lat_cfg or None, 'nodes': nodes, 'seed': seed, 'wind_from_deg': wind_from_deg}
-    if plan_file is not None and PLANS.get(plan) != plan_file:
-        sp['plan_file'] = plan_file
-    return sp
 
 
 def wind_label(kt, turb, from_deg):
@@ -94,192 +92,186 @@ def parse_plan(text):
     return name, path
 
 
-def check_cases(plans, winds, seed):
-    """Every plan loads and suits every wind (as `autoflight fly` checks it), before a flight
-    starts: {plan name: flight-time bound [min]} (the longest is flown first)."""
-    from autoflight_bringup.fly_experiment import estimate_duration_s, validate
-    minutes = {}
-    for name, path in plans.items():
-        for (w, kt, turb, frm) in winds:
-            try:
-                plan, _ = validate(path, 'ndi', kt, frm, turb, seed, 'none', None, 'da42', 20.0)
-            except (ValueError, OSError) as e:
-                raise ValueError(f'plan {name} ({path}), wind {w}: {e}') from None
-        minutes[name] = estimate_duration_s(plan) / 60.0
-    return minutes
+#: the campaign mode of --nodes
+MODE = {'single': 'graph', 'processes': 'graph_processes', 'none': 'headless'}
+#: the controllers of the comparison besides the tuned ones (benchmarks/compare.yaml)
+SPEC_FILE = os.path.join(ROOT, 'benchmarks', 'compare.yaml')
 
 
-#: ROS domain of the first worker process; each worker takes the next one for all its flights
-#: (Fast DDS aborts on a domain above 232, ROS 2 advises 0..101)
-DOMAIN_BASE = 70
-MAX_JOBS = 30
+def _winds_cases(winds, seed):
+    return [{'wind_speed_kt': kt, 'wind_from_deg': frm, 'turbulence': turb}
+            for (_, kt, turb, frm) in winds], {'turbulence_seed': {'fixed': seed}}
 
 
-def _worker_init(counter):
-    with counter.get_lock():
-        domain = DOMAIN_BASE + counter.value
-        counter.value += 1
-    os.environ['ROS_DOMAIN_ID'] = str(domain)
+def _base():
+    with open(SPEC_FILE) as f:
+        return yaml.safe_load(f)
 
 
-def fly(job):
-    """Fly one spec in a worker process (its ROS domain is the worker's: _worker_init)."""
-    run_dir, sp = job
-    from autoflight_bringup.fly_experiment import run_fly
-    ctrl, lat = sp['controller'], sp['lateral']
-    extra = {'traj_ctrl_node': {ctrl: dict(lat, bank_max_deg=35.0)}} if lat else None
-    res = run_fly(sp.get('plan_file') or PLANS[sp['plan']], run_dir, controller=ctrl, wind_kt=sp['wind_kt'],
-                  wind_from_deg=sp['wind_from_deg'], turbulence=sp['turbulence'], seed=sp['seed'],
-                  nodes=sp['nodes'], record=False, extra_overrides=extra)
-    out = {k: res.get(k) for k in ('completed', 'failure', 'lateral_deviation_m',
-                                   'vertical_deviation_m', 'envelope', 'realtime_factor',
-                                   'sim_time_s', 'wall_time_s')}
-    with open(os.path.join(run_dir, 'compare_job.json'), 'w') as f:   # written last: complete
-        json.dump({'spec': sp, 'result': out, 'src_tree': src_tree()}, f, indent=1, default=float)
-    return run_dir, out
+def tuning_spec(nodes, seed):
+    """The tuning pass as a campaign spec: each period of the sweep a variant ``tune_<law>_<p>``
+    (the published default too, with its own value), on the triangle at 20 kt from 180°."""
+    base = _base()
+    ctrls = []
+    for law, (p0, periods) in (('l1', (L1_DEFAULT_PERIOD_S, L1_PERIODS)),
+                               ('npfg', (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS))):
+        for p in periods:
+            ctrls.append({'name': f'tune_{law}_{p:g}', 'controller': law,
+                          'params': {'traj_ctrl_node': {law: {'period_s': float(p)}}}})
+    cases, disp = _winds_cases([('20kt', 20.0, 'none', 180.0)], seed)
+    return {'name': 'compare_tuning', 'plans': [{'name': 'triangle', 'file': PLANS['triangle']}],
+            'controllers': ctrls, 'samples': 1, 'seed': base.get('seed', 1), 'cases': cases,
+            'dispersions': disp, 'keep': len(ctrls), 'mode': MODE[nodes],
+            'log_rate_hz': base.get('log_rate_hz', 20.0)}
 
 
-def src_tree():
-    """git's hash of src/ (None outside a git checkout): a resumed compare does not mix flights
-    of different code."""
-    import subprocess
-    try:
-        return subprocess.run(['git', 'rev-parse', 'HEAD:src'], cwd=ROOT, capture_output=True,
-                              text=True, check=True).stdout.strip() or None
-    except (OSError, subprocess.CalledProcessError):
-        return None
+def comparison_spec(plans, winds, seed, nodes, best):
+    """The comparison as a campaign spec: benchmarks/compare.yaml's controllers and the tuned l1
+    and npfg (``best``: {law: period}) over ``plans`` x ``winds`` (the cases)."""
+    base = _base()
+    ctrls = list(base['controllers'])
+    for law in ('l1', 'npfg'):
+        ctrls.append({'name': f'{law}_tuned', 'controller': law,
+                      'params': {'traj_ctrl_node': {law: {'period_s': float(best[law])}}}})
+    cases, disp = _winds_cases(winds, seed)
+    n = len(plans) * len(ctrls) * len(winds)
+    return {'name': 'compare', 'plans': [{'name': k, 'file': v} for k, v in plans.items()],
+            'controllers': ctrls, 'samples': 1, 'seed': base.get('seed', 1), 'cases': cases,
+            'dispersions': disp, 'keep': n, 'mode': MODE[nodes],
+            'log_rate_hz': base.get('log_rate_hz', 20.0)}
 
 
-def src_trees(run_dirs):
-    """{src/ tree hash or None (not recorded): number of the runs in ``run_dirs``}."""
-    out = {}
-    for d in run_dirs:
+def names_of(ctrls):
+    return [c if isinstance(c, str) else c['name'] for c in ctrls]
+
+
+class Stage:
+    """One campaign of the compare under OUT/<name>: flown (or gone on with, ``resume``) on a
+    local cluster of ``jobs`` workers; ``rows()``: {key: result} of its finished rows, the key
+    ``<plan>_<wind label>_<controller>`` (the tuning's ``tune_<law>_<p>``)."""
+
+    def __init__(self, out_root, name, spec):
+        self.dir = os.path.join(out_root, name)
+        self.spec_path = os.path.join(out_root, f'{name}.yaml')
+        self.name, self.spec = name, spec
+        self.done_before = 0
+
+    def check(self):
+        """Every problem of the spec (as `autoflight campaign` names them) before anything is
+        written: exit 2."""
+        from autoflight_bringup.campaign.spec import SpecError, spec_from_dict
         try:
-            with open(os.path.join(d, 'compare_job.json')) as f:
-                tree = json.load(f).get('src_tree')
-        except (OSError, ValueError):
-            tree = None
-        out[tree] = out.get(tree, 0) + 1
+            spec_from_dict(self.spec, source=self.spec_path)
+        except SpecError as e:
+            for p in e.problems:
+                print(f'compare: error: {self.name}: {p}', file=sys.stderr)
+            raise SystemExit(2) from None
+
+    def fly(self, jobs, resume):
+        from autoflight_bringup import cli
+        from autoflight_bringup.campaign.run import finished_rows
+        self.check()
+        os.makedirs(os.path.dirname(self.spec_path), exist_ok=True)
+        with open(self.spec_path, 'w') as f:
+            yaml.safe_dump(self.spec, f, sort_keys=False)
+        held = os.path.isfile(os.path.join(self.dir, 'campaign.json'))
+        argv = ['campaign', self.spec_path, '--out', self.dir, '--workers', str(jobs)]
+        if resume and held:
+            self.done_before = len(finished_rows(self.dir))
+            argv += ['--resume'] + (['--resume-any-src'] if resume == 'any' else [])
+        elif held:
+            print(f'compare: replacing the earlier {self.name} campaign in {self.dir} '
+                  '(--resume goes on with it)', flush=True)
+            shutil.rmtree(self.dir)
+        elif os.path.exists(self.dir) and os.listdir(self.dir):
+            raise SystemExit(f'compare: error: {self.dir} exists and holds no campaign: '
+                             'another --out')
+        rc = cli.main(argv)
+        if rc != 0:
+            raise SystemExit(rc)
+
+    def rows(self, key):
+        """{key(row): (row, timeseries path or None)} of the finished rows."""
+        from autoflight_bringup.campaign.run import TIMESERIES, finished_rows
+        out = {}
+        for i, r in sorted(finished_rows(self.dir).items()):
+            ts = os.path.join(self.dir, TIMESERIES, f'row-{i:07d}.csv')
+            out[key(r)] = (r, ts if os.path.isfile(ts) else None)
+        return out
+
+
+def result_of(row):
+    """compare's result of a campaign row (the fields of metrics.json the section uses)."""
+    nested = {}
+    for k, v in row.items():
+        head, _, last = k.partition('.')
+        if last and head in ('lateral_deviation_m', 'vertical_deviation_m', 'envelope'):
+            nested.setdefault(head, {})[last] = v
+    sim, wall = row.get('sim_time_s') or 0.0, row.get('wall_time_s') or math.nan
+    return dict(nested, completed=bool(row['completed']), failure=row.get('failure') or None,
+                sim_time_s=sim, wall_time_s=wall,
+                realtime_factor=sim / wall if wall and wall > 0 else math.nan,
+                src_version=row.get('src_version'))
+
+
+def case_key(row):
+    return f"{row['plan']}_{wind_label(row['wind_speed_kt'], row['turbulence'], row['wind_from_deg'])}_{row['controller']}"
+
+
+def tuning_key(row):
+    return row['controller']
+
+
+def src_trees(results):
+    """{source version or None: number of the flights}."""
+    out = {}
+    for r in results:
+        out[r.get('src_version')] = out.get(r.get('src_version'), 0) + 1
     return out
 
 
 def _trees_text(trees):
     if not trees or len(trees) < 2:
         return ''
-    parts = [f'{n} with {t[:10]}' if t else f'{n} unrecorded'
+    parts = [f'{n} with {t}' if t else f'{n} unrecorded'
              for t, n in sorted(trees.items(), key=lambda kv: -kv[1])]
     return ('The flights come from more than one version of the code (`--resume-any-src`; '
-            'git\'s hash of src/ per flight: ' + ', '.join(parts) + '); the cross-check below '
+            'the source version per flight: ' + ', '.join(parts) + '); the cross-check below '
             'compares each with the same flight headless. ')
 
 
-def _skey(sp):
-    return json.dumps(sp, sort_keys=True)
+FIELDS = (('lateral_deviation_m', 'max_abs'), ('lateral_deviation_m', 'rms'),
+          ('vertical_deviation_m', 'max_abs'), ('vertical_deviation_m', 'rms'))
 
 
-def finished_runs(out_root, tree=None):
-    """{spec key: (run dir, result)} of the finished runs under ``out_root`` (their
-    compare_job.json, written last); with ``tree``, not those flown with another src/."""
-    found = {}
-    for d in sorted(glob.glob(os.path.join(out_root, '*', 'compare_job.json'))):
-        try:
-            with open(d) as f:
-                done = json.load(f)
-            if tree and done.get('src_tree') and done['src_tree'] != tree:
-                continue                   # other code: fly it again
-            found.setdefault(_skey(done['spec']), (os.path.dirname(d), done['result']))
-        except (OSError, ValueError, KeyError, TypeError):
-            continue                       # an unreadable record is a run to fly again
-    return found
-
-
-class Runner:
-    """Flies jobs {key: spec} on ``n`` worker processes, each distinct spec once (longest plan
-    first).  ``resume``: a finished run under ``out_root`` with the same spec is reused.
-    ``resume='any'`` also reuses runs flown with another src/.
-    ``fly=False`` flies nothing: a spec without a finished run is taken from ``fallback``
-    ({spec key with nodes 'none': (dir, result)}, a headless compare) and its keys are listed in
-    ``from_fallback``.  ``dirs[key]`` is the run directory that holds a key's timeseries.csv."""
-
-    def __init__(self, out_root, n, resume=False, fly=True, fallback=None):
-        self.out_root, self.n, self.fly = out_root, n, fly
-        # flying goes on only from flights of this src/ (resume='any': of any src/); a report
-        # (--partial) takes every finished flight (the cross-check against the headless
-        # reference says if one differs)
-        self.cache = (finished_runs(out_root) if not fly or resume == 'any' else
-                      finished_runs(out_root, src_tree()) if resume else {})
-        self.fallback = fallback or {}
-        self.dirs, self.by_spec, self.reused, self.flown = {}, {}, 0, 0
-        self.from_fallback, self.own = set(), set()     # keys from fallback, own spec keys
-        if not 1 <= n <= MAX_JOBS:
-            raise SystemExit(f'compare: error: --jobs must be 1..{MAX_JOBS}, got {n}')
-
-    def run(self, jobs):
-        todo = {}
-        for key, sp in jobs.items():
-            sk = _skey(sp)
-            if sk in self.by_spec or sk in todo:
-                continue
-            if sk in self.cache:
-                self.by_spec[sk] = self.cache[sk]
-                self.own.add(sk)
-                self.reused += 1
-            elif not self.fly:
-                ref = self.fallback.get(_skey(dict(sp, nodes='none')))
-                if ref is None:
-                    raise SystemExit(f'compare: error: {key} has neither a finished run in '
-                                     f'{self.out_root} nor one in the headless reference')
-                self.by_spec[sk] = ref
-            else:
-                todo[sk] = (os.path.join(self.out_root, key), sp)
-        order = sorted(todo.values(), key=lambda j: -PLAN_MINUTES.get(j[1]['plan'], 10.0))
-        if order:
-            counter = multiprocessing.Value('i', 0)
-            with cf.ProcessPoolExecutor(max_workers=self.n, initializer=_worker_init,
-                                        initargs=(counter,)) as ex:
-                futs = {ex.submit(fly, (d, sp)): _skey(sp) for d, sp in order}
-                for fut in cf.as_completed(futs):
-                    run_dir, r = fut.result()
-                    self.by_spec[futs[fut]] = (run_dir, r)
-                    self.own.add(futs[fut])
-                    self.flown += 1
-                    print(f"{os.path.basename(run_dir):40s} completed={r['completed']} "
-                          f"max|dy| {r['lateral_deviation_m']['max_abs']:.2f} "
-                          f"RMS {r['lateral_deviation_m']['rms']:.2f} "
-                          f"({r['realtime_factor']:.1f}x real time)", flush=True)
-        out = {}
-        for key, sp in jobs.items():
-            sk = _skey(sp)
-            run_dir, r = self.by_spec[sk]
-            self.dirs[key] = run_dir
-            out[key] = r
-            if sk not in self.own:
-                self.from_fallback.add(key)
-        return out
-
-
-def cross_check(runner, ref):
-    """Every flight of ``runner`` against the same spec flown headless (``ref``): (number
-    compared, [(spec, field, graph value, headless value)] that differ)."""
-    fields = (('lateral_deviation_m', 'max_abs'), ('lateral_deviation_m', 'rms'),
-              ('vertical_deviation_m', 'max_abs'), ('vertical_deviation_m', 'rms'))
+def cross_check(own, ref):
+    """Every flight of ``own`` ({key: result}) against the same key flown headless (``ref``):
+    (number compared, [(key, field, value, headless value)] that differ)."""
     n, diffs = 0, []
-    for sk in sorted(runner.own):
-        r, sp = runner.by_spec[sk][1], json.loads(sk)
-        hit = ref.get(_skey(dict(sp, nodes='none')))
-        if hit is None or sp['nodes'] == 'none':
+    for key, r in sorted(own.items()):
+        h = ref.get(key)
+        if h is None:
             continue
         n += 1
-        for a, b in fields:
-            if r[a][b] != hit[1][a][b] or r['completed'] != hit[1]['completed']:
-                diffs.append((sp, f'{a}.{b}', r[a][b], hit[1][a][b]))
+        for a, b in FIELDS:
+            if r[a][b] != h[a][b] or r['completed'] != h['completed']:
+                diffs.append((key, f'{a}.{b}', r[a][b], h[a][b]))
     return n, diffs
+
+
+def _load_ref(ref_dir):
+    """{key: result} of a headless compare's campaigns (--headless-ref)."""
+    out = {}
+    for name, key in (('tuning', tuning_key), ('comparison', case_key)):
+        st = Stage(ref_dir, name, None)
+        out.update({k: result_of(r) for k, (r, _) in st.rows(key).items()})
+    return out
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument('--nodes', default='single', choices=['single', 'processes', 'none'])
-    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--jobs', type=int, default=2, help='Dask worker processes (default 2)')
     ap.add_argument('--out', default=os.path.join(ROOT, 'out', 'compare'))
     ap.add_argument('--doc', default=None,
                     help='the markdown file whose "## Comparison" section is (re)written '
@@ -295,17 +287,17 @@ def main(argv=None):
                     help='take these periods for l1_tuned and npfg_tuned instead of flying the '
                          'tuning pass (e.g. 10,12: the pass of docs/results.md#comparison)')
     ap.add_argument('--resume', action='store_true',
-                    help='reuse the finished runs in --out that have the same spec '
-                         '(an interrupted `make compare` goes on where it stopped)')
+                    help='go on with the campaigns in --out (only their missing rows: an '
+                         'interrupted `make compare` goes on where it stopped)')
     ap.add_argument('--resume-any-src', action='store_true',
-                    help='as --resume, and also reuse the finished runs flown with another src/ '
-                         '(the section lists the src/ trees its flights were flown with; '
-                         'use --headless-ref to check each flight)')
+                    help='as --resume, also when the code changed since (the section lists the '
+                         'source versions its flights were flown with; use --headless-ref to '
+                         'check each flight)')
     ap.add_argument('--headless-ref', metavar='DIR',
                     help='the --out of a `--nodes none` compare: every flight is checked against '
                          'the same flight flown headless (the section says which agree)')
     ap.add_argument('--partial', action='store_true',
-                    help='fly nothing: write the section from the finished runs in --out; cases '
+                    help='fly nothing: write the section from the finished rows in --out; cases '
                          'not flown yet are taken from --headless-ref and marked')
     args = ap.parse_args(argv)
     if args.partial and not args.headless_ref:
@@ -314,6 +306,8 @@ def main(argv=None):
         ap.error(f'--headless-ref {args.headless_ref}: no such directory')
     if args.seed < 0:
         ap.error(f'--seed must be non-negative, got {args.seed}')
+    if not 1 <= args.jobs <= 64:
+        ap.error(f'--jobs must be 1..64, got {args.jobs}')
     try:
         plans = dict(parse_plan(t) for t in args.plan) if args.plan else dict(PLANS)
         if args.plan and len(plans) < len(args.plan):
@@ -330,62 +324,78 @@ def main(argv=None):
             if len(periods) != 2 or not all(2.0 <= v <= 60.0 for v in periods):
                 raise ValueError(f'--tuned-periods {args.tuned_periods!r}: expected two periods '
                                  'L1_S,NPFG_S within 2..60 s, e.g. 10,12')
-        PLAN_MINUTES.update(check_cases(plans, winds, args.seed))
     except ValueError as e:
         ap.error(str(e))
     custom = bool(args.plan or args.wind)
     doc = args.doc or (os.path.join(args.out, 'comparison.md') if custom else
                        os.path.join(ROOT, 'docs', 'results.md'))
-    ref = finished_runs(args.headless_ref, src_tree()) if args.headless_ref else {}
-    t0 = time.monotonic()
+    ref = _load_ref(args.headless_ref) if args.headless_ref else {}
     resume = 'any' if args.resume_any_src else args.resume
-    runner = Runner(args.out, args.jobs, resume, fly=not args.partial, fallback=ref)
-    tune_cfg = {}
+    t0 = time.monotonic()
+    own, marked, reused, series = {}, set(), 0, {}
+
+    def stage(name, spec, key):
+        nonlocal reused
+        st = Stage(args.out, name, spec)
+        if not args.partial:
+            st.fly(args.jobs, resume)
+            reused += st.done_before
+        got = st.rows(key)
+        for k, (r, ts) in got.items():
+            own[k] = result_of(r)
+            if ts:
+                series[k] = ts
+        return {k: v[0] for k, v in got.items()}
+
+    def result(k):
+        if k in own:
+            return own[k]
+        if k in ref:
+            marked.add(k)
+            return ref[k]
+        raise SystemExit(f'compare: error: {k} has neither a finished row in {args.out} nor one '
+                         'in the headless reference')
+
+    # every plan in every wind, before anything flies (the tuned periods do not change that)
+    Stage(args.out, 'comparison', comparison_spec(
+        plans, winds, args.seed, args.nodes,
+        {'l1': L1_DEFAULT_PERIOD_S, 'npfg': NPFG_DEFAULT_PERIOD_S})).check()
+    # 1. the tuning pass (triangle, 20 kt): the smallest RMS |Δy| of each law's sweep
     if periods:
-        # 1. the tuned periods as given (--tuned-periods): no tuning pass
         tune, best = {}, {'l1': periods[0], 'npfg': periods[1]}
-        for law, p0 in (('l1', L1_DEFAULT_PERIOD_S), ('npfg', NPFG_DEFAULT_PERIOD_S)):
-            tune_cfg[(law, best[law])] = None if best[law] == p0 else {'period_s': best[law]}
     else:
-        # 1. the tuning pass (triangle, 20 kt): the published default is the untuned run itself
-        sweep = {'l1': (L1_DEFAULT_PERIOD_S, L1_PERIODS), 'npfg': (NPFG_DEFAULT_PERIOD_S, NPFG_PERIODS)}
-        tune_jobs = {}
-        for law, (p0, periods_s) in sweep.items():
-            for p in periods_s:
-                cfg = None if p == p0 else {'period_s': p}
-                tune_jobs[f'tune_{law}_{p:g}'] = spec('triangle', law, 20.0, 'none', cfg, args.nodes)
-                tune_cfg[(law, p)] = cfg
-        tune = runner.run(tune_jobs)
+        ts = tuning_spec(args.nodes, args.seed)
+        stage('tuning', ts, tuning_key)
+        tune = {n: result(n) for n in names_of(ts['controllers'])}
         best = {}
-        for law, (_, periods_s) in sweep.items():
+        for law, periods_s in (('l1', L1_PERIODS), ('npfg', NPFG_PERIODS)):
             ok = [(tune[f'tune_{law}_{p:g}']['lateral_deviation_m']['rms'], p) for p in periods_s
                   if tune[f'tune_{law}_{p:g}']['completed']]
             if not ok:
                 raise SystemExit(f'compare: error: no {law} flight of the tuning pass completed')
             best[law] = min(ok)[1]
-    # 2. every case (the tuning pass's flights are not flown again)
-    ctrls = [('ndi', 'ndi', None), ('ndi_i', 'ndi_i', None), ('pd', 'pd', None), ('l1', 'l1', None),
-             ('npfg', 'npfg', None), ('l1_tuned', 'l1', tune_cfg[('l1', best['l1'])]),
-             ('npfg_tuned', 'npfg', tune_cfg[('npfg', best['npfg'])])]
-    jobs = {f'{plan}_{w}_{name}': spec(plan, ctrl, wkt, turb, cfg, args.nodes, frm,
-                                       args.seed if turb != 'none' else 1, plans[plan])
-            for plan in plans for (w, wkt, turb, frm) in winds for (name, ctrl, cfg) in ctrls}
-    res = runner.run(jobs)
+    # 2. every case
+    cs = comparison_spec(plans, winds, args.seed, args.nodes, best)
+    stage('comparison', cs, case_key)
+    names = names_of(cs['controllers'])
+    keys = [f'{plan}_{w[0]}_{n}' for plan in plans for w in winds for n in names]
+    res = {k: result(k) for k in keys}
     wall = time.monotonic() - t0
+    os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, 'compare.json'), 'w') as f:
-        json.dump({'tuning': tune, 'best': best, 'runs': res, 'dirs': runner.dirs},
+        json.dump({'tuning': tune, 'best': best, 'runs': res, 'timeseries': series},
                   f, indent=1, default=float)
     os.makedirs(os.path.dirname(os.path.abspath(doc)), exist_ok=True)
-    figs = plot_overlays(runner.dirs, os.path.join(os.path.dirname(os.path.abspath(doc)), 'figures'),
-                         [c[0] for c in ctrls], plans, winds)
-    flights = [runner.by_spec[sk][1] for sk in runner.own]
-    check = cross_check(runner, ref) if ref else None
-    trees = src_trees(runner.by_spec[sk][0] for sk in runner.own)
+    figs = plot_overlays(series, os.path.join(os.path.dirname(os.path.abspath(doc)), 'figures'),
+                         names, plans, winds)
+    flights = list(own.values())
+    check = cross_check(own, ref) if ref and not args.partial else None
+    ctrls = [(n, None, None) for n in names]
     write_doc(doc, res, tune, best, ctrls, args.nodes, wall, figs,
-              flights=flights, reused=runner.reused, marked=runner.from_fallback, check=check,
-              total=len(runner.by_spec), trees=trees, plans=plans, winds=winds, seed=args.seed,
-              tuned_given=bool(periods), options=_options_text(args))
-    print(f'wrote {doc}#comparison ({runner.flown} flights flown, {runner.reused} reused)')
+              flights=flights, reused=reused, marked=marked, check=check,
+              total=len(keys) + len(tune), trees=src_trees(flights), plans=plans, winds=winds,
+              seed=args.seed, tuned_given=bool(periods), options=_options_text(args))
+    print(f'wrote {doc}#comparison ({len(flights) - reused} flights flown, {reused} reused)')
     return 0
 
 
@@ -406,9 +416,9 @@ def _read_csv(path):
     return rows
 
 
-def plot_overlays(dirs, figdir, names, plans=None, winds=None):
+def plot_overlays(series, figdir, names, plans=None, winds=None):
     """One figure per plan and wind: the flown paths over each other and Δy(t) of every
-    controller (from the runs' timeseries.csv); returns {(plan, wind): file name}."""
+    controller (``series``: {key: the flight's timeseries csv}); returns {(plan, wind): file}."""
     from autoflight_bringup import outputs
     plt = outputs.pyplot()
     os.makedirs(figdir, exist_ok=True)
@@ -418,8 +428,8 @@ def plot_overlays(dirs, figdir, names, plans=None, winds=None):
             fig, ax = plt.subplots(1, 2, figsize=(14, 5.5), gridspec_kw={'width_ratios': [1, 1.6]})
             ymax = 1.0
             for i, n in enumerate(names):
-                f = os.path.join(dirs.get(f'{plan}_{w}_{n}', ''), 'timeseries.csv')
-                if not os.path.exists(f):
+                f = series.get(f'{plan}_{w}_{n}')
+                if not f or not os.path.exists(f):
                     continue
                 rows = _read_csv(f)
                 col = lambda k: [float(r[k]) for r in rows]  # noqa: E731
@@ -456,7 +466,8 @@ def _how_flown(nodes, wall, flights, reused, total, options=''):
              'headless (the nodes\' per-step code without ROS; bit-identical to the graph, '
              'tests/test_headless.py)')
     n = len(flights)
-    text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}{options}`): '
+    text = (f'Generated by `make compare` (`benchmarks/compare.py --nodes {nodes}{options}`, two '
+            'campaigns on Dask: benchmarks/compare.yaml, docs/campaigns.md): '
             + (f'{n} flights' if n == total else f'{n} of the {total} flights') +
             f' {where}, {sim / 3600:.1f} h of simulated flight in '
             f'{fly_wall / 3600:.1f} h of wall time summed over them')
@@ -475,12 +486,8 @@ def _check_text(check):
     if not diffs:
         return [f'Cross-check: each of the {n} flights through the graph gives the same max and RMS '
                 '|Δy| and |Δz| as the same flight headless, to the last bit.', '']
-    def name(sp):
-        lat = sp['lateral'] or {}
-        return (f"{sp['plan']} {sp['controller']}" + (f" period {lat['period_s']:g} s" if 'period_s' in lat else '')
-                + f" {sp['wind_kt']:g} kt {sp['turbulence']}")
-    worst = '; '.join(f"{name(d[0])} {d[1]} {d[2]:.9g} vs {d[3]:.9g}" for d in diffs[:6])
-    k = len({json.dumps(d[0], sort_keys=True) for d in diffs})
+    worst = '; '.join(f"{d[0]} {d[1]} {d[2]:.9g} vs {d[3]:.9g}" for d in diffs[:6])
+    k = len({d[0] for d in diffs})
     return [f'Cross-check: of {n} flights through the graph, {k} '
             f'{"differs" if k == 1 else "differ"} from the same flight headless: {worst}.', '']
 

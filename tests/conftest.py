@@ -39,7 +39,7 @@ def _choose():
             os.close(fd)
             continue
         try:
-            run = domain.try_lock(d)          # e.g. make compare's workers (from 70)
+            run = domain.try_lock(d)          # a run that set ROS_DOMAIN_ID itself
         except OSError:
             run = None
         if run is None:

@@ -407,7 +407,7 @@ VARIANTS = dict(SPEC, samples=2, factorial={}, dispersions={},
 
 def test_variants_and_cases_make_the_cells():
     s = spec_from_dict(VARIANTS)
-    assert s.controllers == ['ndi', 'ndi_idle']
+    assert s.name == 'twelve' and s.controllers == ['ndi', 'ndi_idle']
     assert s.variant('ndi_idle') == ('ndi', {'inner_loop_node': {'limits': {'throttle_max': 0.2}}})
     assert s.variant('ndi') == ('ndi', {})
     cells = s.cells

@@ -15,8 +15,8 @@ import fcntl
 import os
 import tempfile
 
-#: the domains runs take when ROS_DOMAIN_ID is not set (above the tests' 40..99 and compare's
-#: worker domains from 70; Fast DDS aborts the process on a domain above MAX_DOMAIN)
+#: the domains runs take when ROS_DOMAIN_ID is not set (above the tests' 40..99; every run,
+#: a campaign's graph flights too, takes one here; Fast DDS aborts on a domain above MAX_DOMAIN)
 DOMAINS = range(100, 200)
 MAX_DOMAIN = 232
 ENV = 'ROS_DOMAIN_ID'

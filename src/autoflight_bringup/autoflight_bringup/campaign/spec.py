@@ -28,8 +28,9 @@ FIELDS = ('name', 'plans', 'controllers', 'plants', 'samples', 'seed', 'sampling
           'mode')
 SAMPLING = ('random', 'lhs')
 #: how the flights fly: headless (the default; the graph's trajectory bit for bit) or through
-#: the node graph (``--nodes single``, each flight on a ROS domain of its own: domain.py)
-MODES = {'headless': 'none', 'graph': 'single'}
+#: the node graph (``--nodes single``, or ``processes``: one process per node; each flight on a
+#: ROS domain of its own: domain.py)
+MODES = {'headless': 'none', 'graph': 'single', 'graph_processes': 'processes'}
 #: the fields of a controller variant (an entry of ``controllers`` that is a mapping)
 VARIANT_FIELDS = ('name', 'controller', 'params')
 #: the dispersed inputs of a flight, in the order of the draws' columns (whatever the spec's order)
@@ -561,7 +562,16 @@ def spec_from_dict(raw, base_dir='.', source=''):
     if 'plans' not in raw:
         problems.append('plans: missing (a list of plan files or shipped names: '
                         + ', '.join(shipped) + ')')
-    for p in _list(raw, 'plans', problems, None) if 'plans' in raw else []:
+    for i, p in enumerate(_list(raw, 'plans', problems, None) if 'plans' in raw else []):
+        pname = None
+        if isinstance(p, dict):             # {name: NAME, file: PATH}: a plan under a name
+            bad = [k for k in p if k not in ('name', 'file')]
+            pname, p = p.get('name'), p.get('file')
+            if bad or not isinstance(p, str) or not (
+                    isinstance(pname, str) and pname and all(c.isalnum() or c in '-_' for c in pname)):
+                problems.append(f'plans[{i}]: expected a plan name or file, or {{name: NAME, file: '
+                                f'PATH}} with a name of letters, digits, - and _')
+                continue
         p = str(p)
         if p in shipped:
             path = shipped[p]
@@ -571,7 +581,7 @@ def spec_from_dict(raw, base_dir='.', source=''):
                 problems.append(f'plans: no plan {p!r} (not a file, not a shipped plan: '
                                 f'{", ".join(shipped)}){_closest(p, shipped)}')
                 continue
-        pname = os.path.splitext(os.path.basename(path))[0]
+        pname = pname or os.path.splitext(os.path.basename(path))[0]
         if pname in plans:
             problems.append(f'plans: two plans named {pname} ({plans[pname]}, {path})')
             continue
@@ -583,8 +593,8 @@ def spec_from_dict(raw, base_dir='.', source=''):
         if isinstance(c, dict):
             v = _variant(f'controllers[{i}]', c, problems)
             if v is not None:
-                name, variants[name] = v
-                controllers.append(name)
+                variants[v[0]] = v[1]
+                controllers.append(v[0])
             continue
         c = str(c)
         controllers.append(c)
