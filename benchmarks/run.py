@@ -16,7 +16,11 @@ Printed in one run, on this machine, side by side:
 - ``--clock realtime --nodes processes`` (the plant steps on the wall clock at 100 Hz): latency
   of the inner loop's answer p50/p99/max and deadline misses over ``--realtime-s`` (default 600 s),
   on an idle machine, with one core busy with an unrelated CPU hog, and the floor (idle: the
-  same graph, every node passing the stamp on) — the latency of the messages alone.
+  same graph, every node passing the stamp on) — the latency of the messages alone;
+- campaign throughput (``--campaign-flights`` flights of ``--campaign-sim-s`` of the triangle in a
+  dispersed wind, ``autoflight campaign`` on a local cluster of 1 and 2 workers, the cluster's
+  start included) next to one such flight headless alone: the campaign machinery's overhead
+  (w workers against w times the flight alone) and the 2-worker speed-up.
 """
 import argparse
 import multiprocessing
@@ -76,6 +80,32 @@ def fly(mode, sim_s, clock='lockstep', record=False, floor=False, outer_rate_hz=
     return res
 
 
+def campaign_throughput(n_flights, sim_s, workers):
+    """``autoflight campaign`` of ``n_flights`` flights of ``sim_s`` of the triangle (dispersed
+    wind) on a local cluster of ``workers``: (simulated seconds per wall second of the whole
+    command, start of the cluster included; the mean wall time of one flight in a worker)."""
+    import yaml
+    from autoflight_bringup import cli
+    from autoflight_bringup.campaign import report
+    spec = {'name': 'bench', 'plans': ['triangle'], 'controllers': ['ndi'], 'samples': n_flights,
+            'seed': 3, 'max_sim_s': sim_s, 'keep': 0,
+            'dispersions': {'wind_speed_kt': {'uniform': {'lo': 0, 'hi': 30}},
+                            'wind_from_deg': {'uniform': {'lo': 0, 'hi': 360}}}}
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, 'spec.yaml')
+        with open(path, 'w') as f:
+            yaml.safe_dump(spec, f)
+        t0 = time.monotonic()
+        rc = cli.main(['campaign', path, '--out', os.path.join(d, 'out'), '--workers', str(workers),
+                       '--quiet'])
+        wall = time.monotonic() - t0
+        if rc != 0:
+            raise SystemExit(f'bench: the campaign failed ({rc})')
+        t = report.read_results(os.path.join(d, 'out', 'results.parquet'))
+    sim = sum(t['sim_time_s'])
+    return sim / wall, sum(t['wall_time_s']) / len(t['wall_time_s'])
+
+
 def _children_cpu():
     t = os.times()
     return t.user + t.system + t.children_user + t.children_system
@@ -99,6 +129,10 @@ def main(argv=None):
                     help='outer-loop rates [Hz] to measure, comma separated (default 100,50)')
     ap.add_argument('--realtime-rates', default=None,
                     help='outer-loop rates [Hz] of the real-time runs (default: --outer-rates)')
+    ap.add_argument('--campaign-flights', type=int, default=40,
+                    help='flights of the campaign throughput rows (0: none; default 40)')
+    ap.add_argument('--campaign-sim-s', type=float, default=60.0,
+                    help='simulated seconds of each campaign flight (default 60)')
     args = ap.parse_args(argv)
     rates = [float(r) for r in args.outer_rates.split(',') if r.strip()]
     rt_rates = rates if args.realtime_rates is None else [
@@ -123,6 +157,22 @@ def main(argv=None):
                 print(_row(f'{S} @{rate:g} Hz, --nodes {mode}, ' + ('recording' if record else '--no-record'), res)
                       + f'  {res["wall_time_s"] / bound:.2f} x (floor + headless computation)',
                       flush=True)
+    if args.campaign_flights:
+        n, cs = args.campaign_flights, args.campaign_sim_s
+        one = fly('none', cs)
+        one_rtf = cs / one['wall_total_s']          # one `autoflight fly` headless, start-up included
+        loop_rtf = cs / one['wall_time_s']
+        print(f'campaign flights: triangle {cs:.0f} s headless alone: real-time factor {one_rtf:.1f} '
+              f'(the flight loop {loop_rtf:.1f})', flush=True)
+        rtfs = {}
+        for w in (1, 2):
+            rtfs[w], per = campaign_throughput(n, cs, w)
+            print(f'campaign of {n} flights of {cs:.0f} s, {w} worker{"s" if w > 1 else ""}: '
+                  f'{rtfs[w]:.1f} simulated s per wall s; a flight in a worker {per:.2f} s wall '
+                  f'(alone {one["wall_total_s"]:.2f} s); overhead of the campaign '
+                  f'{100.0 * (one_rtf * w / rtfs[w] - 1.0):.0f} % '
+                  f'(target <= 10 %)', flush=True)
+        print(f'campaign: 2 workers {rtfs[2] / rtfs[1]:.2f} x one worker (target >= 1.8)', flush=True)
     for rate in rt_rates:
         for hog, floor in ((False, False), (True, False), (False, True)):
             stop = multiprocessing.Event()
