@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # make test: pytest-xdist, one worker per core; tests grouped and ordered by conftest.py
 PYTEST_XDIST ?= -n auto --dist loadgroup
 
-.PHONY: all venv build demo test bench clean distclean check-python paper compare
+.PHONY: all venv build demo test bench clean distclean check-python paper compare dispersion
 
 all: build
 
@@ -67,6 +67,10 @@ paper: build
 compare: build  ## COMPARE_ARGS=--resume goes on after an interruption
 	@$(ACTIVATE)
 	python benchmarks/compare.py $(COMPARE_ARGS)
+
+dispersion: build  ## 3000 flights (docs/results.md#dispersion); DISPERSION_ARGS=--resume goes on
+	@$(ACTIVATE)
+	python benchmarks/dispersion.py $(DISPERSION_ARGS)
 
 clean:
 	rm -rf build install log out

@@ -559,14 +559,17 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
         for (plan, w), name in figs.items():
             lines.append(f'- {plan}, {w}: ![](figures/{name})')
         lines.append('')
-    text = '# Controller comparison\n'
+    text, after = '# Controller comparison\n', ''
     if os.path.exists(path):
         with open(path) as f:
             text = f.read()
-    if '\n## Comparison\n' in text:
-        text = text[:text.index('\n## Comparison\n')]
+    if '\n## Comparison\n' in text:                 # the sections after it stay (## Dispersion)
+        i = text.index('\n## Comparison\n')
+        j = text.find('\n## ', i + 1)
+        after = text[j:] if j >= 0 else ''
+        text = text[:i]
     with open(path, 'w') as f:
-        f.write(text.rstrip('\n') + '\n' + '\n'.join(lines))
+        f.write(text.rstrip('\n') + '\n' + '\n'.join(lines).rstrip('\n') + '\n' + after)
 
 
 if __name__ == '__main__':
