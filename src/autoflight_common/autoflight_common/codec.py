@@ -117,9 +117,11 @@ def cdr_to_autothrust_cmd(data):
     return wire.wire_to_autothrust_cmd(cdr_to_named(data)[1])
 
 
-def trajectory_to_cdr(td, stamp_ns, footpoint_speed=wire.NAN, active=True):
+def trajectory_to_cdr(td, stamp_ns, footpoint_speed=wire.NAN, active=True,
+                      airspeed_cmd_mps=wire.NAN):
     return cdr.encode_named(stamp_ns, TRAJECTORY_FRAME,
-                            *wire.trajectory_to_wire(td, footpoint_speed, active))
+                            *wire.trajectory_to_wire(td, footpoint_speed, active,
+                                                     airspeed_cmd_mps))
 
 
 @_same_bytes

@@ -174,21 +174,26 @@ def wire_to_vector3(t):
 TRAJ_EXTRA = ('ref_north_m', 'ref_east_m', 'ref_down_m', 'segment', 'segment_kind',
               'complete', 'footpoint_speed_mps', 'kappa_h', 'active')
 TRAJ_NAMES = TrajectoryData.FIELDS + TRAJ_EXTRA
+#: optional names (a message without them is read with NaN): the plan's commanded airspeed
+TRAJ_OPTIONAL = ('airspeed_cmd_mps',)
+_TRAJ_OUT = TRAJ_NAMES + TRAJ_OPTIONAL
 _TRAJ_SET = frozenset(TRAJ_NAMES)
 _traj_fields = attrgetter(*TrajectoryData.FIELDS)
 _traj_values = itemgetter(*TrajectoryData.FIELDS)
 
 
-def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True):
+def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True,
+                       airspeed_cmd_mps=NAN):
     """TrajectoryData as the named vector of /traj_gen/trajectory (``active`` 0: the
-    trajectory is suspended by the auto-flight mode, the values are the last ones flown)."""
+    trajectory is suspended by the auto-flight mode, the values are the last ones flown;
+    ``airspeed_cmd_mps`` the plan's commanded airspeed on the active leg, NaN: none)."""
     kappa = td.chi_T_dot / footpoint_speed if footpoint_speed and math.isfinite(footpoint_speed) \
         and abs(footpoint_speed) > 1e-3 else NAN
     vals = list(_traj_fields(td)) + [
         td.ref_pos_ned[0], td.ref_pos_ned[1], td.ref_pos_ned[2], td.segment,
         segment_kind_code(td.segment_kind), 1.0 if td.complete else 0.0, footpoint_speed, kappa,
-        1.0 if active else 0.0]
-    return named_vector(TRAJ_NAMES, vals)
+        1.0 if active else 0.0, airspeed_cmd_mps]
+    return named_vector(_TRAJ_OUT, vals)
 
 
 def wire_to_trajectory(t_s, d):
@@ -202,4 +207,5 @@ def wire_to_trajectory(t_s, d):
         segment=int(d['segment']), segment_kind=segment_kind_name(d['segment_kind']),
         complete=d['complete'] > 0.5)
     return td, {'footpoint_speed_mps': d['footpoint_speed_mps'], 'kappa_h': d['kappa_h'],
-                'active': d['active'] > 0.5 if math.isfinite(d['active']) else True}
+                'active': d['active'] > 0.5 if math.isfinite(d['active']) else True,
+                'airspeed_cmd_mps': d.get('airspeed_cmd_mps', NAN)}

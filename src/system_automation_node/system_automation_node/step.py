@@ -204,6 +204,7 @@ class SystemAutomationStep:
         self._levels = None
         self._t_last = None
         self.epoch = 0
+        self._plan_airspeed_kt = None    # the plan's commanded airspeed last applied
 
     # ------------------------------------------------------------------ operator requests
     def request(self, req):
@@ -271,11 +272,14 @@ class SystemAutomationStep:
             out['traj_ctrl'] = [u[1], u[2]] if not isinstance(u, Exception) else [math.nan] * 2
         return out
 
-    def step(self, t_s, state, air, traj=None, u=None, traj_active=None):
+    def step(self, t_s, state, air, traj=None, u=None, traj_active=None, plan_airspeed_mps=None):
         """Monitor, events, requests, mode machine at stamp ``t_s``; returns the ModeCommand
         for the next stamp.  ``traj_active`` False: traj_gen reports its trajectory suspended
         by the mode (an operator mode that does not fly it): its signals are then not judged;
-        None: judged from the mode of this stamp."""
+        None: judged from the mode of this stamp.  ``plan_airspeed_mps``: the plan's commanded
+        airspeed on the active leg (traj_gen; a waypoint's airspeed_kt): in waypoint_nav a
+        change of it becomes the airspeed target (an operator's target holds until the plan's
+        next change)."""
         t = float(t_s)
         m = self.machine
         if traj_active is None:
@@ -339,6 +343,7 @@ class SystemAutomationStep:
             self._apply(t, req, source)
         if not traj_active and m.mode in NEEDS_TRAJECTORY:
             traj_valid, tr = True, ''
+        self._plan_airspeed(t, plan_airspeed_mps, traj_active)
         # 5. validity -> failsafes, capture
         m.update(t, plant_valid, traj_valid, alt_m=alt, heading_rad=hdg, vs_mps=vs,
                  plant_reason=pr, traj_reason=tr)
@@ -353,6 +358,29 @@ class SystemAutomationStep:
         self._t_last = t
         return self.mode_command()
 
+    def _plan_airspeed(self, t, v_mps, traj_active):
+        """The plan's airspeed change (a waypoint's airspeed_kt) as the target in waypoint_nav."""
+        if v_mps is None or not math.isfinite(v_mps) or not traj_active or \
+                self.machine.mode != WAYPOINT_NAV:
+            return
+        kt = round(float(v_mps) / KT_TO_MPS, 9)
+        if kt == self._plan_airspeed_kt:
+            return
+        first = self._plan_airspeed_kt is None
+        self._plan_airspeed_kt = kt
+        lo, hi = self.machine.airspeed_limits_kt
+        if not lo <= kt <= hi:
+            rj = {'t_s': t, 'request': {'plan_airspeed_kt': kt},
+                  'reason': f'airspeed_kt {kt:.1f} outside {[lo, hi]}'}
+            self.rejections.append(rj)
+            self.rejected_log.append(rj)
+            self.log_error(f'plan airspeed {kt:.1f} kt rejected: {rj["reason"]}')
+            return
+        if first and abs(kt - self.machine.targets['airspeed_kt']) < 1e-6:
+            return
+        self.machine.targets['airspeed_kt'] = kt
+        self.log_info(f't={t:.2f} s: plan airspeed {kt:.1f} kt')
+
     def initial_msgs(self, stamp_ns):
         """The first stamp's mode command, published before any step (registry 'mode_cmd')."""
         return [('mode_cmd', codec.mode_cmd_to_cdr(self.initial_command(), stamp_ns))]
@@ -363,16 +391,17 @@ class SystemAutomationStep:
         ('diagnostics', the status) when it changed and once per simulated second."""
         state = codec.cdr_to_state(m['odom'], m['imu'])
         air = codec.cdr_to_air_data(m['air'])[0]
-        traj = u = active = None
+        traj = u = active = v_plan = None
         if 'traj' in m:
             try:
                 traj, extra = codec.cdr_to_trajectory(m['traj'])
                 active = extra['active']
+                v_plan = extra.get('airspeed_cmd_mps')
             except ValueError as e:
                 traj = e
         if 'u' in m:
             u = codec.cdr_to_vector3(m['u'])
-        mc = self.step(stamp_ns * 1e-9, state, air, traj, u, active)
+        mc = self.step(stamp_ns * 1e-9, state, air, traj, u, active, v_plan)
         out = [('mode_cmd', codec.mode_cmd_to_cdr(mc, stamp_ns + self.dt_ns))]
         out += [('mode', tr) for tr in self.new_transitions]
         out += [('mode', rj) for rj in self.rejections]

@@ -86,6 +86,14 @@ class TrajectoryGenerator:
         return self._out.Sdot
 
     @property
+    def airspeed_cmd_kt(self):
+        """The commanded airspeed [kt] from the plan: of the leg to the next waypoint (a
+        waypoint's ``airspeed_kt`` holds from its leg on; after the last: the last leg's)."""
+        pl = self._planner
+        j = pl.seg_tgt[self._tracker.i] if self._initialized else 0
+        return pl.airspeed_cmd_kt(j)
+
+    @property
     def next_waypoint(self):
         """The plan waypoint not yet reached on the active segment (None when none is left).
 

@@ -11,9 +11,13 @@ the item's frame).  Every item or field that is dropped or adapted is one warnin
 the item (``'item 4 (DO_JUMP): unrolled 2 times'``).  A mission that cannot become a plan raises
 :class:`MissionError` with every problem at once (``problems``: one line each).
 """
+import math
 from dataclasses import dataclass
 
-__all__ = ['MissionItem', 'Home', 'MissionError', 'items_to_plan', 'plan_to_items']
+from pymavlink.dialects.v20 import common as mavlink
+
+__all__ = ['MissionItem', 'Home', 'MissionError', 'items_to_plan', 'plan_to_items', 'translate',
+           'command_name', 'MAX_UNROLLED_ITEMS']
 
 
 @dataclass(frozen=True)
@@ -51,14 +55,435 @@ class MissionError(ValueError):
         super().__init__('%s: %s' % (self.source, '; '.join(self.problems)))
 
 
+KT_PER_MPS = 3600.0 / 1852.0
+#: a mission whose DO_JUMPs unroll to more executed items than this is refused
+MAX_UNROLLED_ITEMS = 10000
+
+_C = mavlink
+NAV_WAYPOINT = _C.MAV_CMD_NAV_WAYPOINT
+LOITER_UNLIM = _C.MAV_CMD_NAV_LOITER_UNLIM
+LOITER_TURNS = _C.MAV_CMD_NAV_LOITER_TURNS
+LOITER_TIME = _C.MAV_CMD_NAV_LOITER_TIME
+LOITER_TO_ALT = _C.MAV_CMD_NAV_LOITER_TO_ALT
+RETURN_TO_LAUNCH = _C.MAV_CMD_NAV_RETURN_TO_LAUNCH
+TAKEOFF = _C.MAV_CMD_NAV_TAKEOFF
+LAND = _C.MAV_CMD_NAV_LAND
+DO_JUMP = _C.MAV_CMD_DO_JUMP
+DO_CHANGE_SPEED = _C.MAV_CMD_DO_CHANGE_SPEED
+_NAV_POSITION = (NAV_WAYPOINT, LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LOITER_TO_ALT)
+_LOITERS = (LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LOITER_TO_ALT)
+_TAKEOFF_LAND = (TAKEOFF, LAND)
+
+#: frames of positions: (altitude reference, the MAV_FRAME values)
+_FRAMES_MSL = (_C.MAV_FRAME_GLOBAL, _C.MAV_FRAME_GLOBAL_INT)
+_FRAMES_REL = (_C.MAV_FRAME_GLOBAL_RELATIVE_ALT, _C.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+_FRAMES_TERRAIN = (_C.MAV_FRAME_GLOBAL_TERRAIN_ALT, _C.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
+
+#: per command: the parameters the plan takes (index 1..4); any other non-zero one is dropped
+#: with a warning naming it
+_PARAM_NAMES = {
+    NAV_WAYPOINT: {1: 'hold time', 2: 'acceptance radius', 3: 'pass radius', 4: 'yaw'},
+    LOITER_UNLIM: {4: 'yaw'},
+    LOITER_TURNS: {2: 'heading required', 4: 'exit xtrack'},
+    LOITER_TIME: {2: 'heading required', 4: 'exit xtrack'},
+    LOITER_TO_ALT: {1: 'heading required', 4: 'exit xtrack'},
+    DO_CHANGE_SPEED: {3: 'throttle', 4: 'relative'},
+    DO_JUMP: {},
+    RETURN_TO_LAUNCH: {},
+}
+_USED = {
+    NAV_WAYPOINT: (), LOITER_UNLIM: (3,), LOITER_TURNS: (1, 3), LOITER_TIME: (1, 3),
+    LOITER_TO_ALT: (2,), DO_CHANGE_SPEED: (1, 2), DO_JUMP: (1, 2), RETURN_TO_LAUNCH: (),
+}
+TAKEOFF_REFUSAL = 'the takeoff and landing module does not exist yet; --airborne drops it'
+
+
+def command_name(command):
+    """'NAV_WAYPOINT' of MAV_CMD_NAV_WAYPOINT (from pymavlink's enum; 'command N' if unknown)."""
+    e = mavlink.enums['MAV_CMD'].get(int(command)) if _is_int(command) else None
+    return e.name[len('MAV_CMD_'):] if e is not None else 'command %s' % (command,)
+
+
+def frame_name(frame):
+    e = mavlink.enums['MAV_FRAME'].get(int(frame)) if _is_int(frame) else None
+    return e.name[len('MAV_FRAME_'):] if e is not None else 'frame %s' % (frame,)
+
+
+def _is_int(v):
+    try:
+        return float(v) == int(v)
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
+def _num(v):
+    """v as a float (NaN for None / not a number)."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError, OverflowError):
+        return math.nan
+    return x
+
+
+def _set(v):
+    """A parameter counts as given when it is finite and non-zero (NaN: 'unchanged')."""
+    x = _num(v)
+    return math.isfinite(x) and x != 0.0
+
+
+def _label(it):
+    return 'item %d (%s)' % (it.seq, command_name(it.command))
+
+
+def _fmt(x):
+    return ('%.6f' % x).rstrip('0').rstrip('.')
+
+
+# ----------------------------------------------------------------------------- items -> plan
+
 def items_to_plan(items, home, *, name='mission', source='<mission>', airborne=False,
                   airspeed_kt=None, terrain_alt_m=None):
     """(plan mapping, warnings) of a list of MissionItem flown from ``home`` (a Home).
     ``airborne``: takeoff and land items are dropped with a warning instead of refused.
-    ``terrain_alt_m``: the terrain elevation assumed for terrain frames (default: home's)."""
-    raise NotImplementedError('filled in by the mission import work (issue 16)')
+    ``terrain_alt_m``: the terrain elevation assumed for terrain frames (default: home's).
+
+    The plan's origin is home (with its elevation); the aircraft starts over home at the
+    first waypoint's altitude, heading to it.  DO_JUMPs are unrolled (a repeat count below 0,
+    endless, is refused), DO_CHANGE_SPEED becomes ``airspeed_kt`` of the next waypoint (before
+    the first waypoint: the plan's ``airspeed_kt``).  Raises MissionError with every problem."""
+    plan, warnings, _ = translate(items, home, name=name, source=source, airborne=airborne,
+                                  airspeed_kt=airspeed_kt, terrain_alt_m=terrain_alt_m)
+    return plan, warnings
 
 
-def plan_to_items(plan):
-    """(Home, [MissionItem]) of a plan mapping (the YAML format) or a FlightPlan."""
-    raise NotImplementedError('filled in by the mission import work (issue 16)')
+def translate(items, home, *, name='mission', source='<mission>', airborne=False,
+              airspeed_kt=None, terrain_alt_m=None):
+    """:func:`items_to_plan` and the seq of the item each waypoint comes from."""
+    problems = []
+    warnings = []
+    items = list(items)
+    h_lat, h_lon, h_alt = _num(home.lat_deg), _num(home.lon_deg), _num(home.alt_m)
+    if not (math.isfinite(h_lat) and -90.0 <= h_lat <= 90.0 and math.isfinite(h_lon)
+            and -180.0 <= h_lon <= 180.0 and math.isfinite(h_alt)):
+        problems.append('home: lat %s, lon %s, alt %s is not a position (lat -90..90, lon '
+                        '-180..180 deg, alt a number)' % (home.lat_deg, home.lon_deg, home.alt_m))
+    if h_lat == 0.0 and h_lon == 0.0:
+        problems.append('home: at lat 0, lon 0 (no home position set)')
+    terrain = h_alt if terrain_alt_m is None else _num(terrain_alt_m)
+    by_seq = {}
+    for k, it in enumerate(items):
+        if it.seq in by_seq:
+            problems.append('item %d: seq %d appears twice' % (it.seq, it.seq))
+        by_seq.setdefault(it.seq, k)
+    terrain_items = []
+    for it in items:
+        problems += _check_item(it, by_seq, airborne)
+        if it.command in _NAV_POSITION and it.frame in _FRAMES_TERRAIN:
+            terrain_items.append(it.seq)
+    if problems:
+        raise MissionError(problems, source)
+    order, unroll_warnings, unroll_problems = _unroll(items, by_seq)
+    if unroll_problems:
+        raise MissionError(unroll_problems, source)
+    warnings += unroll_warnings
+    if terrain_items:
+        warnings.append('item%s %s (GLOBAL_TERRAIN_ALT): altitude above terrain; the terrain is '
+                        'assumed flat at %s m MSL (%s)'
+                        % ('s' if len(terrain_items) > 1 else '',
+                           ', '.join(str(s) for s in terrain_items), _fmt(terrain),
+                           'the home elevation' if terrain_alt_m is None else 'terrain_alt_m'))
+
+    waypoints = []
+    wp_items = []
+    pending_speed = None          # (airspeed_kt, item) waiting for the next waypoint
+    plan_speed = airspeed_kt
+    ended_by = None
+    for pos in order:
+        it = items[pos]
+        cmd = it.command
+        if ended_by is not None:
+            if it.command != DO_JUMP:
+                warnings.append('%s: after the endless %s (item %d), never reached: dropped'
+                                % (_label(it), command_name(ended_by.command), ended_by.seq))
+            continue
+        warnings += _unused_params(it)
+        if cmd == DO_JUMP:
+            continue
+        if cmd == DO_CHANGE_SPEED:
+            spd = _speed(it, warnings)
+            if spd is not None:
+                if pending_speed is not None:
+                    warnings.append('%s: superseded by item %d before the next waypoint'
+                                    % (_label(pending_speed[1]), it.seq))
+                pending_speed = (spd, it)
+            continue
+        if cmd in _TAKEOFF_LAND:
+            warnings.append('%s: dropped (--airborne: %s)'
+                            % (_label(it), 'the flight starts in the air' if cmd == TAKEOFF
+                               else 'the flight ends in the air'))
+            continue
+        if cmd == RETURN_TO_LAUNCH:
+            alt = waypoints[-1]['alt_m'] if waypoints else h_alt
+            wp = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': alt, 'type': 'loiter'}
+            warnings.append('%s: flown as a final loiter over home at %s m MSL (the last '
+                            'altitude; no landing)' % (_label(it), _fmt(alt)))
+            ended_by = it
+        elif cmd in _NAV_POSITION:
+            wp = _waypoint(it, h_alt, terrain)
+            if cmd == LOITER_UNLIM:
+                if _remaining_nav(items, order, pos):
+                    warnings.append('%s: endless loiter before the end of the mission: flown as '
+                                    'the final loiter, the items after it are never reached'
+                                    % _label(it))
+                else:
+                    warnings.append('%s: the final loiter (flown on endlessly; the plan counts as '
+                                    'complete after %g turns)' % (_label(it), 2.0))
+                ended_by = it
+            elif cmd == LOITER_TO_ALT:
+                wp['turns'] = 1.0
+                warnings.append('%s: flown as a loiter of one turn at %s m MSL (the altitude is '
+                                'reached on the leg to it)' % (_label(it), _fmt(wp['alt_m'])))
+        else:
+            warnings.append('%s: dropped (a flight plan cannot hold it)' % _label(it))
+            continue
+        if pending_speed is not None:
+            if not waypoints:
+                plan_speed = pending_speed[0]
+            else:
+                wp['airspeed_kt'] = pending_speed[0]
+            pending_speed = None
+        waypoints.append(wp)
+        wp_items.append(it.seq)
+    if pending_speed is not None:
+        warnings.append('%s: no waypoint follows: dropped' % _label(pending_speed[1]))
+    if len(waypoints) < 2:
+        raise MissionError(['the mission has %d waypoint%s to fly (need two or more)'
+                            % (len(waypoints), '' if len(waypoints) == 1 else 's')], source)
+    plan = {'name': name}
+    if plan_speed is not None:
+        plan['airspeed_kt'] = plan_speed
+    plan['origin'] = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': h_alt}
+    plan['start'] = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': waypoints[0]['alt_m']}
+    plan['waypoints'] = waypoints
+    return plan, _unique(warnings), wp_items
+
+
+def _unique(seq):
+    out = []
+    for s in seq:
+        if s not in out:
+            out.append(s)
+    return out
+
+
+def _remaining_nav(items, order, pos):
+    k = order.index(pos)
+    return any(items[p].command in _NAV_POSITION + (RETURN_TO_LAUNCH,) for p in order[k + 1:])
+
+
+def _check_item(it, by_seq, airborne):
+    """The problems of one item (before unrolling)."""
+    out = []
+    lab = _label(it)
+    cmd = it.command
+    if cmd in _TAKEOFF_LAND and not airborne:
+        out.append('%s: %s' % (lab, TAKEOFF_REFUSAL))
+    if cmd in _NAV_POSITION:
+        if it.frame not in _FRAMES_MSL + _FRAMES_REL + _FRAMES_TERRAIN:
+            out.append('%s: frame %s is not supported (GLOBAL, GLOBAL_RELATIVE_ALT, '
+                       'GLOBAL_TERRAIN_ALT and their _INT variants)' % (lab, frame_name(it.frame)))
+        lat, lon, z = _num(it.x), _num(it.y), _num(it.z)
+        if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
+            out.append('%s: latitude %s outside -90..90 deg' % (lab, it.x))
+        if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
+            out.append('%s: longitude %s outside -180..180 deg' % (lab, it.y))
+        if lat == 0.0 and lon == 0.0:
+            out.append('%s: position lat 0, lon 0 (the current position: not a plan waypoint)'
+                       % lab)
+        if not math.isfinite(z):
+            out.append('%s: altitude %s is not a number' % (lab, it.z))
+    if cmd == LOITER_TURNS and not _num(it.param1) > 0.0:
+        out.append('%s: turns (param1) must be positive, got %s' % (lab, _fmt(_num(it.param1))))
+    if cmd == LOITER_TIME and not _num(it.param1) > 0.0:
+        out.append('%s: time (param1) must be positive, got %s s' % (lab, _fmt(_num(it.param1))))
+    if cmd == DO_JUMP:
+        tgt, rep = _num(it.param1), _num(it.param2)
+        if not _is_int(tgt) or int(tgt) not in by_seq:
+            out.append('%s: target item %s (param1) does not exist' % (lab, _fmt(tgt)))
+        elif int(tgt) == it.seq:
+            out.append('%s: jumps to itself' % lab)
+        if not _is_int(rep):
+            out.append('%s: repeat count (param2) must be a whole number, got %s'
+                       % (lab, _fmt(rep)))
+        elif rep < 0:
+            out.append('%s: repeat count %d: an endless loop cannot be flown as a plan (give a '
+                       'repeat count)' % (lab, int(rep)))
+    return out
+
+
+def _unroll(items, by_seq):
+    """(positions in flown order, warnings, problems): the DO_JUMPs executed as an autopilot
+    does (each jump item's counter counts down once for the whole mission)."""
+    left = {k: int(_num(it.param2)) for k, it in enumerate(items) if it.command == DO_JUMP}
+    done = dict.fromkeys(left, 0)
+    order, pc = [], 0
+    while pc < len(items):
+        if len(order) > MAX_UNROLLED_ITEMS:
+            return order, [], ['the DO_JUMPs unroll to more than %d items' % MAX_UNROLLED_ITEMS]
+        it = items[pc]
+        order.append(pc)
+        if it.command == DO_JUMP and left[pc] > 0:
+            left[pc] -= 1
+            done[pc] += 1
+            pc = by_seq[int(_num(it.param1))]
+            continue
+        pc += 1
+    warnings = []
+    for k, n in done.items():
+        it = items[k]
+        tgt = int(_num(it.param1))
+        if n:
+            warnings.append('%s: unrolled %d time%s (jump to item %d)'
+                            % (_label(it), n, '' if n == 1 else 's', tgt))
+        else:
+            warnings.append('%s: repeat count 0, never jumps: dropped' % _label(it))
+    flown = set(order)
+    for k, it in enumerate(items):
+        if k not in flown:
+            warnings.append('%s: skipped by a jump, never reached: dropped' % _label(it))
+    return order, warnings, []
+
+
+def _unused_params(it):
+    names = _PARAM_NAMES.get(it.command)
+    if names is None:
+        return []
+    used = _USED.get(it.command, ())
+    out = []
+    for i in range(1, 5):
+        v = getattr(it, 'param%d' % i)
+        if it.command == DO_CHANGE_SPEED and i == 3 and _num(v) == -1.0:
+            continue                                  # throttle -1: no change
+        if i not in used and _set(v):
+            out.append('%s: param%d (%s) %s dropped' % (_label(it), i, names.get(i, 'unused'),
+                                                        _fmt(_num(v))))
+    return out
+
+
+def _speed(it, warnings):
+    """The airspeed [kt] a DO_CHANGE_SPEED sets, or None (warned)."""
+    kind, v = _num(it.param1), _num(it.param2)
+    lab = _label(it)
+    if not math.isfinite(v) or v <= 0.0:
+        warnings.append('%s: no speed change (param2 %s): dropped' % (lab, _fmt(v)))
+        return None
+    if kind == mavlink.SPEED_TYPE_GROUNDSPEED:
+        warnings.append('%s: groundspeed %s m/s taken as airspeed (the plan commands '
+                        'airspeed)' % (lab, _fmt(v)))
+    elif kind not in (mavlink.SPEED_TYPE_AIRSPEED,):
+        warnings.append('%s: speed type %s (climb/descent speed) dropped' % (lab, _fmt(kind)))
+        return None
+    return round(v * KT_PER_MPS, 6)
+
+
+def _waypoint(it, h_alt, terrain):
+    lat, lon, z = float(it.x), float(it.y), float(it.z)
+    if it.frame in _FRAMES_REL:
+        alt = z + h_alt
+    elif it.frame in _FRAMES_TERRAIN:
+        alt = z + terrain
+    else:
+        alt = z
+    wp = {'lat_deg': lat, 'lon_deg': lon, 'alt_m': alt}
+    cmd = it.command
+    if cmd == NAV_WAYPOINT:
+        wp['type'] = 'fly_by'
+        return wp
+    wp['type'] = 'loiter'
+    r = _num(it.param2 if cmd == LOITER_TO_ALT else it.param3)
+    if math.isfinite(r) and r != 0.0:
+        wp['radius_m'] = abs(r)
+        wp['direction'] = 'right' if r > 0 else 'left'
+    if cmd == LOITER_TURNS:
+        wp['turns'] = float(it.param1)
+    elif cmd == LOITER_TIME:
+        wp['duration_s'] = float(it.param1)
+    return wp
+
+
+# ----------------------------------------------------------------------------- plan -> items
+
+def _import_start(plan):
+    """The start is the one an imported mission gets (over the origin at the first
+    waypoint's altitude, heading to it)."""
+    st, w0 = plan.start, plan.waypoints[0]
+    if math.hypot(st['north_m'], st['east_m']) > 0.01 or abs(st['alt_m'] - w0.alt_m) > 1e-6:
+        return False
+    if math.hypot(w0.north_m, w0.east_m) < 1.0:
+        w0, w1 = w0, plan.waypoints[1]
+        chi = math.atan2(w1.east_m - w0.east_m, w1.north_m - w0.north_m)
+    else:
+        chi = math.atan2(w0.east_m, w0.north_m)
+    return abs(math.remainder(st['heading_rad'] - chi, 2.0 * math.pi)) < 1e-6
+
+
+def plan_to_items(plan, *, warnings=None):
+    """(Home, [MissionItem]) of a plan mapping (the YAML format) or a FlightPlan.
+
+    Home is the plan's origin (required); the items are numbered from seq 1 (seq 0 is home in
+    WPL files and ArduPilot's mission protocol): a DO_CHANGE_SPEED with the plan's airspeed,
+    then per waypoint (a DO_CHANGE_SPEED before it where it has ``airspeed_kt``) a NAV_WAYPOINT
+    or a loiter (LOITER_TURNS / LOITER_TIME, radius signed by direction), all in MAV_FRAME_GLOBAL
+    (MSL).  What MAVLink cannot hold (start, events, fly_over, fly-by radius_m) is appended to
+    ``warnings`` (a list) when given.  Raises MissionError (PlanError for a bad mapping)."""
+    from .plan import FlightPlan, parse_plan
+    warn = warnings if warnings is not None else []
+    if not isinstance(plan, FlightPlan):
+        plan = parse_plan(plan, source='<plan>', airspeed_limits_kt=(1.0, 1000.0),
+                          max_climb_gradient=1.0e9)
+    if plan.origin is None:
+        raise MissionError(['the plan has no origin: a mission needs home (origin: {lat_deg, '
+                            'lon_deg, alt_m})'], plan.source)
+    home = Home(float(plan.origin.lat_deg), float(plan.origin.lon_deg), float(plan.origin.alt_m))
+    frame = plan.ned_frame
+    if plan.start is not None and not _import_start(plan):
+        warn.append('start: not held by a mission (an imported mission starts over home at '
+                    'the first waypoint\'s altitude)')
+    if plan.events:
+        warn.append('events: %d operator event%s not held by a mission: dropped'
+                    % (len(plan.events), '' if len(plan.events) == 1 else 's'))
+    items = []
+
+    def add(command, **kw):
+        kw.setdefault('frame', mavlink.MAV_FRAME_MISSION)
+        items.append(MissionItem(seq=len(items) + 1, command=command, **kw))
+
+    wps = plan.waypoints
+    first = wps[0].airspeed_kt if wps and wps[0].airspeed_kt is not None else plan.airspeed_kt
+    add(DO_CHANGE_SPEED, param1=float(mavlink.SPEED_TYPE_AIRSPEED),
+        param2=float(first) / KT_PER_MPS, param3=-1.0)
+    for k, w in enumerate(wps):
+        if k > 0 and w.airspeed_kt is not None:
+            add(DO_CHANGE_SPEED, param1=float(mavlink.SPEED_TYPE_AIRSPEED),
+                param2=float(w.airspeed_kt) / KT_PER_MPS, param3=-1.0)
+        if w.lat_deg is not None:
+            lat, lon = float(w.lat_deg), float(w.lon_deg)
+        else:
+            lat, lon, _ = frame.to_geodetic(w.north_m, w.east_m, 0.0)
+            lat, lon = float(lat), float(lon)
+        pos = dict(frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon, z=float(w.alt_m))
+        if w.type == 'loiter':
+            r = float(w.radius_m or 0.0) * (-1.0 if w.direction == 'left' else 1.0)
+            if w.duration_s is not None:
+                add(LOITER_TIME, param1=float(w.duration_s), param3=r, **pos)
+            else:
+                add(LOITER_TURNS, param1=float(w.turns), param3=r, **pos)
+            continue
+        if w.type == 'fly_over':
+            warn.append('waypoints[%d]: fly_over exported as NAV_WAYPOINT (MAVLink has no '
+                        'fly-over)' % k)
+        if w.radius_m is not None:
+            warn.append('waypoints[%d]: radius_m %s not held by NAV_WAYPOINT: dropped'
+                        % (k, _fmt(w.radius_m)))
+        add(NAV_WAYPOINT, **pos)
+    return home, items

@@ -53,7 +53,7 @@ _TOP_KEYS = ('name', 'airspeed_kt', 'origin', 'start', 'waypoints', 'events')
 _ORIGIN_KEYS = ('lat_deg', 'lon_deg', 'alt_m')
 _START_KEYS = ('north_m', 'east_m', 'lat_deg', 'lon_deg', 'alt_m', 'heading_deg')
 _WAYPOINT_KEYS = ('north_m', 'east_m', 'lat_deg', 'lon_deg', 'alt_m', 'type', 'radius_m',
-                  'direction', 'turns', 'duration_s')
+                  'direction', 'turns', 'duration_s', 'airspeed_kt')
 _LOITER_ONLY_KEYS = ('direction', 'turns', 'duration_s')
 _EVENT_KEYS = ('t_s', 'mode', 'heading_deg', 'alt_m', 'airspeed_kt')
 # targets each mode uses: required, optional (airspeed_kt is optional for every mode)
@@ -138,6 +138,7 @@ class Waypoint:
     index: int = 0
     lat_deg: float = None
     lon_deg: float = None
+    airspeed_kt: float | None = None
 
     @property
     def pos_ned(self):
@@ -495,9 +496,10 @@ class _Parser:
             raise self.err(prefix + 'duration_s', 'give either turns or duration_s, not both')
         if wtype == 'loiter' and turns is None and duration is None:
             turns = DEFAULT_LOITER_TURNS
+        airspeed = self.airspeed(obj, 'airspeed_kt', prefix, required=False)
         return Waypoint(north_m=n, east_m=e, alt_m=alt, type=wtype, radius_m=radius,
                         direction=direction, turns=turns, duration_s=duration, index=i,
-                        lat_deg=lat, lon_deg=lon)
+                        lat_deg=lat, lon_deg=lon, airspeed_kt=airspeed)
 
     def parse_start(self, obj, wps):
         if obj is None:

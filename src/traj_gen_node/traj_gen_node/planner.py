@@ -14,6 +14,7 @@ expected ground speed over the courses the turn sweeps, R = V_max / chi_dot_turn
 docs/trajectory_generation.md for the constructions.  :func:`min_leg_fn` is the plan check's
 estimate of the leg lengths these manoeuvres need.
 """
+import dataclasses
 import math
 
 import numpy as np
@@ -24,6 +25,27 @@ from autoflight_common.units import KT_TO_MPS
 from . import geometry as geo
 from .config import GeneratorConfig
 from .geometry import TWO_PI, Arc, Clothoid, Line, VerticalProfile
+
+
+def leg_airspeeds_kt(plan):
+    """The commanded airspeed [kt] of the leg to each waypoint (to waypoints[0]: from the
+    start): the last ``airspeed_kt`` given on it or a waypoint before it, else the plan's."""
+    v = float(plan.airspeed_kt)
+    out = []
+    for w in plan.waypoints:
+        a = getattr(w, 'airspeed_kt', None)
+        if a is not None:
+            v = float(a)
+        out.append(v)
+    return out
+
+
+def with_airspeed(plan, airspeed_kt):
+    """The plan flown at one commanded airspeed (``--airspeed-kt``): the plan's airspeed_kt
+    replaced and every waypoint's airspeed_kt removed."""
+    wps = [dataclasses.replace(w, airspeed_kt=None) if getattr(w, 'airspeed_kt', None)
+           is not None else w for w in plan.waypoints]
+    return dataclasses.replace(plan, airspeed_kt=float(airspeed_kt), waypoints=wps)
 
 
 class _Target:
@@ -51,12 +73,14 @@ class PathPlanner:
         if len(wps) < 1 or (plan.start is None and len(wps) < 2):
             raise ValueError('a flight plan needs two waypoints (or a start and one waypoint)')
         self.airspeed_cmd = float(getattr(plan, 'airspeed_kt', 90.0)) * KT_TO_MPS
+        speeds = leg_airspeeds_kt(plan) if hasattr(plan, 'airspeed_kt') else [90.0] * len(wps)
         if plan.start is None:
             w0 = wps[0]
             self._start = (float(w0.north_m), float(w0.east_m))
             self._start_alt = float(w0.alt_m)
             self._start_heading = None          # along the first leg
             targets = wps[1:]
+            speeds = speeds[1:]
         else:
             st = plan.start
             self._start = (float(st['north_m']), float(st['east_m']))
@@ -65,11 +89,14 @@ class PathPlanner:
             w0 = wps[0]
             if math.hypot(w0.north_m - self._start[0], w0.east_m - self._start[1]) < 1.0:
                 targets = wps[1:]               # the start is the first waypoint
+                speeds = speeds[1:]
             else:
                 targets = wps
             if not targets:
                 raise ValueError('the flight plan has no waypoint to fly to')
         self.targets = [_Target(w) for w in targets]
+        #: the commanded airspeed [kt] on the leg to each target (and on from it)
+        self.leg_airspeed_kt = speeds
         self._k = 0                      # next target whose manoeuvre is to be planned
         self.segs = []
         self.seg_tgt = []                # per segment: index of the target not yet reached
@@ -88,8 +115,23 @@ class PathPlanner:
         self.planned = {'turn_radii_m': [], 'loiter_radius_m': None, 'loiter_radii_m': [],
                         'start_turn_radius_m': None, 'turns': []}
 
-    def _Va(self):
-        return max(self.tas, self.airspeed_cmd)
+    def _Va(self, j=None):
+        """The airspeed the turns are planned with: the TAS estimate or the commanded
+        airspeed, whichever is higher; at target j the higher commanded airspeed of the legs
+        to it and from it (a speed change at it)."""
+        if j is None or not self.leg_airspeed_kt:
+            return max(self.tas, self.airspeed_cmd)
+        n = len(self.leg_airspeed_kt)
+        a = self.leg_airspeed_kt[min(j, n - 1)]
+        b = self.leg_airspeed_kt[min(j + 1, n - 1)]
+        return max(self.tas, max(a, b) * KT_TO_MPS)
+
+    def airspeed_cmd_kt(self, j):
+        """The commanded airspeed [kt] while target j is the next (after the last: the last
+        leg's)."""
+        if not self.leg_airspeed_kt:
+            return self.airspeed_cmd / KT_TO_MPS
+        return self.leg_airspeed_kt[min(max(j, 0), len(self.leg_airspeed_kt) - 1)]
 
     def turn_params(self, V, radius_override=None):
         cfg = self.cfg
@@ -105,7 +147,7 @@ class PathPlanner:
             return None
         tg = self.targets[j]
         if not tg.resolved:
-            V = self._Va() + math.hypot(*self.wind)        # max over all courses
+            V = self._Va(j) + math.hypot(*self.wind)       # max over all courses
             tg.V = V
             tg.R, tg.L = self.turn_params(V, getattr(tg.wp, 'radius_m', None))
             tg.p, tg.m = geo.clothoid_shift(tg.R, tg.L)
@@ -168,7 +210,7 @@ class PathPlanner:
         return cfg.max_vert_accel_g * cfg.g / (V * V)
 
     def _climb_on(self, leg, h_target):
-        V = max(geo.ground_speed(self._Va(), self.wind, leg.chi0), 1.0)
+        V = max(geo.ground_speed(self._Va(self._k), self.wind, leg.chi0), 1.0)
         steep = self.cfg.max_climb_deg
         if self.cfg.max_descent_deg is not None and self._alt_prev is not None \
                 and h_target < self._alt_prev:
@@ -188,7 +230,7 @@ class PathPlanner:
             self._open_leg(S, chi)
             return
         psi = self._start_heading
-        V = self._Va() + math.hypot(*self.wind)
+        V = max(self.tas, self.airspeed_cmd_kt(0) * KT_TO_MPS) + math.hypot(*self.wind)
         R, L = self.turn_params(V)
         cap = geo.capture_turn(S, psi, t0.c, t0.r_signed, R, L)
         if cap is None:
@@ -241,7 +283,7 @@ class PathPlanner:
                        % (tg.index, math.degrees(delta)))
             kind = 'fly_over'
         override = getattr(tg.wp, 'radius_m', None)
-        Va = self._Va()
+        Va = self._Va(k)
         if abs(delta) < 1e-9:
             leg.length = max(along, 0.0)
             self._climb_on(leg, tg.alt)
@@ -311,7 +353,7 @@ class PathPlanner:
         delta = wrap_pi(chi3 - chi2)
         if abs(delta) < 1e-9 or abs(delta) > math.radians(self.cfg.max_flyby_turn_deg):
             return leg_out
-        V = geo.max_ground_speed(self._Va(), self.wind, chi2, delta)
+        V = geo.max_ground_speed(self._Va(k + 1), self.wind, chi2, delta)
         R, L = self.turn_params(V, getattr(b.wp, 'radius_m', None))
         need = geo.fly_by_distance_angle(chi2, delta, R, L)
         if d + need <= leg_out:
@@ -489,7 +531,9 @@ def min_leg_fn(config=None, wind_mps=0.0):
 
     def fn(plan, i):
         w = plan.waypoints
-        V = float(plan.airspeed_kt) * KT_TO_MPS + float(wind_mps)
+        sp = leg_airspeeds_kt(plan)
+        V = max(sp[max(i - 1, 0)], sp[i], sp[min(i + 1, len(sp) - 1)]) * KT_TO_MPS \
+            + float(wind_mps)
         a, b = w[i - 1], w[i]
         if a.type == 'loiter' and i - 1 > 0:
             return None

@@ -47,7 +47,8 @@ def rejoin(gen, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
         wps[0] = _loiter_join(pl, wps[0], start, est, warnings)
     elif dist(wps[0]) < 1.0:            # over the last waypoint: the plan is complete
         return _completed(gen, t_s, pos_ned, vel_ned, start, est)
-    return _spawn(gen, _replace(gen.plan, start=start, waypoints=wps), t_s, pos_ned, vel_ned,
+    return _spawn(gen, _replace(gen.plan, airspeed_kt=gen.airspeed_cmd_kt, start=start,
+                                  waypoints=wps), t_s, pos_ned, vel_ned,
                   est, warnings)
 
 
@@ -63,8 +64,9 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
     base = gen.plan.waypoints[-1]
     wp = _replace(base, north_m=c[0], east_m=c[1], alt_m=start['alt_m'], type='loiter',
                   radius_m=R, direction=direction, turns=None, duration_s=math.inf,
-                  index=None)
-    return _spawn(gen, _replace(gen.plan, start=start, waypoints=[wp]), t_s, pos_ned, vel_ned,
+                  index=None, airspeed_kt=None)
+    return _spawn(gen, _replace(gen.plan, airspeed_kt=gen.airspeed_cmd_kt, start=start,
+                                  waypoints=[wp]), t_s, pos_ned, vel_ned,
                   est)
 
 
@@ -137,13 +139,14 @@ def _completed(gen, t_s, pos_ned, vel_ned, start, est):
     last = targets[-1].wp if targets else gen.plan.waypoints[-1]
     warnings = []
     if last.type == 'loiter':
-        wp = _loiter_join(gen._planner, last, start, est, warnings)
+        wp = _replace(_loiter_join(gen._planner, last, start, est, warnings), airspeed_kt=None)
     else:
         chi = start['heading_rad']
         wp = _replace(last, north_m=start['north_m'] + 1000.0 * math.cos(chi),
                       east_m=start['east_m'] + 1000.0 * math.sin(chi),
-                      alt_m=start['alt_m'], type='fly_by', radius_m=None)
-    return _spawn(gen, _replace(gen.plan, start=start, waypoints=[wp]), t_s, pos_ned, vel_ned,
+                      alt_m=start['alt_m'], type='fly_by', radius_m=None, airspeed_kt=None)
+    return _spawn(gen, _replace(gen.plan, airspeed_kt=gen.airspeed_cmd_kt, start=start,
+                                  waypoints=[wp]), t_s, pos_ned, vel_ned,
                   est, warnings, complete=True)
 
 

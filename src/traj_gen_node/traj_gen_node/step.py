@@ -17,9 +17,13 @@ from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
 from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
+from autoflight_common.units import KT_TO_MPS
 
 from .generator import GeneratorConfig, TrajectoryGenerator
-from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan
+from .mission import MissionError
+from .mission_files import load_flight_plan
+from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError
+from .planner import with_airspeed
 
 #: GeneratorConfig's fields as parameters: (unit, description, further Param arguments)
 _GENERATOR = {
@@ -58,8 +62,10 @@ _WITH_PLAN = {'read_only': True}
 SCHEMA = Schema('traj_gen_node', LOCKSTEP + [
     modes_param('follow the auto-flight modes (the mode command in: suspend, rejoin, '
           'loiter here)'),
-    Param('plan_file', NO_DEFAULT, '', 'the flight plan YAML (autoflight fly sets it); required',
-          type='str'),
+    Param('plan_file', NO_DEFAULT, '', 'the flight plan: YAML, QGC .plan or QGC WPL 110 mission '
+          '(by content; autoflight fly sets it); required', type='str'),
+    Param('airborne', False, '', 'a mission file\'s TAKEOFF / LAND items are dropped (warned) '
+          'instead of refused (autoflight fly --airborne)', **_WITH_PLAN),
     Param('airspeed_limits_kt', list(DEFAULT_AIRSPEED_LIMITS_KT), 'kt', '[min, max] of the '
           'plan\'s commanded airspeed (and of airspeed_kt)', min=0.0, length=2, **_WITH_PLAN),
     Param('airspeed_kt', 0.0, 'kt', 'replaces the plan\'s commanded airspeed (autoflight fly '
@@ -105,21 +111,25 @@ class TrajGenStep:
             v_over = float(params.get('airspeed_kt', SCHEMA.default('airspeed_kt')) or 0.0)
         except (TypeError, ValueError):
             raise ConfigError(f'parameter airspeed_kt must be a number, got {params.get("airspeed_kt")!r}') from None
+        airborne = bool(params.get('airborne', SCHEMA.default('airborne')))
         try:
             if v_over:                     # the plan's airspeed replaced (autoflight fly --airspeed-kt)
                 if not lo <= v_over <= hi:
                     raise ConfigError(f'parameter airspeed_kt {v_over:g} outside {lo:g}..{hi:g} kt')
-                plan = dataclasses.replace(load_plan(plan_file, airspeed_limits_kt=(1.0, 1000.0)),
-                                           airspeed_kt=v_over)
+                plan, warnings = load_flight_plan(plan_file, airspeed_limits_kt=(1.0, 1000.0),
+                                                  airborne=airborne)
+                plan = with_airspeed(plan, v_over)
             else:
-                plan = load_plan(plan_file, airspeed_limits_kt=(lo, hi))
-        except PlanError as e:
+                plan, warnings = load_flight_plan(plan_file, airspeed_limits_kt=(lo, hi),
+                                                  airborne=airborne)
+        except (PlanError, MissionError) as e:
             raise ConfigError(str(e)) from None
         if self.core is not None and self._plan_file == plan_file:
             return                               # a run-time parameter change: keep flying the plan
         core = TrajectoryGenerator(plan, generator_config(params.get('generator')))
         self._plan_file = plan_file
         self.plan = plan
+        self.plan_warnings = warnings     # what a mission file's translation dropped or adapted
         self.core = core
 
     def _follow_mode(self, t, state, mc):
@@ -192,7 +202,8 @@ class TrajGenStep:
             except ValueError as e:
                 self.log_error(f'{e}; keeping the last mode command')
         td, fs = self.step(stamp_ns, codec.cdr_to_odom_state(m['odom']), air, wind, self.mode_cmd)
-        out = [('traj', codec.trajectory_to_cdr(td, stamp_ns, fs, self.active))]
+        out = [('traj', codec.trajectory_to_cdr(td, stamp_ns, fs, self.active,
+                                                self.core.airspeed_cmd_kt * KT_TO_MPS))]
         if self.path_changed:
             out.append(('path', [tuple(float(c) for c in p) for p in self.path_points()]))
         if self.status_changed:
