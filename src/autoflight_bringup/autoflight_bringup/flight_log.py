@@ -27,7 +27,7 @@ FLY_COLUMNS = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m',
                'gamma_ref_dot_dps', 'f_y_cmd_g', 'df_z_cmd_g', 'theta_deg', 'psi_deg', 'beta_deg',
                'alpha_deg', 'p_dps', 'q_dps', 'r_dps', 'tas_kt', 'elevator_deg', 'aileron_deg',
                'rudder_deg', 'wind_n_mps', 'wind_e_mps', 'traj_active', 'cmd_source',
-               'throttle_cmd']
+               'throttle_cmd', 'airspeed_cmd_kt']
 
 _NAN3 = (math.nan, math.nan, math.nan)
 #: timeseries `cmd_source` of the command transformation's source (wire.CMD_SOURCES)
@@ -82,6 +82,7 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         'wind_n_mps': w[0], 'wind_e_mps': w[1], 'traj_active': int(bool(active)),
         'cmd_source': source,
         'throttle_cmd': d['thr'][0] if d.get('thr') is not None else math.nan,
+        'airspeed_cmd_kt': d['thr'][1] * MPS_TO_KT if d.get('thr') is not None else math.nan,
     }
 
 

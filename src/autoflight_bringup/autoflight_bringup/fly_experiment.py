@@ -25,7 +25,7 @@ from .flight_log import FlightLog
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, OUTER_TOPICS,
                           RUN_INFO_TOPIC, mode_history_from_msgs, mode_qos)
-from .run_inputs import check_graph_options, outer_rate, validate
+from .run_inputs import check_graph_options, outer_rate, validate, validate_run  # noqa: F401
 from .run_overrides import estimate_duration_s, event_params, fly_overrides
 
 # The public API of this module (other code, the benchmarks and the tests import it from
@@ -47,17 +47,21 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
             inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
-            mass_kg=None, plots=True):
+            mass_kg=None, plots=True, airborne=False, on_warning=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
     ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
     graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
-    writes no plots/ (Monte Carlo campaigns)."""
+    writes no plots/ (Monte Carlo campaigns); ``airborne``: a mission file's takeoff and
+    landing are dropped (warned) instead of refused; ``on_warning`` is called with each
+    warning of the plan (what a mission file's translation dropped or adapted; they are in
+    metrics.json ``planned.warnings``)."""
     wall0 = time.monotonic()
-    plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
-                           max_sim_s, aircraft, log_rate_hz, airspeed_kt)
+    plan, files, plan_warnings = validate_run(plan_path, controller, wind_kt, wind_from_deg,
+                                              turbulence, seed, nodes, max_sim_s, aircraft,
+                                              log_rate_hz, airspeed_kt, airborne)
     if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
         raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
@@ -70,7 +74,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     overrides = fly_overrides(plan, plan_path, NODES, controller, wind_kt, wind_from_deg, turbulence,
                               seed, t_max, clock, airspeed_kt=airspeed_kt,
                               outer_rate_hz=outer_hz if outer_rate_hz is not None else None,
-                              faults=faults, ns=ns, extra_overrides=extra_overrides)
+                              faults=faults, ns=ns, extra_overrides=extra_overrides,
+                              airborne=airborne)
     if mass_kg is not None:
         overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
     os.makedirs(out_dir, exist_ok=True)
@@ -96,7 +101,10 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'max_sim_s': t_max, 'outer_rate_hz': outer_hz, 'namespace': ns or '/',
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
+        'plan_warnings': list(plan_warnings),
     }
+    for w in plan_warnings if on_warning is not None else ():
+        on_warning(w)
     kills = [(f.target, f.t_s, None if math.isinf(f.duration_s) else f.t_end_s)
              for f in faults if f.kind == 'kill']
     fault_events = []

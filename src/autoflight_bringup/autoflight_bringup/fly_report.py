@@ -33,7 +33,9 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
     res.update(metrics.flight_metrics(full) if full['t_s'] else {})
     res['planned'] = {'turn_radii_m': planned.get('turn_radii_m', []),
                       'loiter_radius_m': planned.get('loiter_radius_m'),
-                      'loiter_radii_m': planned.get('loiter_radii_m', [])}
+                      'loiter_radii_m': planned.get('loiter_radii_m', []),
+                      # what the translation of a mission file dropped or adapted
+                      'warnings': list(res.pop('plan_warnings', None) or [])}
     res['loiter_last_circle_mean_abs_dev_lat_m'] = metrics.last_circle_mean_abs(
         full['t_s'], full['dev_lat_m'], full['chi_ref_deg'], full['segment_kind'])
     res['mode_history'] = latest.get('mode_history') or []

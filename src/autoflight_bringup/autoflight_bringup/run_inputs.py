@@ -3,7 +3,6 @@
 Every problem of a plan or an option is a ValueError naming the option (``autoflight``: exit
 2), raised before a results directory is touched.
 """
-import dataclasses
 import math
 
 from autoflight_common import faults as faultmod, registry
@@ -19,12 +18,22 @@ MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
 
 def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
-             aircraft, log_rate_hz, airspeed_kt=None):
+             aircraft, log_rate_hz, airspeed_kt=None, airborne=False):
     """Everything checked before a node starts; returns (plan, parameter files).
     ``airspeed_kt`` (``--airspeed-kt``) replaces the plan's commanded airspeed (e.g. for an
     aircraft whose speed range excludes it) and is checked against the aircraft's limits."""
+    plan, files, _ = validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed,
+                                  nodes, max_sim_s, aircraft, log_rate_hz, airspeed_kt, airborne)
+    return plan, files
+
+
+def validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
+                 max_sim_s, aircraft, log_rate_hz, airspeed_kt=None, airborne=False):
+    """:func:`validate` and the warnings of the plan (what the translation of a mission file,
+    QGC .plan or WPL, dropped or adapted; ``airborne``: its takeoff and landing dropped)."""
     from traj_gen_node.generator import GeneratorConfig, min_leg_fn
-    from traj_gen_node.plan import load_plan
+    from traj_gen_node.mission_files import load_flight_plan
+    from traj_gen_node.planner import with_airspeed
     from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
     if controller not in CONTROLLERS:
         raise ValueError(f'--controller must be one of {", ".join(CONTROLLERS)}, got {controller!r}')
@@ -50,16 +59,17 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
     tg = config.load_node_params(files, 'traj_gen_node')
     lim = tg.get('airspeed_limits_kt', TRAJ_GEN_SCHEMA.default('airspeed_limits_kt'))
     if airspeed_kt is None:
-        plan = load_plan(plan_path, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
+        plan, warnings = load_flight_plan(plan_path, (float(lim[0]), float(lim[1])),
+                                          airborne=airborne)
     else:
         if not (math.isfinite(airspeed_kt) and float(lim[0]) <= airspeed_kt <= float(lim[1])):
             raise ValueError(f'--airspeed-kt must be within {float(lim[0]):g}..{float(lim[1]):g} kt '
                              f'for aircraft {aircraft}, got {airspeed_kt:g}')
-        plan = load_plan(plan_path, airspeed_limits_kt=(1.0, 1000.0))
-        plan = dataclasses.replace(plan, airspeed_kt=float(airspeed_kt))
+        plan, warnings = load_flight_plan(plan_path, (1.0, 1000.0), airborne=airborne)
+        plan = with_airspeed(plan, airspeed_kt)
     gcfg = GeneratorConfig(**{k: float(v) for k, v in (tg.get('generator') or {}).items()})
     plan.check_geometry(min_leg_fn(gcfg, wind_kt * KT_TO_MPS))
-    return plan, files
+    return plan, files, warnings
 
 
 def outer_rate(files, outer_rate_hz=None):

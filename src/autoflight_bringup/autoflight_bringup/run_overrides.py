@@ -47,7 +47,7 @@ def event_params(plan):
 
 def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_deg, turbulence,
                   seed, t_max, clock, airspeed_kt=None, outer_rate_hz=None, faults=(), ns='',
-                  extra_overrides=None):
+                  extra_overrides=None, airborne=False):
     """{node: {parameter: value}} of a run of ``plan`` (read from ``plan_path``) on the nodes
     ``node_names``: ``t_max`` its duration [s], ``outer_rate_hz`` the checked outer rate where
     ``--outer-rate-hz`` gives one (None: the aircraft file's), ``faults`` the parsed
@@ -79,7 +79,8 @@ def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_de
             'wait_for_acks': [graph.ACK_TOPIC] if clock == 'lockstep' else ['']},
         'autopilot_node': {'cas_cmd_kt': float(plan.airspeed_kt)},
         'traj_gen_node': {'plan_file': os.path.abspath(plan_path),
-                          'airspeed_kt': float(airspeed_kt) if airspeed_kt is not None else 0.0},
+                          'airspeed_kt': float(airspeed_kt) if airspeed_kt is not None else 0.0,
+                          'airborne': bool(airborne)},
         'traj_ctrl_node': {'variant': controller},
         'system_automation_node': {'events': event_params(plan),
                                    'modes': {'airspeed_kt': float(plan.airspeed_kt)}},
