@@ -36,7 +36,11 @@ def build_parser():
     s.add_argument('--quiet', action='store_true', help='no progress line on stderr')
 
     f = sub.add_parser('fly', help='fly a flight plan through the node graph')
-    f.add_argument('plan', help='flight plan YAML')
+    f.add_argument('plan', help='flight plan YAML, or a mission file (QGC .plan, QGC WPL 110; '
+                                'recognised by content)')
+    f.add_argument('--airborne', action='store_true',
+                   help="a mission file's TAKEOFF / LAND items are dropped (warned) instead of "
+                        "refused (no takeoff and landing module yet)")
     f.add_argument('--out', required=True, help='results directory')
     f.add_argument('--controller', default='ndi', help='ndi | pd | ndi_i | l1 | npfg')
     f.add_argument('--wind-kt', type=float, default=0.0)
@@ -84,6 +88,8 @@ def build_parser():
 
     from .campaign.cli import add_parser as add_campaign_parser
     add_campaign_parser(sub)
+    from .mission_cli import add_parsers as add_mission_parsers
+    add_mission_parsers(sub)
 
     r = sub.add_parser('record', add_help=False,
                        help='record topics into a rosbag2 (MCAP) bag: autoflight record --out DIR [TOPIC ...]')
@@ -109,7 +115,8 @@ PLUGIN_GROUP = 'autoflight.commands'
 PLUGIN_PACKAGES = {'design-inner-loop': 'autoflight_design'}
 PLUGIN_HELP = {'design-inner-loop': 'design the gain-scheduled inner loop from the plant linearization '}
 #: the commands of this package (no plugin replaces them)
-BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info', 'params', 'campaign')
+BUILTIN_COMMANDS = ('step', 'fly', 'report', 'record', 'info', 'params', 'campaign', 'import',
+                    'export')
 
 
 @functools.lru_cache(maxsize=None)
@@ -188,6 +195,9 @@ def main(argv=None):
         except BrokenPipeError:             # e.g. | head: the reader has what it wanted
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 0
+    if args.command in ('import', 'export'):
+        from . import mission_cli
+        return (mission_cli.import_main if args.command == 'import' else mission_cli.export_main)(args)
     if args.command == 'campaign':
         from .campaign.cli import main as campaign_main
         try:
@@ -240,7 +250,8 @@ def main(argv=None):
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
                           airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
-                          namespace=args.namespace)
+                          namespace=args.namespace, airborne=args.airborne,
+                          on_warning=lambda w: print(f'autoflight: warning: {w}', file=sys.stderr))
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "
@@ -266,7 +277,9 @@ def main(argv=None):
     except (ValueError, FileNotFoundError) as e:
         if progress is not None:
             progress.close()
-        print(f'autoflight: error: {e}', file=sys.stderr)
+        from .mission_cli import error_lines
+        for line in error_lines(e):
+            print(f'autoflight: error: {line}', file=sys.stderr)
         return 2
     except Exception as e:
         if progress is not None:

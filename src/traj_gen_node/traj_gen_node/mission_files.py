@@ -394,8 +394,8 @@ def plan_yaml(plan, warnings=(), source=None):
 def export_plan(path, fmt, airspeed_limits_kt=(1.0, 1000.0)):
     """(text, warnings) of the plan at ``path`` (YAML or a mission file) as ``fmt`` ('plan':
     QGC .plan, 'wpl': QGC WPL 110). Raises PlanError / MissionError."""
-    plan, _ = load_flight_plan(path, airspeed_limits_kt, 1.0e9, airborne=True)
-    warnings = []
+    plan, warnings = load_flight_plan(path, airspeed_limits_kt, 1.0e9, airborne=True)
+    warnings = list(warnings)
     home, items = plan_to_items(plan, warnings=warnings)
     if fmt == 'plan':
         return write_qgc_plan(home, items), warnings
