@@ -469,11 +469,14 @@ def plan_to_items(plan, *, warnings=None):
         if w.lat_deg is not None:
             lat, lon = float(w.lat_deg), float(w.lon_deg)
         else:
-            lat, lon, _ = frame.to_geodetic(w.north_m, w.east_m, 0.0)
-            lat, lon = float(lat), float(lon)
+            lat, lon = frame.horizontal_to_geodetic(w.north_m, w.east_m)
         pos = dict(frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon, z=float(w.alt_m))
         if w.type == 'loiter':
             r = float(w.radius_m or 0.0) * (-1.0 if w.direction == 'left' else 1.0)
+            if not w.radius_m and w.direction == 'left':
+                r = 0.0
+                warn.append('waypoints[%d]: a left loiter with the automatic radius: MAVLink\'s '
+                            'radius 0 has no direction (imported back as right)' % k)
             if w.duration_s is not None:
                 add(LOITER_TIME, param1=float(w.duration_s), param3=r, **pos)
             else:

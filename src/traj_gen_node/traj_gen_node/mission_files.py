@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from .mission import Home, MissionError, MissionItem, plan_to_items, translate
+from .mission import DO_CHANGE_SPEED, Home, MissionError, MissionItem, plan_to_items, translate
 
 __all__ = ['detect', 'read_mission', 'parse_mission', 'parse_qgc_plan', 'parse_wpl', 'Mission',
            'strip_json_comments', 'write_qgc_plan', 'write_wpl', 'load_flight_plan',
@@ -166,11 +166,8 @@ def parse_qgc_plan(text, source='<mission>'):
     else:
         home = Home(*(_number(v, 'mission.plannedHomePosition[%d]' % k, problems)
                       for k, v in enumerate(hp[:3])))
-    for key in ('cruiseSpeed', 'hoverSpeed'):
-        if mission.get(key) is not None:
-            warnings.append('mission.%s %s m/s ignored (QGC\'s time-estimate speed, not a '
-                            'command: the plan flies airspeed_kt and DO_CHANGE_SPEED)'
-                            % (key, mission.get(key)))
+    # cruiseSpeed / hoverSpeed are QGC's speeds for its time estimates, not commands (the
+    # plan flies airspeed_kt and the DO_CHANGE_SPEEDs): not read (docs/flight_plans.md)
     for key in ('geoFence', 'rallyPoints'):
         sec = obj.get(key)
         if isinstance(sec, dict) and any(sec.get(k) for k in ('polygons', 'circles', 'points')):
@@ -236,7 +233,10 @@ def write_qgc_plan(home, items, cruise_speed_mps=None):
             'doJumpId': int(it.seq), 'frame': int(it.frame),
             'params': [None if not math.isfinite(v) else float(v) for v in params],
             'type': 'SimpleItem'})
-    mission = {'cruiseSpeed': cruise_speed_mps if cruise_speed_mps is not None else 15,
+    if cruise_speed_mps is None:                 # QGC's time estimates: the first speed set
+        cruise_speed_mps = next((float(it.param2) for it in items
+                                 if it.command == DO_CHANGE_SPEED and it.param2 > 0), 15.0)
+    mission = {'cruiseSpeed': cruise_speed_mps,
                'firmwareType': 3, 'hoverSpeed': 5, 'items': out_items,
                'plannedHomePosition': [float(home.lat_deg), float(home.lon_deg),
                                        float(home.alt_m)],
@@ -255,6 +255,8 @@ def parse_wpl(text, source='<mission>'):
     problems, warnings = [], []
     rows = []
     header_seen = False
+    n_item = 0
+    seq_problems = []
     for ln, line in enumerate(lines, start=1):
         s = line.strip()
         if not s:
@@ -266,6 +268,14 @@ def parse_wpl(text, source='<mission>'):
             header_seen = True
             continue
         f = s.split()
+        n_item += 1
+        try:
+            seq = float(f[0])
+        except ValueError:
+            seq = None
+        if seq is not None and seq != n_item - 1:
+            seq_problems.append('line %d: seq %s, expected %d (items numbered from 0, home)'
+                                % (ln, f[0], n_item - 1))
         if len(f) != len(_WPL_FIELDS):
             problems.append('line %d: %d fields, expected %d (%s)'
                             % (ln, len(f), len(_WPL_FIELDS), ' '.join(_WPL_FIELDS)))
@@ -291,12 +301,7 @@ def parse_wpl(text, source='<mission>'):
         rows.append((ln, vals))
     if not header_seen:
         raise MissionError(['empty file'], source)
-    expect = 0
-    for ln, v in rows:
-        if int(v[0]) != expect:
-            problems.append('line %d: seq %d, expected %d (items numbered from 0, home)'
-                            % (ln, int(v[0]), expect))
-        expect = int(v[0]) + 1
+    problems = sorted(problems + seq_problems, key=lambda p: int(p.split(':')[0].split()[1]))
     if not rows and not problems:
         problems.append('no items (item 0, home, is required)')
     if problems:
@@ -374,8 +379,10 @@ def _item_problem(e, seqs):
 
     def item(m):
         k = int(m.group(1))
-        return 'item %d' % seqs[k] if 0 <= k < len(seqs) else m.group(0)
-    return re.sub(r'waypoints\[(\d+)\]', item, text)
+        if not 0 <= k < len(seqs):
+            return m.group(0)
+        return 'item %d%s' % (seqs[k], ' ' if m.group(2) else '')
+    return re.sub(r'waypoints\[(\d+)\](\.)?', item, text)
 
 
 def plan_yaml(plan, warnings=(), source=None):

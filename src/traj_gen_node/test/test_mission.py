@@ -1,0 +1,386 @@
+"""Mission items <-> flight plans (traj_gen_node.mission) and the mission files
+(traj_gen_node.mission_files): QGC .plan with comments and QGC WPL 110, written here in the
+formats' real layout."""
+import json
+import math
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+from pymavlink.dialects.v20 import common as mavlink
+
+from traj_gen_node.generator import GeneratorConfig, TrajectoryGenerator
+from traj_gen_node.mission import (Home, MissionError, MissionItem, items_to_plan,
+                                   plan_to_items)
+from traj_gen_node.mission_files import (detect, export_plan, load_flight_plan, mission_to_plan,
+                                         parse_mission, parse_qgc_plan, parse_wpl,
+                                         strip_json_comments, write_qgc_plan, write_wpl)
+from traj_gen_node.plan import load_plan, parse_plan
+from traj_gen_node.planner import leg_airspeeds_kt, min_leg_fn
+
+PLANS = Path(__file__).resolve().parents[2] / 'autoflight_bringup' / 'plans'
+HOME = Home(48.25, 11.65, 500.0)
+REL, MSL, TERRAIN = (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL,
+                     mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
+MISSION = mavlink.MAV_FRAME_MISSION
+
+# a Mission Planner / ArduPilot mission (.txt): home, a speed change, waypoints in relative and
+# terrain frames, a waypoint with a hold time, a DO_JUMP back (once), a camera trigger, a loiter
+WPL = '\n'.join('\t'.join(str(v) for v in row) for row in [
+    ['QGC WPL 110'],
+    [0, 1, 0, 16, 0, 0, 0, 0, 48.25, 11.65, 500, 1],
+    [1, 0, 3, 178, 0, 46.3, -1, 0, 0, 0, 0, 1],
+    [2, 0, 3, 16, 0, 0, 0, 0, 48.27, 11.65, 500, 1],
+    [3, 0, 3, 16, 5, 0, 0, 0, 48.29, 11.70, 500, 1],
+    [4, 0, 3, 178, 0, 56.6, -1, 0, 0, 0, 0, 1],
+    [5, 0, 10, 16, 0, 0, 0, 0, 48.25, 11.70, 450, 1],
+    [6, 0, 2, 177, 2, 1, 0, 0, 0, 0, 0, 1],
+    [7, 0, 3, 206, 10, 0, 0, 0, 0, 0, 0, 1],
+    [8, 0, 3, 18, 2, 0, -700, 0, 48.25, 11.65, 500, 1],
+]) + '\n'
+
+# a QGroundControl .plan with // comments (one with "//" in a string), a takeoff, a loiter
+# time, relative and absolute frames, a groundspeed change, a DO_JUMP twice and a servo item
+QGC = '''// exported by QGroundControl
+{
+    "fileType": "Plan",   // the file kind
+    "groundStation": "QGroundControl // http://qgroundcontrol.com",
+    "version": 1,
+    "geoFence": {"circles": [], "polygons": [], "version": 2},
+    "rallyPoints": {"points": [], "version": 2},
+    "mission": {
+        "cruiseSpeed": 15,
+        "firmwareType": 3,
+        "hoverSpeed": 5,
+        "vehicleType": 1,
+        "version": 2,
+        "plannedHomePosition": [48.25, 11.65, 500],
+        "items": [
+            {"type": "SimpleItem", "command": 22, "frame": 3, "doJumpId": 1,
+             "autoContinue": true, "params": [15, 0, 0, null, 48.25, 11.66, 500]},
+            {"type": "SimpleItem", "command": 16, "frame": 3, "doJumpId": 2,
+             "autoContinue": true, "params": [0, 0, 0, null, 48.27, 11.66, 500]},
+            // the square
+            {"type": "SimpleItem", "command": 16, "frame": 0, "doJumpId": 3,
+             "autoContinue": true, "params": [0, 0, 0, null, 48.30, 11.66, 1000]},
+            {"type": "SimpleItem", "command": 178, "frame": 2, "doJumpId": 4,
+             "autoContinue": true, "params": [1, 50, -1, 0, 0, 0, 0]},
+            {"type": "SimpleItem", "command": 16, "frame": 3, "doJumpId": 5,
+             "autoContinue": true, "params": [0, 0, 0, null, 48.30, 11.72, 500]},
+            {"type": "SimpleItem", "command": 183, "frame": 2, "doJumpId": 6,
+             "autoContinue": true, "params": [9, 1500, 0, 0, 0, 0, 0]},
+            {"type": "SimpleItem", "command": 177, "frame": 2, "doJumpId": 7,
+             "autoContinue": true, "params": [3, 2, 0, 0, 0, 0, 0]},
+            {"type": "SimpleItem", "command": 19, "frame": 3, "doJumpId": 8,
+             "autoContinue": true, "params": [120, 0, -800, 0, 48.27, 11.72, 500]}
+        ]
+    }
+}
+'''
+
+
+def _wpl(rows):
+    return 'QGC WPL 110\n' + '\n'.join(' '.join(str(v) for v in r) for r in rows) + '\n'
+
+
+# ----------------------------------------------------------------------------- reading
+
+def test_detect_by_content_not_extension():
+    assert detect(WPL) == 'wpl'
+    assert detect('\n\n  QGC WPL 110\n') == 'wpl'
+    assert detect(QGC) == 'plan'
+    assert detect('{"fileType": "Plan", "mission": {}}') == 'plan'
+    assert detect('{"fileType": "Fence"}') is None
+    assert detect('name: x\nwaypoints: []\n') is None
+    assert detect((PLANS / 'triangle.yaml').read_text()) is None
+
+
+def test_json_comments_are_stripped_outside_strings_only():
+    text = '{"a": "x // y", // comment\n "b": "\\"//\\""}  // end'
+    assert json.loads(strip_json_comments(text)) == {'a': 'x // y', 'b': '"//"'}
+
+
+def test_wpl_mission_translates_with_every_drop_warned():
+    m = parse_wpl(WPL, 'ardu.txt')
+    assert m.home == Home(48.25, 11.65, 500.0) and len(m.items) == 8
+    plan, warnings = mission_to_plan(m)
+    wps = plan['waypoints']
+    # 2, 3, 5, jump back to 2 once: 2, 3, 5, then the loiter 8
+    assert [(w['lat_deg'], w['lon_deg']) for w in wps] == [
+        (48.27, 11.65), (48.29, 11.70), (48.25, 11.70)] * 2 + [(48.25, 11.65)]
+    assert [w['alt_m'] for w in wps] == [1000.0, 1000.0, 950.0] * 2 + [1000.0]  # rel + terrain
+    assert plan['airspeed_kt'] == pytest.approx(90.0, abs=1e-4)      # 46.3 m/s before WP 2
+    assert wps[2]['airspeed_kt'] == pytest.approx(110.02, abs=1e-2)  # 56.6 m/s from item 5 on
+    assert wps[5]['airspeed_kt'] == wps[2]['airspeed_kt'] and 'airspeed_kt' not in wps[3]
+    assert wps[-1] == {'lat_deg': 48.25, 'lon_deg': 11.65, 'alt_m': 1000.0, 'type': 'loiter',
+                       'radius_m': 700.0, 'direction': 'left', 'turns': 2.0}
+    assert plan['origin'] == {'lat_deg': 48.25, 'lon_deg': 11.65, 'alt_m': 500.0}
+    assert plan['start'] == {'lat_deg': 48.25, 'lon_deg': 11.65, 'alt_m': 1000.0}
+    text = '\n'.join(warnings)
+    assert 'item 6 (DO_JUMP): unrolled 1 time (jump to item 2)' in warnings
+    assert 'item 3 (NAV_WAYPOINT): param1 (hold time) 5 dropped' in warnings
+    assert 'item 7 (DO_SET_CAM_TRIGG_DIST): dropped' in text
+    assert 'item 5 (GLOBAL_TERRAIN_ALT)' in text and 'flat at 500 m MSL' in text
+    assert len(warnings) == 4
+    p = parse_plan(plan, 'ardu.txt')
+    assert [w.type for w in p.waypoints] == ['fly_by'] * 6 + ['loiter']
+
+
+def test_qgc_plan_with_comments_takeoff_jumps_and_speed():
+    m = parse_qgc_plan(QGC, 'survey.plan')
+    with pytest.raises(MissionError) as e:
+        mission_to_plan(m)
+    assert e.value.problems == ['item 1 (NAV_TAKEOFF): the takeoff and landing module does not '
+                                'exist yet; --airborne drops it']
+    plan, warnings = mission_to_plan(m, airborne=True)
+    wps = plan['waypoints']
+    # 2, 3, 5, (jump to 3) x2: 3, 5, 3, 5, then the loiter time 8
+    assert [w['lat_deg'] for w in wps] == [48.27, 48.30, 48.30, 48.30, 48.30, 48.30, 48.30,
+                                           48.27]
+    assert [w['alt_m'] for w in wps][:3] == [1000.0, 1000.0, 1000.0]
+    v = 50.0 * 3600.0 / 1852.0
+    assert [w.get('airspeed_kt') for w in wps][:3] == [None, None, pytest.approx(v)]
+    assert wps[-1]['duration_s'] == 120.0 and wps[-1]['direction'] == 'left'
+    text = '\n'.join(warnings)
+    for part in ('item 1 (NAV_TAKEOFF): dropped (--airborne', 'item 7 (DO_JUMP): unrolled 2 times',
+                 'item 4 (DO_CHANGE_SPEED): groundspeed 50 m/s taken as airspeed',
+                 'item 6 (DO_SET_SERVO): dropped'):
+        assert part in text, part
+    assert len(warnings) == 4
+
+
+def test_final_and_intermediate_endless_loiters():
+    items = [MissionItem(1, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.26, y=11.65, z=500),
+             MissionItem(2, REL, mavlink.MAV_CMD_NAV_LOITER_UNLIM, param3=600, x=48.28, y=11.65,
+                         z=500),
+             MissionItem(3, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.65, z=500)]
+    plan, w = items_to_plan(items, HOME)
+    assert len(plan['waypoints']) == 2 and plan['waypoints'][1]['type'] == 'loiter'
+    assert plan['waypoints'][1]['radius_m'] == 600.0
+    assert any('item 2 (NAV_LOITER_UNLIM): endless loiter before the end' in x for x in w)
+    assert any(x.startswith('item 3 (NAV_WAYPOINT): after the endless') for x in w)
+    plan, w = items_to_plan(items[:2], HOME)
+    assert w == ['item 2 (NAV_LOITER_UNLIM): the final loiter (flown on endlessly; the plan '
+                 'counts as complete after 2 turns)']
+
+
+def test_rtl_becomes_a_final_loiter_over_home():
+    items = [MissionItem(1, MSL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.28, y=11.65, z=1200),
+             MissionItem(2, MISSION, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)]
+    plan, w = items_to_plan(items, HOME)
+    assert plan['waypoints'][-1] == {'lat_deg': 48.25, 'lon_deg': 11.65, 'alt_m': 1200.0,
+                                     'type': 'loiter'}
+    assert 'RETURN_TO_LAUNCH' in w[0]
+
+
+def test_bad_items_every_problem_at_once():
+    items = [MissionItem(1, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.3,
+                         y=11.6, z=500),
+             MissionItem(2, REL, mavlink.MAV_CMD_NAV_LOITER_TURNS, param1=0, x=48.3, y=11.7,
+                         z=500),
+             MissionItem(3, MISSION, mavlink.MAV_CMD_DO_JUMP, param1=9, param2=1),
+             MissionItem(4, MISSION, mavlink.MAV_CMD_DO_JUMP, param1=1, param2=-1),
+             MissionItem(5, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=0, y=0, z=500),
+             MissionItem(6, REL, mavlink.MAV_CMD_NAV_LAND, x=48.25, y=11.65)]
+    with pytest.raises(MissionError) as e:
+        items_to_plan(items, HOME, source='bad.plan')
+    p = e.value.problems
+    assert p == [
+        'item 1 (NAV_WAYPOINT): frame LOCAL_NED is not supported (GLOBAL, GLOBAL_RELATIVE_ALT, '
+        'GLOBAL_TERRAIN_ALT and their _INT variants)',
+        'item 2 (NAV_LOITER_TURNS): turns (param1) must be positive, got 0',
+        'item 3 (DO_JUMP): target item 9 (param1) does not exist',
+        'item 4 (DO_JUMP): repeat count -1: an endless loop cannot be flown as a plan (give a '
+        'repeat count)',
+        'item 5 (NAV_WAYPOINT): position lat 0, lon 0 (the current position: not a plan '
+        'waypoint)',
+        'item 6 (NAV_LAND): the takeoff and landing module does not exist yet; --airborne '
+        'drops it']
+    assert str(e.value).startswith('bad.plan: item 1')
+
+
+def test_bad_wpl_every_line_named():
+    text = _wpl([[0, 1, 0, 16, 0, 0, 0, 0, 48.25, 11.65, 500, 1],
+                 [1, 0, 3, 16, 0, 0, 0, 0, 48.26, 11.65],
+                 [2, 0, 3, 16, 0, 0, 'x', 0, 48.27, 11.65, 500, 1],
+                 [4, 0, 3, 16, 0, 0, 0, 0, 48.28, 11.65, 500, 1]])
+    with pytest.raises(MissionError) as e:
+        parse_wpl(text, 'bad.waypoints')
+    assert e.value.problems == [
+        'line 3: 10 fields, expected 12 (seq current frame command param1 param2 param3 param4 '
+        'x y z autocontinue)',
+        "line 4: param3 'x' is not a number",
+        'line 5: seq 4, expected 3 (items numbered from 0, home)']
+    with pytest.raises(MissionError, match='line 1: the first line must be'):
+        parse_wpl('QGC WPL 120\n', 'x')
+
+
+def test_bad_qgc_plan_every_item_named():
+    doc = {'fileType': 'Plan', 'mission': {'plannedHomePosition': [48.25, 11.65], 'items': [
+        {'type': 'ComplexItem', 'complexItemType': 'survey'},
+        {'type': 'SimpleItem', 'command': 16, 'frame': 3, 'params': [0, 0, 0]},
+        {'type': 'SimpleItem', 'command': 'x', 'frame': 3, 'params': [0] * 7}]}}
+    with pytest.raises(MissionError) as e:
+        parse_qgc_plan(json.dumps(doc), 'bad.plan')
+    p = e.value.problems
+    assert len(p) == 4
+    assert p[0].startswith('mission.plannedHomePosition: must be [lat, lon, alt]')
+    assert p[1].startswith("mission.items[0]: ComplexItem 'survey'")
+    assert p[2].startswith('mission.items[1].params: must be a list of 7 numbers')
+    assert p[3] == "mission.items[2].command: must be a number, got 'x'"
+    with pytest.raises(MissionError, match='invalid JSON at line 1'):
+        parse_qgc_plan('{"fileType": "Plan", ', 'x.plan')
+
+
+def test_translated_plan_problems_name_the_items(tmp_path):
+    f = tmp_path / 'steep.waypoints'           # 300 m up over 1.1 km: 27 % gradient
+    f.write_text(_wpl([[0, 1, 0, 16, 0, 0, 0, 0, 48.25, 11.65, 500, 1],
+                       [1, 0, 3, 16, 0, 0, 0, 0, 48.26, 11.65, 500, 1],
+                       [2, 0, 3, 206, 10, 0, 0, 0, 0, 0, 0, 1],
+                       [3, 0, 3, 16, 0, 0, 0, 0, 48.27, 11.65, 800, 1]]))
+    with pytest.raises(MissionError) as e:
+        load_flight_plan(f)
+    assert e.value.problems == ['item 3 alt_m: leg item 1 -> item 3: climb gradient of 27.0 % '
+                                '(+300 m over 1112 m) exceeds the maximum of 10 %']
+
+
+# ----------------------------------------------------------------------------- export
+
+def _norm(plan):
+    """The flown content of a FlightPlan (what a mission holds)."""
+    o = plan.origin
+    return (plan.airspeed_kt, (o.lat_deg, o.lon_deg, o.alt_m), [
+        (w.lat_deg, w.lon_deg, w.alt_m, w.type, w.radius_m, w.direction if w.type == 'loiter'
+         else None, w.turns, w.duration_s, w.airspeed_kt) for w in plan.waypoints], plan.start)
+
+
+def _roundtrip(plan, fmt):
+    home, items = plan_to_items(plan)
+    text = write_wpl(home, items) if fmt == 'wpl' else write_qgc_plan(home, items)
+    obj, _ = mission_to_plan(parse_mission(text, 'x.' + fmt))
+    return parse_plan(obj, 'x', airspeed_limits_kt=(1.0, 1000.0), max_climb_gradient=1e9)
+
+
+@pytest.mark.parametrize('fmt', ['wpl', 'plan'])
+def test_import_export_import_is_lossless_for_the_examples(fmt):
+    m = parse_wpl(WPL, 'ardu.txt')
+    obj, _ = mission_to_plan(m)
+    p1 = parse_plan(obj, 'ardu.txt')
+    p2 = _roundtrip(p1, fmt)
+    assert _norm(p2)[1:] == _norm(p1)[1:]
+    assert p2.airspeed_kt == pytest.approx(p1.airspeed_kt, abs=1e-6)
+    assert _norm(_roundtrip(p2, fmt)) == _norm(p2)
+
+
+@pytest.mark.parametrize('name', ['triangle', 'spiral'])
+def test_shipped_plans_export_and_import(name, tmp_path):
+    plan = load_plan(PLANS / f'{name}.yaml')
+    for fmt in ('wpl', 'plan'):
+        text, warnings = export_plan(PLANS / f'{name}.yaml', fmt)
+        f = tmp_path / f'{name}.{fmt}.txt'
+        f.write_text(text)
+        back, w = load_flight_plan(f)
+        assert w == [] and warnings == []
+        assert back.airspeed_kt == pytest.approx(plan.airspeed_kt, abs=1e-6)
+        for a, b in zip(plan.waypoints, back.waypoints, strict=True):
+            assert (b.north_m, b.east_m) == pytest.approx((a.north_m, a.east_m), abs=1e-6)
+            assert (b.alt_m, b.type, b.turns) == (a.alt_m, a.type, a.turns)
+
+
+def test_export_warns_what_a_mission_cannot_hold():
+    plan = {'origin': {'lat_deg': 48.25, 'lon_deg': 11.65, 'alt_m': 500},
+            'start': {'north_m': -500, 'east_m': 0, 'alt_m': 1000},
+            'waypoints': [{'north_m': 0, 'east_m': 0, 'alt_m': 1000},
+                          {'north_m': 5000, 'east_m': 0, 'alt_m': 1000, 'type': 'fly_over'},
+                          {'north_m': 5000, 'east_m': 5000, 'alt_m': 1000, 'radius_m': 900}],
+            'events': [{'t_s': 10, 'mode': 'altitude_hold'}]}
+    w = []
+    home, items = plan_to_items(plan, warnings=w)
+    assert home == Home(48.25, 11.65, 500.0)
+    assert [it.command for it in items] == [mavlink.MAV_CMD_DO_CHANGE_SPEED] + \
+        [mavlink.MAV_CMD_NAV_WAYPOINT] * 3
+    assert [it.seq for it in items] == [1, 2, 3, 4]
+    assert len(w) == 4 and w[0].startswith('start:') and w[1].startswith('events: 1')
+    assert 'fly_over' in w[2] and 'radius_m 900' in w[3]
+    with pytest.raises(MissionError, match='no origin'):
+        plan_to_items({'waypoints': plan['waypoints']})
+
+
+_lat = st.floats(48.0, 48.5, allow_nan=False)
+_lon = st.floats(11.0, 12.0, allow_nan=False)
+_wp = st.fixed_dictionaries({'lat_deg': _lat, 'lon_deg': _lon,
+                             'alt_m': st.floats(500.0, 3000.0)},
+                            optional={'airspeed_kt': st.floats(70.0, 170.0)})
+_loiter = st.fixed_dictionaries(
+    {'lat_deg': _lat, 'lon_deg': _lon, 'alt_m': st.floats(500.0, 3000.0),
+     'type': st.just('loiter'), 'direction': st.sampled_from(['left', 'right'])},
+    optional={'radius_m': st.floats(100.0, 3000.0)}).flatmap(
+    lambda d: st.one_of(st.floats(0.1, 10.0).map(lambda t: dict(d, turns=t)),
+                        st.floats(1.0, 3600.0).map(lambda t: dict(d, duration_s=t))))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(wps=st.lists(st.one_of(_wp, _loiter), min_size=2, max_size=8),
+       v=st.floats(70.0, 170.0), fmt=st.sampled_from(['wpl', 'plan']))
+def test_roundtrip_property(wps, v, fmt):
+    """import -> export -> import is the identity on what the formats hold."""
+    raw = {'airspeed_kt': v, 'origin': {'lat_deg': 48.25, 'lon_deg': 11.5, 'alt_m': 400.0},
+           'waypoints': wps}
+    try:
+        p0 = parse_plan(raw, 'r', airspeed_limits_kt=(1.0, 1000.0), max_climb_gradient=1e9)
+    except ValueError:
+        return                                      # e.g. duplicate waypoints
+    p1 = _roundtrip(p0, fmt)
+    n0, n1 = _norm(p0), _norm(p1)
+    assert n1[1] == n0[1]
+    first = p0.waypoints[0].airspeed_kt
+    assert p1.airspeed_kt == pytest.approx(v if first is None else first, abs=1e-5)
+    for k, (a, b) in enumerate(zip(n0[2], n1[2], strict=True)):
+        auto_left = a[3] == 'loiter' and a[4] is None and a[5] == 'left'
+        assert a[:5] + a[6:8] == b[:5] + b[6:8]
+        assert b[5] == ('right' if auto_left else a[5])
+        if k == 0:
+            assert b[8] is None                     # the first leg's: the plan's airspeed_kt
+        else:
+            assert (a[8] is None) == (b[8] is None) and b[8] == pytest.approx(a[8], abs=1e-5)
+    p2 = _roundtrip(p1, 'wpl' if fmt == 'plan' else 'plan')
+    assert _norm(p2) == n1
+
+
+# ----------------------------------------------------------------------------- airspeed
+
+def test_waypoint_airspeed_schedule_and_turn_radii():
+    raw = {'airspeed_kt': 90, 'waypoints': [
+        {'north_m': 0, 'east_m': 0, 'alt_m': 1000},
+        {'north_m': 5000, 'east_m': 0, 'alt_m': 1000},
+        {'north_m': 5000, 'east_m': 6000, 'alt_m': 1000, 'airspeed_kt': 140},
+        {'north_m': 0, 'east_m': 6000, 'alt_m': 1000},
+        {'north_m': 0, 'east_m': 12000, 'alt_m': 1000, 'airspeed_kt': 80}]}
+    plan = parse_plan(raw)
+    assert leg_airspeeds_kt(plan) == [90, 90, 140, 140, 80]
+    base = parse_plan(dict(raw, waypoints=[{k: v for k, v in w.items() if k != 'airspeed_kt'}
+                                           for w in raw['waypoints']]))
+    fn, fn0 = min_leg_fn(), min_leg_fn()
+    assert fn(plan, 2) > fn0(base, 2)             # the 140 kt legs need more room
+    gen = TrajectoryGenerator(plan, GeneratorConfig())
+    ref = TrajectoryGenerator(base, GeneratorConfig())
+    V = 90 * 1852 / 3600
+    seen = set()
+    for g in (gen, ref):
+        t, pos = 0.0, [0.0, 0.0, -1000.0]
+        # fly the path's footpoint along (the generator plans ahead as it goes)
+        for _ in range(2000):
+            g.update(t, pos, [V, 0.0, 0.0])
+            if g.next_waypoint is None or g.complete:
+                break
+            if g is gen:
+                seen.add((g.next_waypoint.index, g.airspeed_cmd_kt))
+            S = g.footpoint_S + V * 1.0
+            if S > g.segments[-1].S0 + min(g.segments[-1].length, 1e5) - 1:
+                break
+            pos = list(g.state_at(S)['pos_ned'])
+            t += 1.0
+    assert {(1, 90.0), (2, 140.0), (3, 140.0), (4, 80.0)} <= seen
+    r, r0 = gen.planned['turn_radii_m'], ref.planned['turn_radii_m']
+    assert r[0] > r0[0] * 1.4 and r[1] > r0[1] * 1.4   # turns next to the 140 kt legs
+    assert math.isclose(r0[0], r0[1])
