@@ -1,0 +1,150 @@
+"""``autoflight import`` / ``export`` and ``autoflight fly`` of mission files (headless): exit 2
+with every problem listed and nothing written on bad files, the warnings on the console and in
+metrics.json ``planned.warnings``, a waypoint's airspeed_kt flown from its leg on."""
+import csv
+import json
+import os
+
+import yaml
+
+from autoflight_bringup import cli
+
+HOME = (48.25, 11.65, 500)
+
+
+def _wpl(rows):
+    return 'QGC WPL 110\n' + '\n'.join('\t'.join(str(v) for v in r) for r in rows) + '\n'
+
+
+#: an ArduPilot mission (.txt): takeoff, waypoints (relative frame), a camera item, a loiter
+MISSION = _wpl([
+    [0, 1, 0, 16, 0, 0, 0, 0, *HOME, 1],
+    [1, 0, 3, 22, 15, 0, 0, 0, 48.25, 11.65, 500, 1],
+    [2, 0, 3, 16, 0, 0, 0, 0, 48.2635, 11.65, 500, 1],
+    [3, 0, 3, 206, 25, 0, 0, 0, 0, 0, 0, 1],
+    [4, 0, 3, 16, 0, 0, 0, 0, 48.30, 11.65, 500, 1],
+    [5, 0, 3, 16, 0, 0, 0, 0, 48.30, 11.75, 500, 1],
+    [6, 0, 3, 17, 0, 0, -800, 0, 48.25, 11.75, 500, 1],
+])
+
+#: a QGC .plan with comments and two bad items
+BAD_PLAN = '''// QGC plan
+{"fileType": "Plan", "version": 1,
+ "mission": {"plannedHomePosition": [48.25, 11.65, 500], "items": [
+   {"type": "SimpleItem", "command": 16, "frame": 1, "doJumpId": 1,
+    "params": [0, 0, 0, null, 48.26, 11.65, 500]},
+   {"type": "SimpleItem", "command": 177, "frame": 2, "doJumpId": 2,
+    "params": [7, -1, 0, 0, 0, 0, 0]},   // forever
+   {"type": "SimpleItem", "command": 16, "frame": 3, "doJumpId": 3,
+    "params": [0, 0, 0, null, 48.30, 11.65, 500]}]}}
+'''
+
+
+def _run(capsys, *argv):
+    rc = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_import_writes_the_yaml_with_the_warnings(tmp_path, capsys):
+    src = tmp_path / 'ardu.txt'
+    src.write_text(MISSION)
+    out = tmp_path / 'plan.yaml'
+    rc, so, err = _run(capsys, 'import', str(src), '--out', str(out))
+    assert rc == 2 and not out.exists()
+    assert err.strip() == ('autoflight: error: %s: item 1 (NAV_TAKEOFF): the takeoff and landing '
+                           'module does not exist yet; --airborne drops it' % src)
+    rc, so, err = _run(capsys, 'import', str(src), '--out', str(out), '--airborne')
+    assert rc == 0, err
+    text = out.read_text()
+    plan = yaml.safe_load(text)
+    assert len(plan['waypoints']) == 4 and plan['waypoints'][-1]['type'] == 'loiter'
+    warnings = [ln for ln in err.splitlines() if ln.startswith('autoflight: warning: ')]
+    assert len(warnings) == 3
+    for w in warnings:                     # on the console and in the file's header
+        assert '#   - ' + w[len('autoflight: warning: '):] in text
+    assert 'item 3 (DO_SET_CAM_TRIGG_DIST): dropped' in err
+    rc, _, err = _run(capsys, 'import', str(src), '--out', str(out), '--airborne')
+    assert rc == 2 and 'exists (--force overwrites it)' in err and out.read_text() == text
+    # export back, and import the export: the same plan
+    rc, so, err = _run(capsys, 'export', str(out), '--format', 'wpl')
+    assert rc == 0 and so.startswith('QGC WPL 110\n')
+    again = tmp_path / 'again.waypoints'
+    assert _run(capsys, 'export', str(out), '--format', 'plan', '--out', str(again))[0] == 0
+    assert json.loads(again.read_text())['fileType'] == 'Plan'
+    out2 = tmp_path / 'plan2.yaml'
+    assert _run(capsys, 'import', str(again), '--out', str(out2))[0] == 0
+    p2 = yaml.safe_load(out2.read_text())
+    assert p2['waypoints'] == [dict(w, **({} if w['type'] != 'loiter' else {'turns': 2.0}))
+                               for w in plan['waypoints']]
+    assert (p2['origin'], p2['start']) == (plan['origin'], plan['start'])
+
+
+def test_bad_files_exit_2_with_every_problem_and_nothing_touched(tmp_path, capsys):
+    bad = tmp_path / 'bad.plan'
+    bad.write_text(BAD_PLAN)
+    res = tmp_path / 'results'
+    res.mkdir()
+    (res / 'keep.txt').write_text('mine')
+    for argv in (['import', str(bad), '--out', str(res / 'p.yaml')],
+                 ['fly', str(bad), '--nodes', 'none', '--out', str(res)]):
+        rc, _, err = _run(capsys, *argv)
+        assert rc == 2
+        lines = err.strip().splitlines()
+        assert lines == [f'autoflight: error: {bad}: 3 problems:',
+                         'autoflight: error:   item 1 (NAV_WAYPOINT): frame LOCAL_NED is not '
+                         'supported (GLOBAL, GLOBAL_RELATIVE_ALT, GLOBAL_TERRAIN_ALT and their '
+                         '_INT variants)',
+                         'autoflight: error:   item 2 (DO_JUMP): target item 7 (param1) does not '
+                         'exist',
+                         'autoflight: error:   item 2 (DO_JUMP): repeat count -1: an endless '
+                         'loop cannot be flown as a plan (give a repeat count)']
+        assert sorted(os.listdir(res)) == ['keep.txt']
+    wpl = tmp_path / 'bad.waypoints'
+    wpl.write_text('QGC WPL 110\n0 1 0 16 0 0 0 0 48.25 11.65 500\n1 0 3 16 a 0 0 0 48.3 11.6 5 1\n')
+    rc, _, err = _run(capsys, 'fly', str(wpl), '--nodes', 'none', '--out', str(res))
+    assert rc == 2 and 'line 2: 11 fields, expected 12' in err and "line 3: param1 'a'" in err
+    assert sorted(os.listdir(res)) == ['keep.txt']
+    rc, _, err = _run(capsys, 'export', str(wpl), '--format', 'plan')
+    assert rc == 2 and 'line 2:' in err
+
+
+def test_fly_a_mission_file_headless_with_its_warnings(tmp_path, capsys):
+    src = tmp_path / 'ardu.txt'
+    src.write_text(MISSION)
+    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
+                      '--out', str(tmp_path / 'r0'), '--quiet')
+    assert rc == 2 and 'item 1 (NAV_TAKEOFF)' in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / 'r0').exists()
+    rc, so, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
+                       '--airborne', '--out', str(tmp_path / 'r'), '--quiet')
+    assert rc == 0, err
+    warned = [ln[len('autoflight: warning: '):] for ln in err.splitlines()
+              if ln.startswith('autoflight: warning: ')]
+    m = json.loads((tmp_path / 'r' / 'metrics.json').read_text())
+    assert m['planned']['warnings'] == warned and len(warned) == 3
+    assert any('NAV_TAKEOFF' in w for w in warned)
+    assert m['sim_time_s'] >= 19.9 and m['failure'] is None
+
+
+def test_a_waypoint_airspeed_is_flown_from_its_leg_on(tmp_path, capsys):
+    plan = tmp_path / 'speed.yaml'
+    plan.write_text(yaml.safe_dump({
+        'name': 'speed', 'airspeed_kt': 90, 'waypoints': [
+            {'north_m': 0, 'east_m': 0, 'alt_m': 1000},
+            {'north_m': 1000, 'east_m': 0, 'alt_m': 1000},
+            {'north_m': 6000, 'east_m': 0, 'alt_m': 1000, 'airspeed_kt': 105},
+            {'north_m': 9000, 'east_m': 0, 'alt_m': 1000}]}))
+    rc, _, err = _run(capsys, 'fly', str(plan), '--nodes', 'none', '--max-sim-s', '40',
+                      '--log-rate-hz', '2', '--out', str(tmp_path / 'r'), '--quiet')
+    assert rc == 0, err
+    with open(tmp_path / 'r' / 'timeseries.csv') as f:
+        rows = list(csv.DictReader(f))
+    before = [r for r in rows if float(r['north_m']) < 990]
+    after = [r for r in rows if float(r['north_m']) > 1060]
+    assert before and after
+    assert all(float(r['airspeed_cmd_kt']) == 90.0 for r in before)
+    assert all(abs(float(r['airspeed_cmd_kt']) - 105.0) < 1e-9 for r in after)
+    assert float(after[-1]['airspeed_kt']) > 100.0          # and the aircraft speeds up
+    m = json.loads((tmp_path / 'r' / 'metrics.json').read_text())
+    assert m['planned']['warnings'] == []
