@@ -27,6 +27,33 @@ MISSION = _wpl([
     [6, 0, 3, 17, 0, 0, -800, 0, 48.25, 11.75, 500, 1],
 ])
 
+#: the same mission as a QGC .plan with // comments
+QGC_MISSION = '''// QGroundControl mission
+{
+    "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+    "geoFence": {"circles": [], "polygons": [], "version": 2},
+    "rallyPoints": {"points": [], "version": 2},
+    "mission": {
+        "cruiseSpeed": 15, "firmwareType": 3, "hoverSpeed": 5, "vehicleType": 1, "version": 2,
+        "plannedHomePosition": [48.25, 11.65, 500],   // home: the plan's origin
+        "items": [
+            {"type": "SimpleItem", "autoContinue": true, "command": 22, "doJumpId": 1,
+             "frame": 3, "params": [15, 0, 0, null, 48.25, 11.65, 500]},
+            {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 2,
+             "frame": 3, "params": [0, 0, 0, null, 48.2635, 11.65, 500]},
+            {"type": "SimpleItem", "autoContinue": true, "command": 206, "doJumpId": 3,
+             "frame": 2, "params": [25, 0, 0, 0, 0, 0, 0]},     // camera: dropped
+            {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 4,
+             "frame": 3, "params": [0, 0, 0, null, 48.30, 11.65, 500]},
+            {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 5,
+             "frame": 3, "params": [0, 0, 0, null, 48.30, 11.75, 500]},
+            {"type": "SimpleItem", "autoContinue": true, "command": 17, "doJumpId": 6,
+             "frame": 3, "params": [0, 0, -800, null, 48.25, 11.75, 500]}
+        ]
+    }
+}
+'''
+
 #: a QGC .plan with comments and two bad items
 BAD_PLAN = '''// QGC plan
 {"fileType": "Plan", "version": 1,
@@ -110,8 +137,8 @@ def test_bad_files_exit_2_with_every_problem_and_nothing_touched(tmp_path, capsy
 
 
 def test_fly_a_mission_file_headless_with_its_warnings(tmp_path, capsys):
-    src = tmp_path / 'ardu.txt'
-    src.write_text(MISSION)
+    src = tmp_path / 'mission.plan'
+    src.write_text(QGC_MISSION)
     rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
                       '--out', str(tmp_path / 'r0'), '--quiet')
     assert rc == 2 and 'item 1 (NAV_TAKEOFF)' in err and len(err.strip().splitlines()) == 1

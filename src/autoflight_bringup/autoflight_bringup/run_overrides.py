@@ -20,9 +20,14 @@ def crab_heading(course, wind_mps, wind_from_rad, airspeed_mps):
 
 
 def estimate_duration_s(plan):
-    """A generous bound on the plan's flight time (the run stops when the plan is complete)."""
-    V = max(float(plan.airspeed_kt) * KT_TO_MPS * 0.5, 15.0)
+    """A generous bound on the plan's flight time (the run stops when the plan is complete);
+    at half the slowest commanded airspeed (a waypoint's airspeed_kt included)."""
+    from traj_gen_node.planner import leg_airspeeds_kt
+    V = max(min([float(plan.airspeed_kt)] + leg_airspeeds_kt(plan)) * KT_TO_MPS * 0.5, 15.0)
     dist = sum(plan.leg_length_m(i) for i in range(1, len(plan.waypoints)))
+    if plan.start is not None:                # e.g. a mission's start over home
+        w0 = plan.waypoints[0]
+        dist += math.hypot(w0.north_m - plan.start['north_m'], w0.east_m - plan.start['east_m'])
     loiter = 0.0
     for w in plan.waypoints:
         if w.type == 'loiter':

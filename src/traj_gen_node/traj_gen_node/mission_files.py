@@ -308,6 +308,10 @@ def parse_wpl(text, source='<mission>'):
         raise MissionError(problems, source)
     h = rows[0][1]
     home = Home(h[8], h[9], h[10])
+    for ln, v in rows[1:]:
+        if int(v[11]) == 0:
+            warnings.append('line %d (seq %d): autocontinue 0 ignored (the plan flies on)'
+                            % (ln, int(v[0])))
     items = [MissionItem(seq=int(v[0]), frame=int(v[2]), command=int(v[3]), param1=v[4],
                          param2=v[5], param3=v[6], param4=v[7], x=v[8], y=v[9], z=v[10],
                          current=int(v[1]), autocontinue=int(v[11])) for _, v in rows[1:]]
