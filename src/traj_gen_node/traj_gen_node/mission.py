@@ -144,8 +144,11 @@ def _fmt(x):
 def items_to_plan(items, home, *, name='mission', source='<mission>', airborne=False,
                   airspeed_kt=None, terrain_alt_m=None):
     """(plan mapping, warnings) of a list of MissionItem flown from ``home`` (a Home).
+    ``items``: the mission without home (ArduPilot's seq 0; DO_JUMP targets are seq numbers).
     ``airborne``: takeoff and land items are dropped with a warning instead of refused.
     ``terrain_alt_m``: the terrain elevation assumed for terrain frames (default: home's).
+    ``airspeed_kt``: the plan's airspeed where no DO_CHANGE_SPEED precedes the first waypoint
+    (None: the plan's default).
 
     The plan's origin is home (with its elevation); the aircraft starts over home at the
     first waypoint's altitude, heading to it.  DO_JUMPs are unrolled (a repeat count below 0,
