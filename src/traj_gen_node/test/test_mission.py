@@ -384,3 +384,14 @@ def test_waypoint_airspeed_schedule_and_turn_radii():
     r, r0 = gen.planned['turn_radii_m'], ref.planned['turn_radii_m']
     assert r[0] > r0[0] * 1.4 and r[1] > r0[1] * 1.4   # turns next to the 140 kt legs
     assert math.isclose(r0[0], r0[1])
+
+
+def test_a_jump_back_to_the_same_waypoint_is_merged():
+    wp = dict(frame=REL, command=mavlink.MAV_CMD_NAV_WAYPOINT, y=11.65, z=500)
+    items = [MissionItem(1, x=48.26, **wp), MissionItem(2, x=48.30, **wp),
+             MissionItem(3, MISSION, mavlink.MAV_CMD_DO_JUMP, param1=2, param2=2),
+             MissionItem(4, x=48.34, **wp)]
+    plan, w = items_to_plan(items, HOME)
+    assert [p['lat_deg'] for p in plan['waypoints']] == [48.26, 48.30, 48.34]
+    assert 'item 2 (NAV_WAYPOINT): at the position of the waypoint before it (item 2): merged' \
+        in w and 'item 3 (DO_JUMP): unrolled 2 times (jump to item 2)' in w

@@ -249,6 +249,14 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         else:
             warnings.append('%s: dropped (a flight plan cannot hold it)' % _label(it))
             continue
+        prev = waypoints[-1] if waypoints else None
+        if prev is not None and wp['type'] == 'fly_by' and \
+                (wp['lat_deg'], wp['lon_deg']) == (prev['lat_deg'], prev['lon_deg']):
+            # e.g. a DO_JUMP back to the waypoint just flown: nothing to fly
+            warnings.append('%s: at the position of the waypoint before it (item %d): merged%s'
+                            % (_label(it), wp_items[-1], '' if wp['alt_m'] == prev['alt_m']
+                               else ' (its altitude %s m MSL dropped)' % _fmt(wp['alt_m'])))
+            continue
         if pending_speed is not None:
             if not waypoints:
                 plan_speed = pending_speed[0]
