@@ -128,3 +128,28 @@ def test_bad_parameters():
         SystemAutomationStep({'engage': 'loiter_hold'})
     with pytest.raises(ConfigError, match='rate_hz'):
         SystemAutomationStep({'rate_hz': 0})
+
+
+def test_the_plans_airspeed_changes_become_the_target_in_waypoint_nav():
+    kt = 1852.0 / 3600.0
+    sa = SystemAutomationStep({'events': '[{"t_s": 2.0, "mode": "altitude_hold", '
+                                         '"airspeed_kt": 100}, '
+                                         '{"t_s": 2.5, "mode": "waypoint_nav"}]'})
+
+    def run(t0, t1, v_kt):
+        """Steps from t0 up to t1 with the plan's airspeed v_kt; the last command's [kt]."""
+        for k in range(int(round(t0 / DT)), int(round(t1 / DT)) + 1):
+            t = k * DT
+            mc = sa.step(t, state(t, north=46.0 * t), air(t), traj(t, north=46.0 * t),
+                         (math.nan, 0.0, 0.0), True, v_kt * kt)
+        return mc.airspeed_mps / kt
+
+    assert run(0.0, 0.99, 90.0) == pytest.approx(90.0)       # the plan's, unchanged
+    assert run(1.0, 1.99, 110.0) == pytest.approx(110.0)     # a waypoint's leg
+    assert run(2.0, 2.49, 130.0) == pytest.approx(100.0)     # not in altitude hold
+    assert run(2.5, 2.99, 110.0) == pytest.approx(100.0)     # an event's holds ...
+    assert run(3.0, 3.99, 120.0) == pytest.approx(120.0)     # ... to the plan's next change
+    assert run(4.0, 4.99, 400.0) == pytest.approx(120.0)     # outside the limits: rejected
+    assert sa.rejected_log[-1]['reason'] == 'airspeed_kt 400.0 outside [70.0, 170.0]'
+    assert len(sa.rejected_log) == 1
+    assert run(5.0, 5.5, math.nan) == pytest.approx(120.0)   # none sent

@@ -395,3 +395,18 @@ def test_a_jump_back_to_the_same_waypoint_is_merged():
     assert [p['lat_deg'] for p in plan['waypoints']] == [48.26, 48.30, 48.34]
     assert 'item 2 (NAV_WAYPOINT): at the position of the waypoint before it (item 2): merged' \
         in w and 'item 3 (DO_JUMP): unrolled 2 times (jump to item 2)' in w
+
+
+def test_the_plan_file_parameter_takes_a_mission_file(tmp_path):
+    from autoflight_common.params import ConfigError
+    from traj_gen_node.step import TrajGenStep
+    f = tmp_path / 'survey.plan'
+    f.write_text(QGC)
+    with pytest.raises(ConfigError, match=r'item 1 \(NAV_TAKEOFF\): the takeoff and landing'):
+        TrajGenStep({'plan_file': str(f)})
+    step = TrajGenStep({'plan_file': str(f), 'airborne': True})
+    assert len(step.plan.waypoints) == 8 and len(step.plan_warnings) == 4
+    assert step.core.airspeed_cmd_kt == pytest.approx(step.plan.airspeed_kt)
+    fast = TrajGenStep({'plan_file': str(f), 'airborne': True, 'airspeed_kt': 120.0})
+    assert fast.plan.airspeed_kt == 120.0                 # --airspeed-kt replaces them all
+    assert all(w.airspeed_kt is None for w in fast.plan.waypoints)
