@@ -21,9 +21,14 @@ def crab_heading(course, wind_mps, wind_from_rad, airspeed_mps):
 
 
 def estimate_duration_s(plan):
-    """A generous bound on the plan's flight time (the run stops when the plan is complete)."""
-    V = max(float(plan.airspeed_kt) * KT_TO_MPS * 0.5, 15.0)
+    """A generous bound on the plan's flight time (the run stops when the plan is complete);
+    at half the slowest commanded airspeed (a waypoint's airspeed_kt included)."""
+    from traj_gen_node.planner import leg_airspeeds_kt
+    V = max(min([float(plan.airspeed_kt)] + leg_airspeeds_kt(plan)) * KT_TO_MPS * 0.5, 15.0)
     dist = sum(plan.leg_length_m(i) for i in range(1, len(plan.waypoints)))
+    if plan.start is not None:                # e.g. a mission's start over home
+        w0 = plan.waypoints[0]
+        dist += math.hypot(w0.north_m - plan.start['north_m'], w0.east_m - plan.start['east_m'])
     loiter = 0.0
     for w in plan.waypoints:
         if w.type == 'loiter':
@@ -48,7 +53,7 @@ def event_params(plan):
 
 def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_deg, turbulence,
                   seed, t_max, clock, airspeed_kt=None, outer_rate_hz=None, faults=(), ns='',
-                  extra_overrides=None):
+                  extra_overrides=None, airborne=False):
     """{node: {parameter: value}} of a run of ``plan`` (read from ``plan_path``) on the nodes
     ``node_names``: ``t_max`` its duration [s], ``outer_rate_hz`` the checked outer rate where
     ``--outer-rate-hz`` gives one (None: the aircraft file's), ``faults`` the parsed
@@ -80,7 +85,8 @@ def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_de
             'wait_for_acks': [graph.ACK_TOPIC] if clock == 'lockstep' else ['']},
         'autopilot_node': {'cas_cmd_kt': float(plan.airspeed_kt)},
         'traj_gen_node': {'plan_file': os.path.abspath(plan_path),
-                          'airspeed_kt': float(airspeed_kt) if airspeed_kt is not None else 0.0},
+                          'airspeed_kt': float(airspeed_kt) if airspeed_kt is not None else 0.0,
+                          'airborne': bool(airborne)},
         'traj_ctrl_node': {'variant': controller},
         'system_automation_node': {'events': event_params(plan),
                                    'modes': {'airspeed_kt': float(plan.airspeed_kt)}},
