@@ -39,3 +39,10 @@ python3-pyarrow-pip:
   ubuntu:
     pip:
       packages: [pyarrow]
+python3-pymavlink-pip:
+  debian:
+    pip:
+      packages: [pymavlink]
+  ubuntu:
+    pip:
+      packages: [pymavlink]

@@ -48,10 +48,11 @@ THIRD_PARTY = {
     'dask': 'python3-dask-pip',           # rosdep.yaml
     'distributed': 'python3-distributed-pip',   # rosdep.yaml
     'pyarrow': 'python3-pyarrow-pip',     # rosdep.yaml
+    'pymavlink': 'python3-pymavlink-pip',  # rosdep.yaml
 }
 #: the keys of THIRD_PARTY that rosdep.yaml of this repository defines
 LOCAL_ROSDEP_KEYS = ('python3-mcap-pip', 'python3-jsbsim-pip', 'python3-dask-pip',
-                     'python3-distributed-pip', 'python3-pyarrow-pip')
+                     'python3-distributed-pip', 'python3-pyarrow-pip', 'python3-pymavlink-pip')
 
 #: ROS packages, imported (and declared) under their own name
 ROS_PACKAGES = {

@@ -76,13 +76,18 @@ def test_modes_dependent_wiring_follows_the_parameter():
 @pytest.mark.graph
 def test_node_modules_are_declarations_over_the_registry():
     from autoflight_bringup import graph
-    from autoflight_common.ros.node_base import StepNode
+    from autoflight_common.ros.node_base import ObserverNode, StepNode
     assert graph.NODES == {n: (s.module, s.cls) for n, s in registry.NODES.items()}
     for name, spec in registry.NODES.items():
         cls = getattr(importlib.import_module(spec.module), spec.cls)
         step = spec.step_class()
         if name == 'plant_sim_node':
             assert hasattr(step, 'output_msgs') and hasattr(step, 'step_msg')
+            continue
+        if not spec.lockstep:           # an observer outside the lockstep (gcs_link_node)
+            assert issubclass(cls, ObserverNode) and cls.SPEC is spec, name
+            assert callable(getattr(step, 'on_input', None)), name
+            assert name not in registry.lockstep_order(registry.NODES)
             continue
         assert issubclass(cls, StepNode) and cls.SPEC is spec, name
         assert cls.OUTER == spec.outer

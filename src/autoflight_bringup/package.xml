@@ -9,6 +9,7 @@
   <exec_depend>autoflight_common</exec_depend>
   <exec_depend>autopilot_node</exec_depend>
   <exec_depend>cmd_transform_node</exec_depend>
+  <exec_depend>gcs_link_node</exec_depend>
   <exec_depend>inner_loop_node</exec_depend>
   <exec_depend>plant_sim_node</exec_depend>
   <exec_depend>system_automation_node</exec_depend>

@@ -53,6 +53,10 @@ TOPICS = {
     'mode_cmd': Topic('autoflight/mode_cmd', 'sensor_msgs/msg/JointState'),
     'mode': Topic('autoflight/mode', 'std_msgs/msg/String', 'mode', False),
     'mode_request': Topic('autoflight/mode_request', 'std_msgs/msg/String', 'stream', False),
+    # route replacement in flight (the ground-station link's missions): JSON {id, plan} in,
+    # JSON {id, accepted, reasons, warnings, t_s} out
+    'plan_request': Topic('traj_gen/plan_request', 'std_msgs/msg/String', 'stream', False),
+    'plan_ack': Topic('traj_gen/plan_ack', 'std_msgs/msg/String', 'stream', False),
     # the runner (`autoflight fly|step`): its supervisor's ack of each complete stamp, the run
     'ack': Topic('autoflight/ack', 'std_msgs/msg/Header', 'stream', False),
     'run_info': Topic('autoflight/run_info', 'std_msgs/msg/String', 'latched', False),
@@ -94,6 +98,15 @@ class Output:
 
 
 @dataclass(frozen=True)
+class Request:
+    """A non-stamped request topic (std_msgs/String) a node takes between its steps: the
+    step's ``method(text)`` queues it (applied at the step's next stamp, so the lockstep stays
+    deterministic) and returns the outputs to publish at once (``[(output, value)]``)."""
+    topic: str                  # a TOPICS key
+    method: str                 # the step's method
+
+
+@dataclass(frozen=True)
 class NodeSpec:
     name: str
     module: str                 # the node module (``python -m``)
@@ -102,6 +115,10 @@ class NodeSpec:
     inputs: tuple
     outputs: tuple
     outer: bool = False         # an outer loop: computes on the outer_rate_hz grid only
+    requests: tuple = ()        # Request topics taken between steps
+    #: False: not in the lockstep (an observer, e.g. the ground-station link: its ``inputs``
+    #: are the topics it watches, never waited for; its ``outputs`` requests it injects)
+    lockstep: bool = True
 
     def step_class(self):
         mod, cls = self.step.split(':')
@@ -153,8 +170,9 @@ NODES = {
         'traj_gen_node', 'traj_gen_node.node', 'TrajGenNode', 'traj_gen_node.step:TrajGenStep',
         inputs=(Input('odom', 'odom'), Input('air', 'air'),
                 Input('mode', 'mode_cmd', optional=True, modes=True)),
-        outputs=(Output('traj', 'traj'), Output('path', 'path'), Output('status', 'status')),
-        outer=True),
+        outputs=(Output('traj', 'traj'), Output('path', 'path'), Output('status', 'status'),
+                 Output('plan_ack', 'plan_ack')),
+        outer=True, requests=(Request('plan_request', 'plan_request'),)),
     'traj_ctrl_node': NodeSpec(
         'traj_ctrl_node', 'traj_ctrl_node.node', 'TrajCtrlNode', 'traj_ctrl_node.step:TrajCtrlStep',
         inputs=_PLANT_STATE + (Input('traj', 'traj'),
@@ -186,6 +204,16 @@ NODES = {
                                Input('cmd', 'il_cmd', optional=True, outer=True),
                                Input('thr', 'thr', optional=True, outer=True)),
         outputs=(Output('cmd', 'actuator_cmd'),)),
+    # not in the lockstep: the MAVLink ground-station link (autoflight fly --mavlink) watches
+    # the plant, the trajectory and the modes and injects mode and plan requests
+    'gcs_link_node': NodeSpec(
+        'gcs_link_node', 'gcs_link_node.node', 'GcsLinkNode', 'gcs_link_node.step:GcsLinkStep',
+        inputs=(Input('odom', 'odom'), Input('air', 'air'), Input('fix', 'fix'),
+                Input('wind', 'wind'), Input('traj', 'traj'), Input('thr', 'thr'),
+                Input('mode_cmd', 'mode_cmd'), Input('mode', 'mode'), Input('status', 'status'),
+                Input('plan_ack', 'plan_ack')),
+        outputs=(Output('mode_request', 'mode_request'), Output('plan_request', 'plan_request')),
+        lockstep=False),
 }
 
 #: the node sets `autoflight fly` and `autoflight step` run
@@ -198,11 +226,12 @@ CONTROLLER_VARIANTS = ('ndi', 'pd', 'ndi_i', 'l1', 'npfg')
 
 
 def lockstep_order(node_names):
-    """The nodes of a set in the order of one lockstep stamp (the registry's order)."""
+    """The lockstep nodes of a set in the order of one lockstep stamp (the registry's order;
+    nodes outside the lockstep, e.g. gcs_link_node, are left out)."""
     unknown = sorted(set(node_names) - set(NODES))
     if unknown:
         raise ValueError(f'unknown node(s) {unknown} (known: {", ".join(NODES)})')
-    return [n for n in NODES if n in set(node_names)]
+    return [n for n in NODES if n in set(node_names) and NODES[n].lockstep]
 
 
 def log_topics(keys):

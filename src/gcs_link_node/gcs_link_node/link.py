@@ -331,6 +331,15 @@ class GcsLink:
             self.mode = mode
 
     # ------------------------------------------------------------------ telemetry
+    def due(self, t_s):
+        """Some telemetry group is due at simulated time ``t_s`` (or time went back)."""
+        for g, hz in self.cfg.rates_hz.items():
+            if hz and hz > 0:
+                d = self._next.get(g)
+                if d is None or t_s >= d or t_s < d - 2.0 / hz:
+                    return True
+        return False
+
     def tick(self, t_s=None):
         """Send the telemetry groups due at simulated time ``t_s`` (default: the state's)."""
         t = self.t_s if t_s is None else float(t_s)

@@ -18,7 +18,7 @@ from gcs_link_node.link import (CUSTOM_MODES, GcsLink, LinkConfig, LinkError, lo
 from traj_gen_node.mission import Home
 
 sys.path.insert(0, os.path.dirname(__file__))
-import _temp_mission  # noqa: E402  (TEMPORARY translation, until traj_gen_node.mission's lands)
+import _temp_mission  # TEMPORARY translation, until traj_gen_node.mission has one
 
 HOME = Home(48.25, 11.65, 500.0)
 

@@ -8,6 +8,7 @@
     gen.planned                  # {'turn_radii_m': [...], 'loiter_radius_m': ..., ...}
     gen.rejoin(t_s, pos_ned, vel_ned)        # new generator: present state -> rest of the plan
     gen.loiter_here(t_s, pos_ned, vel_ned)   # new generator: endless loiter entered from here
+    gen.replace_plan(plan, t_s, pos_ned, vel_ned)   # new generator: present state -> another plan
 
 :class:`TrajectoryGenerator` composes the parts, one job a module: planner.py (``PathPlanner``:
 the segments and the vertical profile built incrementally from the plan, the plan's progress),
@@ -168,6 +169,13 @@ class TrajectoryGenerator:
         See docs/trajectory_generation.md, "Re-planning for the auto-flight modes".
         """
         return replan.rejoin(self, t_s, pos_ned, vel_ned, wind_ned_est, tas_mps)
+
+    def replace_plan(self, plan, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
+        """A new generator from the present state on to another plan (a FlightPlan): the
+        route replaced in flight (a mission uploaded by the ground station), joined like
+        :meth:`rejoin` (capture turn onto the leg to its first waypoint not closer than the
+        capture radius); its ``start`` is ignored.  See ``replan.replace_plan``."""
+        return replan.replace_plan(self, plan, t_s, pos_ned, vel_ned, wind_ned_est, tas_mps)
 
     def loiter_here(self, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
                     wind_ned_est=None, tas_mps=None):

@@ -1,8 +1,8 @@
 """Re-planning for the auto-flight modes (ROS-free core of traj_gen_node).
 
-:func:`rejoin` and :func:`loiter_here` build a new generator (of the old one's class, with its
+:func:`rejoin`, :func:`loiter_here` and :func:`replace_plan` build a new generator (of the old one's class, with its
 configuration) on a plan that starts at the present state: on to the rest of the old one's plan,
-or into an endless loiter entered from here.  ``TrajectoryGenerator.rejoin`` / ``loiter_here``
+or into an endless loiter entered from here, or on to a new plan (a route uploaded in flight).  ``TrajectoryGenerator.rejoin`` / ``loiter_here``
 are these, with their documentation; see docs/trajectory_generation.md, "Re-planning for the
 auto-flight modes".
 """
@@ -49,6 +49,19 @@ def rejoin(gen, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
         return _completed(gen, t_s, pos_ned, vel_ned, start, est)
     return _spawn(gen, _replace(gen.plan, start=start, waypoints=wps), t_s, pos_ned, vel_ned,
                   est, warnings)
+
+
+def replace_plan(gen, plan, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
+    """``gen.replace_plan(...)``: a new generator from the present state on to ``plan`` (a
+    FlightPlan, e.g. a mission uploaded in flight), joined as :func:`rejoin` joins the rest of
+    a plan: a capture turn from the present position and course onto the leg to its first
+    waypoint (point waypoints closer than the capture radius skipped, with a warning), then
+    the new plan as it is.  The plan's own ``start`` is ignored (the aircraft is flying);
+    gen's wind and TAS estimates, configuration and acceleration estimate carry over."""
+    fresh = type(gen)(_replace(plan, start=None), gen.cfg)
+    fresh._planner.wind, fresh._planner.tas = gen._planner.wind, gen._planner.tas
+    fresh._t_prev, fresh._v_prev, fresh._acc = gen._t_prev, gen._v_prev, gen._acc
+    return rejoin(fresh, t_s, pos_ned, vel_ned, wind_ned_est, tas_mps)
 
 
 def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',

@@ -8,10 +8,17 @@ footpoint_speed)`` and sets ``path_changed`` (planning added to the path: publis
 ``on_msgs(stamp_ns, msgs)`` is the lockstep step on the serialized inputs (registry.NODES): the
 trajectory's bytes, and the planned path (points every PATH_SPACING_M) and the status (a dict)
 when they changed; the last mode command is kept while system automation is silent.
+``plan_request(text)`` queues a route replacement (traj_gen/plan_request, JSON ``{id, plan}``:
+a plan mapping in the YAML format, e.g. a mission uploaded by the ground station); the next
+step validates it like a plan file and, when valid, flies it from the present state
+(``TrajectoryGenerator.replace_plan``; in a mode that does not fly the route, from the next
+engagement of waypoint_nav), and answers ``('plan_ack', {id, accepted, reasons, warnings,
+t_s})`` either way.
 ``SCHEMA`` declares the node's parameters (autoflight_common.schema).
 """
 import dataclasses
 import json
+import math
 
 from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
@@ -19,7 +26,7 @@ from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 
 from .generator import GeneratorConfig, TrajectoryGenerator
-from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan
+from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan, parse_plan
 
 #: GeneratorConfig's fields as parameters: (unit, description, further Param arguments)
 _GENERATOR = {
@@ -93,6 +100,8 @@ class TrajGenStep:
         self._op_epoch = None
         self._last = None
         self.replans = []
+        self.plan_requests = []        # route replacements waiting for the next step
+        self._pending_route = None     # a replacement accepted in a mode that does not fly it
         self.configure(params)
 
     def configure(self, params):
@@ -118,6 +127,7 @@ class TrajGenStep:
         if self.core is not None and self._plan_file == plan_file:
             return                               # a run-time parameter change: keep flying the plan
         core = TrajectoryGenerator(plan, generator_config(params.get('generator')))
+        self._limits_kt = (lo, hi)
         self._plan_file = plan_file
         self.plan = plan
         self.core = core
@@ -130,7 +140,12 @@ class TrajGenStep:
             return
         new_loiter = op == LOITER_HOLD and mc.mode == LOITER_HOLD and mc.epoch != self._op_epoch
         if op != self._op_mode or new_loiter:
-            if op == WAYPOINT_NAV:
+            if op == WAYPOINT_NAV and self._pending_route is not None:
+                self.core = self.core.replace_plan(self._pending_route, t, state.pos_ned,
+                                                   state.vel_ned)
+                self.replans.append({'t_s': t, 'kind': 'replace'})
+                self._pending_route = None
+            elif op == WAYPOINT_NAV:
                 self.core = self.core.rejoin(t, state.pos_ned, state.vel_ned)
                 self.replans.append({'t_s': t, 'kind': 'rejoin'})
             elif op == LOITER_HOLD:
@@ -165,6 +180,75 @@ class TrajGenStep:
         self._last = (td, core.footpoint_speed)
         return td, core.footpoint_speed
 
+    # ------------------------------------------------------------------ route replacement
+    def plan_request(self, text):
+        """Queue a route replacement (the text of traj_gen/plan_request); applied and answered
+        at the next step.  Returns the outputs to publish at once (none)."""
+        self.plan_requests.append(text)
+        return []
+
+    def _check_request(self, text):
+        """(id, FlightPlan) of a request, or raises ValueError with every problem ('; ')."""
+        try:
+            req = json.loads(text)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f'not JSON: {e}') from None
+        if not isinstance(req, dict) or not isinstance(req.get('plan'), dict):
+            raise ValueError('a plan request is a mapping {id, plan: {...}}')
+        rid = req.get('id')
+        try:
+            plan = parse_plan(req['plan'], source='plan_request', airspeed_limits_kt=self._limits_kt)
+        except PlanError as e:
+            raise _Refused(rid, [str(e)]) from None
+        problems = []
+        mine, new = self.plan.origin, plan.origin
+        if mine is not None and new is not None and (
+                abs(mine.lat_deg - new.lat_deg) > 1e-7 or abs(mine.lon_deg - new.lon_deg) > 1e-7):
+            problems.append(f'origin {new.lat_deg:.7f}, {new.lon_deg:.7f} is not the flown '
+                            f'plan\'s {mine.lat_deg:.7f}, {mine.lon_deg:.7f} (the NED frame '
+                            'cannot move in flight)')
+        if any(not math.isfinite(w.alt_m) for w in plan.waypoints):
+            problems.append('a waypoint altitude is not finite')
+        if problems:
+            raise _Refused(rid, problems)
+        return rid, plan
+
+    def _apply_requests(self, stamp_ns, state, air, wind):
+        out = []
+        t = stamp_ns * 1e-9
+        for text in self.plan_requests:
+            rid = None
+            try:
+                rid, plan = self._check_request(text)
+            except _Refused as e:
+                rid, reasons = e.rid, e.reasons
+            except ValueError as e:
+                reasons = [str(e)]
+            else:
+                reasons = None
+            if reasons is not None:
+                self.log_error(f'plan request {rid} refused: {"; ".join(reasons)}')
+                out.append(('plan_ack', {'id': rid, 'accepted': False, 'reasons': reasons,
+                                         'warnings': [], 't_s': t}))
+                continue
+            warnings = []
+            if self._op_mode in (None, WAYPOINT_NAV) or self.mode_cmd is None:
+                self.core = self.core.replace_plan(plan, t, state.pos_ned, state.vel_ned,
+                                                   wind_ned_est=wind, tas_mps=air.tas_mps)
+                self._pending_route = None
+                self.replans.append({'t_s': t, 'kind': 'replace'})
+                self._n_segments = -1                # a new path: publish it
+                warnings = list(self.core.warnings)
+            else:
+                self._pending_route = plan
+                warnings = [f'flown when waypoint_nav is engaged (now {self._op_mode})']
+            self.plan = plan
+            self._status_key = None                  # a new status
+            out.append(('plan_ack', {'id': rid, 'accepted': True, 'reasons': [],
+                                     'warnings': warnings, 't_s': t}))
+        self.plan_requests = []
+        return out
+
     def path_points(self, ds_m=PATH_SPACING_M):
         return self.core.path_points(ds_m=ds_m)
 
@@ -177,7 +261,9 @@ class TrajGenStep:
 
     def status(self, td):
         """The status of the last step (the /traj_gen/status content)."""
+        wp = self.core.next_waypoint
         return {'plan': self.plan.name or 'plan', 'segment': td.segment,
+                'waypoint': -1 if wp is None or wp.index is None else int(wp.index),
                 'segment_kind': td.segment_kind, 'complete': bool(td.complete),
                 'warned': bool(self.core.warnings), 'planned': self.planned_json(),
                 'warnings': self.warnings_json()}
@@ -191,10 +277,19 @@ class TrajGenStep:
                 self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
             except ValueError as e:
                 self.log_error(f'{e}; keeping the last mode command')
-        td, fs = self.step(stamp_ns, codec.cdr_to_odom_state(m['odom']), air, wind, self.mode_cmd)
+        state = codec.cdr_to_odom_state(m['odom'])
+        acks = self._apply_requests(stamp_ns, state, air, wind) if self.plan_requests else []
+        td, fs = self.step(stamp_ns, state, air, wind, self.mode_cmd)
         out = [('traj', codec.trajectory_to_cdr(td, stamp_ns, fs, self.active))]
         if self.path_changed:
             out.append(('path', [tuple(float(c) for c in p) for p in self.path_points()]))
         if self.status_changed:
             out.append(('status', self.status(td)))
-        return out
+        return out + acks
+
+
+class _Refused(ValueError):
+    def __init__(self, rid, reasons):
+        super().__init__('; '.join(reasons))
+        self.rid = rid
+        self.reasons = list(reasons)

@@ -62,6 +62,8 @@ def traj_status_msg(stamp_ns, s):
                  KeyValue(key='segment_kind', value=s['segment_kind']),
                  KeyValue(key='complete', value=str(s['complete']).lower()),
                  KeyValue(key='warnings', value=s['warnings'])]
+    if 'waypoint' in s:             # the plan's next waypoint (index; -1: none left)
+        st.values.append(KeyValue(key='waypoint', value=str(s['waypoint'])))
     arr = DiagnosticArray()
     arr.header.stamp = ns_to_stamp(stamp_ns)
     arr.status = [st]
@@ -90,6 +92,29 @@ def automation_diag_msg(stamp_ns, d):
     return arr
 
 
+def json_msg(stamp_ns, value):
+    """A std_msgs/String of a JSON value (e.g. traj_gen/plan_ack)."""
+    return String(data=json.dumps(value, default=str))
+
+
+def plain_value(msg):
+    """The plain value of a typed message an observer takes (``node_base.ObserverNode``):
+    NavSatFix -> (lat_deg, lon_deg, alt_m), String -> its text, DiagnosticArray -> {key: value}
+    of its first status (and 'name', 'message'), anything else: the message itself."""
+    name = type(msg).__name__
+    if name == 'NavSatFix':
+        return (msg.latitude, msg.longitude, msg.altitude)
+    if name == 'String':
+        return msg.data
+    if name == 'DiagnosticArray':
+        if not msg.status:
+            return {}
+        st = msg.status[0]
+        return dict({kv.key: kv.value for kv in st.values}, name=st.name, message=st.message)
+    return msg
+
+
 #: registry topic key -> typed message of a step's non-serialized output value
 TYPED_OUTPUTS = {'path': path_msg, 'status': traj_status_msg, 'mode': mode_event_msg,
-                 'diagnostics': automation_diag_msg}
+                 'diagnostics': automation_diag_msg, 'plan_ack': json_msg,
+                 'plan_request': json_msg, 'mode_request': json_msg}

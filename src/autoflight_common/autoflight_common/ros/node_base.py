@@ -358,6 +358,17 @@ class StepNode(LockstepNode):
         self._out_topic = {k: o.topic for k, o in spec.outputs_for(self.params).items()}
         self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
         self._unneeded = getattr(self.core, 'unneeded', None)
+        # the request topics (registry.Request): the step queues each for its next stamp
+        for rq in spec.requests:
+            t = TOPICS[rq.topic]
+            self.create_subscription(messages.topic_type(rq.topic), t.name,
+                                     partial(self._on_request_topic, rq.method),
+                                     qos.PROFILES[t.qos])
+
+    def _on_request_topic(self, method, msg):
+        for key, value in getattr(self.core, method)(msg.data) or ():
+            self.pubs[key].publish(value if not isinstance(value, (dict, list)) else
+                                   messages.TYPED_OUTPUTS[self._out_topic[key]](0, value))
 
     def realtime_latest(self, triggers):
         """In real time only the plant's state is joined by stamp (the plant's stamps trigger
@@ -387,6 +398,64 @@ class StepNode(LockstepNode):
             for k in self._unneeded():
                 if k in self._sync.names:
                     self.drop_trigger(k)
+
+
+#: message types an observer takes serialized (autoflight_common.codec decodes them)
+SERIALIZED_TYPES = ('nav_msgs/msg/Odometry', 'sensor_msgs/msg/JointState', 'sensor_msgs/msg/Imu',
+                    'geometry_msgs/msg/Vector3Stamped')
+
+
+class ObserverNode(Node):
+    """The generic node of a registry declaration outside the lockstep (``SPEC.lockstep``
+    False, e.g. the ground-station link): it joins nothing and is waited for by nobody.  Each
+    message of its ``inputs`` goes to the step's ``on_input(key, value)`` as it comes (the
+    bytes of the codec's types, the plain value of the others: ``messages.plain_value``); a
+    steady-clock timer of the step's ``poll_period_s`` calls ``on_timer()``; what either returns
+    (``[(output, value)]``) is published as the typed message of ``messages.TYPED_OUTPUTS``.
+    Its parameters are declared from the step module's SCHEMA, as for every node."""
+
+    SPEC = None
+
+    def __init__(self, **kwargs):
+        spec = self.SPEC
+        super().__init__(spec.name, **kwargs)
+        self.params = declare_schema(self, spec.schema())
+        log = self.get_logger()
+        self.core = spec.step_class()(self.params, log_error=log.error, log_info=log.info)
+        self._out_topic = {o.key: o.topic for o in spec.outputs}
+        self.pubs = {k: messages.create_publisher(self, t) for k, t in self._out_topic.items()}
+        for i in spec.inputs:
+            t = TOPICS[i.topic]
+            if t.type in SERIALIZED_TYPES:
+                self.create_subscription(messages.topic_type(i.topic), t.name,
+                                         partial(self._on_input, i.key), qos.PROFILES[t.qos],
+                                         raw=True)
+            else:
+                self.create_subscription(messages.topic_type(i.topic), t.name,
+                                         partial(self._on_typed, i.key), qos.PROFILES[t.qos])
+        period = getattr(self.core, 'poll_period_s', None)
+        if period:
+            self.create_timer(float(period), self._on_timer,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _publish(self, outs):
+        for key, value in outs or ():
+            self.pubs[key].publish(messages.TYPED_OUTPUTS[self._out_topic[key]](0, value))
+
+    def _on_input(self, key, msg):
+        self._publish(self.core.on_input(key, msg))
+
+    def _on_typed(self, key, msg):
+        self._publish(self.core.on_input(key, messages.plain_value(msg)))
+
+    def _on_timer(self):
+        self._publish(self.core.on_timer())
+
+    def destroy_node(self):
+        close = getattr(self.core, 'close', None)
+        if close is not None:
+            close()
+        return super().destroy_node()
 
 
 def main_of(node_cls):
