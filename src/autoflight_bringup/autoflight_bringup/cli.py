@@ -70,6 +70,19 @@ def build_parser():
     f.add_argument('--quiet', action='store_true',
                    help='no progress on stderr (on a terminal one line rewritten in place, '
                         'otherwise a line every 10 s)')
+    f.add_argument('--mavlink', action='store_true',
+                   help='add the MAVLink 2 ground-station link (gcs_link_node; e.g. '
+                        'mavproxy.py --master udp:127.0.0.1:14550; docs/ground_station.md)')
+    f.add_argument('--mavlink-port', type=int, default=14551, metavar='N',
+                   help='UDP port the link listens on (default 14551; 0: any free one)')
+    f.add_argument('--mavlink-target', default='127.0.0.1:14550', metavar='HOST:PORT',
+                   help='where the telemetry goes (default 127.0.0.1:14550, like SITL)')
+    f.add_argument('--mavlink-key', default=None, metavar='FILE',
+                   help='MAVLink 2 signing key file: unsigned or wrongly signed commands and '
+                        'mission uploads are refused (and counted)')
+    f.add_argument('--mavlink-bind', default='127.0.0.1', metavar='ADDR',
+                   help='address the link listens on (default 127.0.0.1; another one exposes '
+                        'the aircraft to the network)')
 
     rp = sub.add_parser('report', help='rebuild metrics.json, timeseries.csv and plots from a bag of a fly run')
     rp.add_argument('bag')
@@ -240,7 +253,7 @@ def main(argv=None):
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
                           airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
-                          namespace=args.namespace)
+                          namespace=args.namespace, mavlink=_mavlink_args(args))
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "
@@ -276,6 +289,21 @@ def main(argv=None):
             print(f'autoflight: failure in flight: {e}', file=sys.stderr)
             return 1
         raise
+
+
+def _mavlink_args(args):
+    """run_fly's ``mavlink`` options of ``fly --mavlink ...`` (None without --mavlink; a
+    --mavlink-* option without --mavlink is an error)."""
+    given = [o for o, v, d in (('--mavlink-port', args.mavlink_port, 14551),
+                               ('--mavlink-target', args.mavlink_target, '127.0.0.1:14550'),
+                               ('--mavlink-key', args.mavlink_key, None),
+                               ('--mavlink-bind', args.mavlink_bind, '127.0.0.1')) if v != d]
+    if not args.mavlink:
+        if given:
+            raise ValueError(f'{", ".join(given)} without --mavlink')
+        return None
+    return {'port': args.mavlink_port, 'target': args.mavlink_target,
+            'key_file': args.mavlink_key or '', 'bind': args.mavlink_bind}
 
 
 if __name__ == '__main__':

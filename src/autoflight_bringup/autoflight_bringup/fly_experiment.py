@@ -12,6 +12,7 @@ from a bag), and the bag recorder (``recorder_node``, gating the supervisor's ac
 import json
 import math
 import os
+import sys
 import time
 
 import numpy as np
@@ -47,14 +48,16 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
             inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
-            mass_kg=None, plots=True):
+            mass_kg=None, plots=True, mavlink=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
     ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
     graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
-    writes no plots/ (Monte Carlo campaigns)."""
+    writes no plots/ (Monte Carlo campaigns); ``mavlink`` adds the ground-station link
+    (gcs_link_node) to the graph: a dict of its options ``port``, ``target`` ('HOST:PORT'),
+    ``key_file``, ``bind`` (docs/ground_station.md), checked before anything starts."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
@@ -62,6 +65,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
     ns, faults = check_graph_options(namespace, inject, nodes, clock, NODES)
+    link = _mavlink_overrides(mavlink, nodes, plan, plan_path, files) if mavlink is not None else None
     t_max = float(max_sim_s) if max_sim_s else estimate_duration_s(plan)
     if progress is not None:
         progress.start(t_max)
@@ -73,6 +77,10 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                               faults=faults, ns=ns, extra_overrides=extra_overrides)
     if mass_kg is not None:
         overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
+    graph_nodes = list(NODES)
+    if link is not None:
+        overrides['gcs_link_node'] = link
+        graph_nodes.append('gcs_link_node')
     os.makedirs(out_dir, exist_ok=True)
     params = config.write_overrides(os.path.join(out_dir, 'params.yaml'), overrides,
                                     [n for n in NODES if n != 'plant_sim_node'])
@@ -126,8 +134,11 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 latest['mode_history'] = mode_history_from_msgs(sup.collected.get('mode', []))
                 latest['rejected_requests'] = mode_history_from_msgs(sup.collected.get('mode', []),
                                                                      rejected=True)
+            if link is not None:
+                print(f"autoflight: MAVLink on {link['bind']}:{link['port']} -> {link['target']}"
+                      + (' (signed)' if link.get('key_file') else ''), file=sys.stderr)
             samples, _ = graph.run_graph(
-                NODES, [str(f) for f in files] + [params], LOG_TOPICS, log.on_sample,
+                graph_nodes, [str(f) for f in files] + [params], LOG_TOPICS, log.on_sample,
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
                 on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
                 collect={'mode': (String, MODE_TOPIC, mode_qos())}, kills=kills,
@@ -155,6 +166,55 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             res['headless_us_per_step'] = hl.us_per_step
             res['headless_cpu_us_per_step'] = hl.cpu_us_per_step
     return finalize(out_dir, log, res, latest, error, plots=plots)
+
+
+def _mavlink_overrides(opts, nodes, plan, plan_path, files):
+    """gcs_link_node's parameters of a run (``--mavlink``), every problem of the options at
+    once as one ValueError (before anything starts)."""
+    from gcs_link_node.link import LinkError, load_key, parse_host_port
+    opts = dict(opts or {})
+    problems = []
+    if nodes == 'none':
+        problems.append('--mavlink needs the node graph (--nodes processes|single), not --nodes none')
+    port = opts.get('port', 14551)
+    if not isinstance(port, int) or not 0 <= port <= 65535:
+        problems.append(f'--mavlink-port must be 0..65535, got {port!r}')
+    target = str(opts.get('target') or '127.0.0.1:14550')
+    key_file = str(opts.get('key_file') or '')
+    bind = str(opts.get('bind') or '127.0.0.1')
+    try:
+        parse_host_port(target, '--mavlink-target')
+    except LinkError as e:
+        problems.append(str(e))
+    if key_file:
+        try:
+            load_key(key_file)
+            key_file = os.path.abspath(key_file)
+        except LinkError as e:
+            problems.append(f'--mavlink-key: {e}')
+    if not problems and isinstance(port, int) and port:
+        import socket
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.bind((bind, port))
+        except OSError as e:
+            problems.append(f'--mavlink-port {port}: cannot listen on {bind}:{port} '
+                            f'({e.strerror or e}): another flight or ground station uses it?')
+        finally:
+            s.close()
+    if problems:
+        raise ValueError('; '.join(problems))
+    if plan.origin is not None:
+        origin = {'lat_deg': plan.origin.lat_deg, 'lon_deg': plan.origin.lon_deg,
+                  'alt_m': plan.origin.alt_m}
+    else:                           # the plant's NED origin (its parameters)
+        po = config.load_node_params([str(f) for f in files], 'plant_sim_node').get('origin') or {}
+        origin = {k: float(po[k]) for k in ('lat_deg', 'lon_deg') if k in po}
+        origin['alt_m'] = 0.0
+    return {'port': int(port), 'target': target, 'key_file': key_file, 'bind': bind,
+            'allow_remote': bool(opts.get('allow_remote', bind != '127.0.0.1' and
+                                          not bind.startswith('127.'))),
+            'plan_file': os.path.abspath(plan_path), 'origin': origin}
 
 
 def _recorder(bag_dir, info, context, namespace=''):
