@@ -249,24 +249,23 @@ class GcsLink:
         self._timeouts()
 
     def _on_datagram(self, data):
+        """One datagram (whole messages: as pymavlink's UDP link, parsed at once)."""
         rx = self.rx
-        i = 0
-        while i < len(data):
-            self._refused_now = False
-            try:
-                msg = rx.parse_char(data[i:i + 1])
-            except mavlink.MAVError as e:
-                rx.buf, rx.buf_index = bytearray(), 0
-                rx.expected_length = mavlink.HEADER_LEN_V1 + 2
-                if self._refused_now:
-                    self.statustext(f'refused unsigned/badly signed message ({self.refused} so far)',
-                                    mavlink.MAV_SEVERITY_WARNING)
-                else:
-                    self.counts['bad'] += 1
-                    self.log(f'mavlink: bad message: {e}')
-                msg = None
-            i += 1
-            if msg is not None and msg.get_type() != 'BAD_DATA':
+        self._refused_now = False
+        try:
+            msgs = rx.parse_buffer(data) or []
+        except mavlink.MAVError as e:
+            rx.buf, rx.buf_index = bytearray(), 0        # the rest of this datagram is lost
+            rx.expected_length = mavlink.HEADER_LEN_V1 + 2
+            if self._refused_now:
+                self.statustext(f'refused unsigned/badly signed message ({self.refused} so far)',
+                                mavlink.MAV_SEVERITY_WARNING)
+            else:
+                self.counts['bad'] += 1
+                self.log(f'mavlink: bad message: {e}')
+            return
+        for msg in msgs:
+            if msg.get_type() != 'BAD_DATA':
                 self.counts['rx'] += 1
                 self._dispatch(msg)
 

@@ -7,6 +7,8 @@ import sys
 import time
 
 import numpy as np
+
+os.environ['MAVLINK20'] = '1'      # the pymavlink client speaks MAVLink 2 (signing needs it)
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
