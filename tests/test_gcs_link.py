@@ -15,6 +15,7 @@ import pytest
 os.environ['MAVLINK20'] = '1'      # the pymavlink client speaks MAVLink 2 (signing needs it)
 
 from autoflight_common.geodesy import LocalFrame
+from gcs_link_node.link import CUSTOM_MODES
 
 pytestmark = pytest.mark.graph
 
@@ -134,7 +135,7 @@ class Gcs(threading.Thread):
         r['t_cmd'] = self.t
         self.mav.command_long_send(1, 1, M.MAV_CMD_CONDITION_YAW, 0, 90.0, 0, 0, 0, 0, 0, 0)
         r['signed_ack'] = self.recv(('COMMAND_ACK',), 5.0).result
-        m = self.recv(('HEARTBEAT',), 10.0, cond=lambda m: m.custom_mode == 3)
+        m = self.recv(('HEARTBEAT',), 10.0, cond=lambda m: m.custom_mode == CUSTOM_MODES['heading_hold'])
         r['hb_mode'] = None if m is None else m.custom_mode
         while not self.stop:
             self.recv(timeout_s=0.2)
@@ -161,11 +162,11 @@ def test_ground_station_link_in_flight(tmp_path, monkeypatch):
         gcs.conn.close()
     assert gcs.error is None, gcs.error
     r = gcs.r
-    # heartbeat: a fixed wing, generic autopilot, waypoint_nav (1) then heading_hold (3)
+    # heartbeat: a fixed wing, generic autopilot, waypoint_nav then heading_hold
     hb = next(m for t, m in gcs.heartbeats if t >= 1.0)      # (at t = 0: standby, no mode yet)
     assert hb.type == M.MAV_TYPE_FIXED_WING and hb.autopilot == M.MAV_AUTOPILOT_GENERIC
-    assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and hb.custom_mode == 1
-    assert r['hb_mode'] == 3
+    assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and hb.custom_mode == CUSTOM_MODES['waypoint_nav']
+    assert r['hb_mode'] == CUSTOM_MODES['heading_hold']
     # positions consistent with the plant's: the timeseries (odometry) at the same stamps
     import csv
     with open(tmp_path / 'out' / 'timeseries.csv') as f:

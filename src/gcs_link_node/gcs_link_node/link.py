@@ -35,11 +35,17 @@ from autoflight_common.modes import (ALTITUDE_HOLD, FAILSAFE_MODES, FAILSAFE_PLA
                                      LOITER_HOLD, MODES, STANDBY, WAYPOINT_NAV)
 from autoflight_common.units import KT_TO_MPS
 
-#: HEARTBEAT custom_mode of each auto-flight mode (docs/ground_station.md; a public contract)
-CUSTOM_MODES = {STANDBY: 0, WAYPOINT_NAV: 1, ALTITUDE_HOLD: 2, HEADING_HOLD: 3,
-                FLIGHT_LEVEL_CHANGE: 4, LOITER_HOLD: 5, FAILSAFE_TRAJECTORY: 6, FAILSAFE_PLANT: 7}
+#: HEARTBEAT custom_mode of each auto-flight mode (docs/ground_station.md; a public contract):
+#: ArduPlane's number of the mode that flies alike where there is one (so MAVProxy and QGC,
+#: which read a fixed wing's custom modes as ArduPlane's, show STABILIZE, AUTO, FBWB, CRUISE,
+#: LOITER and their ``mode AUTO`` ... commands work), numbers of our own above ArduPlane's else
+CUSTOM_MODES = {STANDBY: 2, WAYPOINT_NAV: 10, ALTITUDE_HOLD: 6, HEADING_HOLD: 7,
+                FLIGHT_LEVEL_CHANGE: 30, LOITER_HOLD: 12, FAILSAFE_TRAJECTORY: 31,
+                FAILSAFE_PLANT: 32}
 assert set(CUSTOM_MODES) == set(MODES)
 MODE_OF_CUSTOM = {v: k for k, v in CUSTOM_MODES.items()}
+#: the custom mode of a request only (ArduPlane's RTL): return to the origin (a route there)
+RETURN_CUSTOM_MODE = 11
 
 #: the telemetry groups and their default rates [Hz of simulated time]
 RATES_HZ = {'heartbeat': 1.0, 'status': 1.0, 'position': 4.0, 'attitude': 10.0, 'hud': 4.0,
@@ -520,6 +526,13 @@ class GcsLink:
         self.mav.command_ack_send(msg.command, result, 0, 0, msg.get_srcSystem(),
                                   msg.get_srcComponent())
 
+    def _ack_or_text(self, msg, result, text):
+        if msg is not None:
+            self._ack(msg, result, text)
+        else:
+            self.statustext(text, mavlink.MAV_SEVERITY_INFO if result == mavlink.MAV_RESULT_ACCEPTED
+                            else mavlink.MAV_SEVERITY_WARNING)
+
     def _on_command_long(self, msg):
         self._command(msg, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5,
                             msg.param6, msg.param7), None)
@@ -540,6 +553,9 @@ class GcsLink:
             if c == M.MAV_CMD_DO_SET_MODE:
                 if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                     raise _Denied('DO_SET_MODE: only custom modes (base mode with CUSTOM_MODE_ENABLED)')
+                if int(p[1]) == RETURN_CUSTOM_MODE:
+                    self._return_to_origin(msg)
+                    return                          # acknowledged when traj_gen has answered
                 self._set_custom_mode(int(p[1]))
             elif c == M.MAV_CMD_NAV_LOITER_UNLIM:
                 self._mode({'mode': LOITER_HOLD})
@@ -599,7 +615,10 @@ class GcsLink:
             self.statustext('refused: SET_MODE without CUSTOM_MODE_ENABLED', mavlink.MAV_SEVERITY_WARNING)
             return
         try:
-            self._set_custom_mode(int(msg.custom_mode))
+            if int(msg.custom_mode) == RETURN_CUSTOM_MODE:
+                self._return_to_origin(None)
+            else:
+                self._set_custom_mode(int(msg.custom_mode))
         except _Denied as e:
             self.statustext(f'refused: {e}', mavlink.MAV_SEVERITY_WARNING)
 
@@ -610,7 +629,8 @@ class GcsLink:
     def _set_custom_mode(self, custom):
         mode = MODE_OF_CUSTOM.get(custom)
         if mode is None:
-            raise _Denied(f'custom mode {custom} unknown (0..{len(MODES) - 1}: docs/ground_station.md)')
+            known = ', '.join(f'{v} {k}' for k, v in CUSTOM_MODES.items() if k not in FAILSAFE_MODES)
+            raise _Denied(f'custom mode {custom} unknown ({known}, {RETURN_CUSTOM_MODE} return)')
         if mode in FAILSAFE_MODES:
             raise _Denied(f'{mode} is entered on invalid data only')
         self._mode({'mode': mode})
@@ -624,9 +644,10 @@ class GcsLink:
 
     def _return_to_origin(self, msg):
         """A plan from the present position to a loiter over the origin, at the present
-        altitude (there is no return mode: the route is replaced, then waypoint_nav)."""
+        altitude (there is no return mode: the route is replaced, then waypoint_nav).  ``msg``:
+        the command to acknowledge (None: SET_MODE, answered by STATUSTEXT only)."""
         if self.state is None:
-            self._ack(msg, mavlink.MAV_RESULT_TEMPORARILY_REJECTED, 'refused: no position yet')
+            self._ack_or_text(msg, mavlink.MAV_RESULT_TEMPORARILY_REJECTED, 'refused: no position yet')
             return
         pos = [float(x) for x in self.state.pos_ned]
         alt = -pos[2]
@@ -676,12 +697,12 @@ class GcsLink:
                 self._refuse_mission(sysid, compid, reasons or ['refused by traj_gen'])
         elif kind == 'rtl':
             if ok:
-                self._ack(ctx, mavlink.MAV_RESULT_ACCEPTED, 'returning to the origin')
+                self._ack_or_text(ctx, mavlink.MAV_RESULT_ACCEPTED, 'returning to the origin')
                 self.mission, self.current_base, self.waypoint = None, 0, 0
                 if self.mode != WAYPOINT_NAV:
                     self.request_mode({'mode': WAYPOINT_NAV})
             else:
-                self._ack(ctx, mavlink.MAV_RESULT_DENIED, 'refused: ' + '; '.join(reasons[:2]))
+                self._ack_or_text(ctx, mavlink.MAV_RESULT_DENIED, 'refused: ' + '; '.join(reasons[:2]))
         elif kind == 'current':
             seq, msg = ctx
             if ok:

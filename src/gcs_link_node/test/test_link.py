@@ -315,6 +315,12 @@ def test_mode_commands_and_acks(rig):
     assert cmd(M.MAV_CMD_DO_FLIGHTTERMINATION, 1).result == M.MAV_RESULT_UNSUPPORTED
     assert len(requests) == n
     assert any('FLIGHTTERMINATION not supported' in t for t in c.texts())
+    # SET_MODE (MAVProxy's ``mode CRUISE``: ArduPlane's numbers where they fit)
+    c.mav.set_mode_send(1, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 7)
+    end = time.monotonic() + 2
+    while len(requests) == n and time.monotonic() < end:
+        link.poll()
+    assert requests[-1] == {'mode': 'heading_hold'}
     # a refusal by system automation comes back as a STATUSTEXT
     link.on_mode_event({'t_s': 3.0, 'request': {'mode': 'loiter_hold'}, 'reason': 'trajectory data invalid'})
     assert pump(link, c, 'STATUSTEXT', cond=lambda m: 'trajectory data invalid' in m.text)
@@ -342,6 +348,13 @@ def test_return_to_origin_is_a_plan_then_waypoint_nav(rig):
     link.on_plan_ack({'id': rid, 'accepted': True})
     assert pump(link, c, 'COMMAND_ACK').result == M.MAV_RESULT_ACCEPTED
     assert requests[-1] == {'mode': 'waypoint_nav'}
+    # ``mode RTL`` (custom mode 11) is the return too
+    c.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                            11, 0, 0, 0, 0, 0)
+    end = time.monotonic() + 2
+    while len(plans) < 2 and time.monotonic() < end:
+        link.poll()
+    assert plans[-1][1]['name'] == 'return_to_origin'
 
 
 def test_signing_refuses_unsigned_and_wrong_key(rig, tmp_path):
