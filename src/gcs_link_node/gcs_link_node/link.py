@@ -661,7 +661,7 @@ class GcsLink:
                                'duration_s': 1e6}]}
         if spd is not None:
             plan['airspeed_kt'] = spd
-        self._plan(plan, ('rtl', msg), mission=None)
+        self._plan(plan, ('rtl', msg), mission=mission_of_plan(plan))
 
     # ------------------------------------------------------------------ plan requests
     def _plan(self, plan, what, mission):
@@ -698,7 +698,8 @@ class GcsLink:
         elif kind == 'rtl':
             if ok:
                 self._ack_or_text(ctx, mavlink.MAV_RESULT_ACCEPTED, 'returning to the origin')
-                self.mission, self.current_base, self.waypoint = None, 0, 0
+                self.mission, self._mission_error = mission
+                self.current_base, self.waypoint = 0, 0
                 if self.mode != WAYPOINT_NAV:
                     self.request_mode({'mode': WAYPOINT_NAV})
             else:

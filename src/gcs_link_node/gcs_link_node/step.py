@@ -149,4 +149,7 @@ class GcsLinkStep:
         return self._take()
 
     def close(self):
+        st = self.link.stats()
+        self.log_info('MAVLink: ' + ', '.join(f'{k} {v}' for k, v in st.items())
+                      + (' (refused: unsigned or badly signed)' if st['refused'] else ''))
         self.link.close()
