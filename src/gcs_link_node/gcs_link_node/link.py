@@ -61,6 +61,8 @@ ITEM_TIMEOUT_S = 1.5
 ITEM_RETRIES = 5
 #: how long (wall time) traj_gen may take to answer a plan request
 PLAN_ACK_TIMEOUT_S = 5.0
+#: the refusals by signing are said at most once in this long (wall time; all are counted)
+REFUSAL_TEXT_PERIOD_S = 5.0
 #: MAVLink signing timestamps count 10 us since 2015-01-01 00:00 UTC
 SIGNING_EPOCH_S = 1420070400
 
@@ -191,6 +193,7 @@ class GcsLink:
                 m.signing.allow_unsigned_callback = self._allow_unsigned
             self.mav.signing.sign_outgoing = True
         self._refused_now = False
+        self._refusal_said = -math.inf
         # the data model's latest values
         self.t_s = None
         self.state = self.air = self.wind = self.fix = self.traj = None
@@ -264,8 +267,11 @@ class GcsLink:
             rx.buf, rx.buf_index = bytearray(), 0        # the rest of this datagram is lost
             rx.expected_length = mavlink.HEADER_LEN_V1 + 2
             if self._refused_now:
-                self.statustext(f'refused unsigned/badly signed message ({self.refused} so far)',
-                                mavlink.MAV_SEVERITY_WARNING)
+                now = self.wall()
+                if now - self._refusal_said >= REFUSAL_TEXT_PERIOD_S:     # not a flood
+                    self._refusal_said = now
+                    self.statustext(f'refused unsigned/badly signed message ({self.refused} '
+                                    'so far)', mavlink.MAV_SEVERITY_WARNING)
             else:
                 self.counts['bad'] += 1
                 self.log(f'mavlink: bad message: {e}')
