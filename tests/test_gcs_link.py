@@ -207,3 +207,22 @@ def test_ground_station_link_in_flight(tmp_path, monkeypatch):
     holds = [h for h in hist if h['mode'] == 'heading_hold']
     assert len(holds) == 1 and holds[0]['t_s'] >= T_CMD_S, hist
     assert res['sim_time_s'] >= MAX_SIM_S - 1.0
+
+
+def test_bad_mavlink_options_exit_2_in_one_line(tmp_path, capsys):
+    from autoflight_bringup.cli import main
+    plan = tmp_path / 'north.yaml'
+    plan.write_text(PLAN)
+    out = tmp_path / 'out'
+    assert main(['fly', str(plan), '--nodes', 'none', '--mavlink', '--out', str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ['autoflight: error: --mavlink needs the node graph (--nodes processes|single), '
+                   'not --nodes none']
+    assert main(['fly', str(plan), '--mavlink', '--mavlink-target', 'nowhere', '--mavlink-key',
+                 str(tmp_path / 'nokey'), '--mavlink-rate', 'atitude=5', '--out', str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'HOST:PORT' in err[0] and 'nokey' in err[0]
+    assert 'did you mean attitude' in err[0]
+    assert main(['fly', str(plan), '--mavlink-port', '5', '--out', str(out)]) == 2
+    assert 'without --mavlink' in capsys.readouterr().err
+    assert not out.exists()

@@ -80,6 +80,9 @@ def build_parser():
     f.add_argument('--mavlink-key', default=None, metavar='FILE',
                    help='MAVLink 2 signing key file: unsigned or wrongly signed commands and '
                         'mission uploads are refused (and counted)')
+    f.add_argument('--mavlink-rate', action='append', default=[], metavar='GROUP=HZ',
+                   help='rate of a telemetry group on simulated time (repeatable; heartbeat, '
+                        'status, position, attitude, hud, nav, mission, home, wind; 0: off)')
     f.add_argument('--mavlink-bind', default='127.0.0.1', metavar='ADDR',
                    help='address the link listens on (default 127.0.0.1; another one exposes '
                         'the aircraft to the network)')
@@ -297,13 +300,15 @@ def _mavlink_args(args):
     given = [o for o, v, d in (('--mavlink-port', args.mavlink_port, 14551),
                                ('--mavlink-target', args.mavlink_target, '127.0.0.1:14550'),
                                ('--mavlink-key', args.mavlink_key, None),
-                               ('--mavlink-bind', args.mavlink_bind, '127.0.0.1')) if v != d]
+                               ('--mavlink-bind', args.mavlink_bind, '127.0.0.1'),
+                               ('--mavlink-rate', args.mavlink_rate, [])) if v != d]
     if not args.mavlink:
         if given:
             raise ValueError(f'{", ".join(given)} without --mavlink')
         return None
     return {'port': args.mavlink_port, 'target': args.mavlink_target,
-            'key_file': args.mavlink_key or '', 'bind': args.mavlink_bind}
+            'key_file': args.mavlink_key or '', 'bind': args.mavlink_bind,
+            'rates': list(args.mavlink_rate)}
 
 
 if __name__ == '__main__':

@@ -57,7 +57,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
     writes no plots/ (Monte Carlo campaigns); ``mavlink`` adds the ground-station link
     (gcs_link_node) to the graph: a dict of its options ``port``, ``target`` ('HOST:PORT'),
-    ``key_file``, ``bind`` (docs/ground_station.md), checked before anything starts."""
+    ``key_file``, ``bind``, ``rates`` (['GROUP=HZ', ...]) (docs/ground_station.md), checked
+    before anything starts."""
     wall0 = time.monotonic()
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                            max_sim_s, aircraft, log_rate_hz, airspeed_kt)
@@ -171,9 +172,25 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
 def _mavlink_overrides(opts, nodes, plan, plan_path, files):
     """gcs_link_node's parameters of a run (``--mavlink``), every problem of the options at
     once as one ValueError (before anything starts)."""
-    from gcs_link_node.link import LinkError, load_key, parse_host_port
+    from gcs_link_node.link import RATES_HZ, LinkError, load_key, parse_host_port
+    from autoflight_common.params import closest
     opts = dict(opts or {})
     problems = []
+    rates = {}
+    for r in opts.get('rates') or ():
+        group, sep, hz = str(r).partition('=')
+        try:
+            v = float(hz)
+        except ValueError:
+            v = math.nan
+        if group not in RATES_HZ:
+            c = closest(group, RATES_HZ)
+            problems.append(f'--mavlink-rate {r}: no telemetry group {group!r}'
+                            + (f' (did you mean {c}?)' if c else f' (groups: {", ".join(RATES_HZ)})'))
+        elif not sep or not (math.isfinite(v) and 0.0 <= v <= 100.0):
+            problems.append(f'--mavlink-rate {r}: HZ must be a number 0..100')
+        else:
+            rates[group] = v
     if nodes == 'none':
         problems.append('--mavlink needs the node graph (--nodes processes|single), not --nodes none')
     port = opts.get('port', 14551)
@@ -214,7 +231,8 @@ def _mavlink_overrides(opts, nodes, plan, plan_path, files):
     return {'port': int(port), 'target': target, 'key_file': key_file, 'bind': bind,
             'allow_remote': bool(opts.get('allow_remote', bind != '127.0.0.1' and
                                           not bind.startswith('127.'))),
-            'plan_file': os.path.abspath(plan_path), 'origin': origin}
+            'plan_file': os.path.abspath(plan_path), 'origin': origin,
+            **({'rates_hz': rates} if rates else {})}
 
 
 def _recorder(bag_dir, info, context, namespace=''):

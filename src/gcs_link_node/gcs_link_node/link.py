@@ -61,6 +61,8 @@ ITEM_TIMEOUT_S = 1.5
 ITEM_RETRIES = 5
 #: how long (wall time) traj_gen may take to answer a plan request
 PLAN_ACK_TIMEOUT_S = 5.0
+#: the addresses sent to: the target and the latest ground stations heard from
+MAX_PEERS = 8
 #: the refusals by signing are said at most once in this long (wall time; all are counted)
 REFUSAL_TEXT_PERIOD_S = 5.0
 #: MAVLink signing timestamps count 10 us since 2015-01-01 00:00 UTC
@@ -252,8 +254,8 @@ class GcsLink:
                 break
             except OSError:
                 break
-            if addr not in self.peers and len(self.peers) < 8:
-                self.peers.append(addr)
+            if addr not in self.peers:      # answer it too (the 7 latest besides the target)
+                self.peers = [self.target] + [p for p in self.peers[1:]][-(MAX_PEERS - 2):] + [addr]
             self._on_datagram(data)
         self._timeouts()
 
