@@ -199,10 +199,13 @@ def _mavlink_overrides(opts, nodes, plan, plan_path, files):
     target = str(opts.get('target') or '127.0.0.1:14550')
     key_file = str(opts.get('key_file') or '')
     bind = str(opts.get('bind') or '127.0.0.1')
+    import socket
     try:
-        parse_host_port(target, '--mavlink-target')
+        socket.gethostbyname(parse_host_port(target, '--mavlink-target')[0])
     except LinkError as e:
         problems.append(str(e))
+    except OSError:
+        problems.append(f'--mavlink-target {target}: unknown host')
     if key_file:
         try:
             load_key(key_file)
@@ -210,13 +213,14 @@ def _mavlink_overrides(opts, nodes, plan, plan_path, files):
         except LinkError as e:
             problems.append(f'--mavlink-key: {e}')
     if not problems and isinstance(port, int) and port:
-        import socket
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             s.bind((bind, port))
         except OSError as e:
+            import errno
             problems.append(f'--mavlink-port {port}: cannot listen on {bind}:{port} '
-                            f'({e.strerror or e}): another flight or ground station uses it?')
+                            f'({e.strerror or e})' + (': another flight or ground station uses '
+                                                      'it?' if e.errno == errno.EADDRINUSE else ''))
         finally:
             s.close()
     if problems:

@@ -182,7 +182,11 @@ class GcsLink:
                             f'{e.strerror or e}') from None
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
-        self.target = (socket.gethostbyname(cfg.target[0]), int(cfg.target[1]))
+        try:
+            self.target = (socket.gethostbyname(cfg.target[0]), int(cfg.target[1]))
+        except OSError:
+            self.sock.close()
+            raise LinkError(f'mavlink target host {cfg.target[0]!r} is not known') from None
         self.peers = [self.target]
         self.mav = mavlink.MAVLink(_Out(self), cfg.system_id, cfg.component_id)
         self.rx = mavlink.MAVLink(None, cfg.system_id, cfg.component_id)
@@ -806,8 +810,8 @@ class GcsLink:
 
     # ------------------------------------------------------------------ download, clear, current
     def _download_items(self):
-        """The items to download: plan_to_items of the plan flown (the upload's plan: what
-        traj_gen flies), None when there is no translation (then the reason is said)."""
+        """The items to download: the mission flown (the last accepted upload as uploaded;
+        before any, plan_to_items of the flight's plan), [] when there is none."""
         if self.mission is None:
             return []
         return list(self.mission[1])
