@@ -197,7 +197,7 @@ NODES = {
                                Input('u', 'u', optional=True)),
         outputs=(Output('mode_cmd', 'mode_cmd', next_stamp=True), Output('mode', 'mode'),
                  Output('diagnostics', 'diagnostics')),
-        outer=True),
+        outer=True, requests=(Request('mode_request', 'mode_request'),)),
     'inner_loop_node': NodeSpec(
         'inner_loop_node', 'inner_loop_node.node', 'InnerLoopNode', 'inner_loop_node.step:InnerLoopStep',
         inputs=_PLANT_STATE + (Input('act', 'act'),

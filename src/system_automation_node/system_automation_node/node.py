@@ -11,7 +11,8 @@ publisher shows as stale data, never as a stalled graph) /traj_gen/trajectory an
    /diagnostics (diagnostic_msgs/DiagnosticArray: one status per monitored signal, on change
    and once per simulated second).
 Operator requests: std_msgs/String on /autoflight/mode_request, a JSON (or YAML) mapping
-``{mode, heading_deg, alt_m, airspeed_kt}``, applied at the next step.
+``{mode, heading_deg, alt_m, airspeed_kt}``, applied at the next step (the registry's
+``Request`` of the node: ``SystemAutomationStep.mode_request``).
 """
 from autoflight_common.codec import decode_stamp
 from autoflight_common.registry import NODES, TOPICS
@@ -29,9 +30,7 @@ class SystemAutomationNode(StepNode):
 
     def __init__(self, **kwargs):
         self._initial = None                # the first stamp's mode command
-        super().__init__(**kwargs)
-        self.create_subscription(messages.topic_type('mode_request'), MODE_REQUEST_TOPIC,
-                                 self._on_request, qos.STREAM)
+        super().__init__(**kwargs)     # (the operator requests: the registry's Request)
         # the first stamp's mode command goes out as soon as the plant's first state does
         self._first_sub = self.create_subscription(messages.topic_type('odom'), TOPICS['odom'].name,
                                                    self._on_first_odom, qos.STREAM, raw=True)
@@ -43,12 +42,6 @@ class SystemAutomationNode(StepNode):
     def _send_initial(self, stamp_ns):
         (_, self._initial), = self.core.initial_msgs(stamp_ns)
         self.pubs['mode_cmd'].publish(self._initial)
-
-    def _on_request(self, msg):
-        rejected = self.core.request_text(msg.data)
-        if rejected is not None:
-            self.get_logger().error(f'mode request rejected: {rejected["reason"]}')
-            self.pubs['mode'].publish(messages.mode_event_msg(0, rejected))
 
     def on_step(self, stamp_ns, m):
         if self._first_sub is not None:

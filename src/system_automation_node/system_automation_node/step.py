@@ -224,6 +224,15 @@ class SystemAutomationStep:
         self.request(req)
         return None
 
+    def mode_request(self, text):
+        """/autoflight/mode_request (registry.Request): queue the request for the next step;
+        text that is not a mapping is refused at once: [('mode', {rejected, reason})]."""
+        rejected = self.request_text(text)
+        if rejected is None:
+            return []
+        self.log_error(f'mode request rejected: {rejected["reason"]}')
+        return [('mode', rejected)]
+
     @staticmethod
     def _normalize(req):
         if not isinstance(req, dict):

@@ -128,3 +128,14 @@ def test_bad_parameters():
         SystemAutomationStep({'engage': 'loiter_hold'})
     with pytest.raises(ConfigError, match='rate_hz'):
         SystemAutomationStep({'rate_hz': 0})
+
+
+def test_mode_request_topic_queues_a_mapping_and_refuses_other_text_at_once():
+    """/autoflight/mode_request through the registry's Request (SystemAutomationStep.mode_request)."""
+    errors = []
+    sa = SystemAutomationStep({}, log_error=errors.append)
+    assert sa.mode_request('{"mode": "heading_hold", "heading_deg": 90}') == []
+    assert sa.requests == [{'mode': 'heading_hold', 'heading_deg': 90}]
+    (key, rj), = sa.mode_request('[1, 2]')
+    assert key == 'mode' and rj['rejected'] == '[1, 2]' and 'not a mapping' in rj['reason']
+    assert errors and 'rejected' in errors[0] and len(sa.requests) == 1
