@@ -599,6 +599,10 @@ class GcsLink:
                 self._ack(msg, M.MAV_RESULT_ACCEPTED)
                 self._send_requested(int(p[0]))
                 return
+            elif c == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+                self._ack(msg, M.MAV_RESULT_ACCEPTED)
+                self._send_version()
+                return
             elif c == M.MAV_CMD_COMPONENT_ARM_DISARM:
                 if p[0] >= 0.5:
                     self._ack(msg, M.MAV_RESULT_ACCEPTED)           # always armed in flight
@@ -614,7 +618,17 @@ class GcsLink:
             return
         self._ack(msg, M.MAV_RESULT_ACCEPTED)
 
+    def _send_version(self):
+        """AUTOPILOT_VERSION: the protocols served (MISSION_INT and MISSION_FLOAT items,
+        COMMAND_INT, MAVLink 2)."""
+        caps = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+        self.mav.autopilot_version_send(caps, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0)
+
     def _send_requested(self, msg_id):
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self._send_version()
+            return
         group = {mavlink.MAVLINK_MSG_ID_HOME_POSITION: 'home', mavlink.MAVLINK_MSG_ID_HEARTBEAT: 'heartbeat',
                  mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 'position',
                  mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 'mission'}.get(msg_id)

@@ -313,6 +313,9 @@ def test_mode_commands_and_acks(rig):
                CUSTOM_MODES['failsafe_plant']).result == M.MAV_RESULT_DENIED
     assert cmd(M.MAV_CMD_DO_CHANGE_SPEED, 0, -3.0).result == M.MAV_RESULT_DENIED
     assert cmd(M.MAV_CMD_DO_FLIGHTTERMINATION, 1).result == M.MAV_RESULT_UNSUPPORTED
+    assert cmd(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == M.MAV_RESULT_ACCEPTED
+    v = pump(link, c, 'AUTOPILOT_VERSION')
+    assert v.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     assert len(requests) == n
     assert any('FLIGHTTERMINATION not supported' in t for t in c.texts())
     # SET_MODE (MAVProxy's ``mode CRUISE``: ArduPlane's numbers where they fit)
