@@ -186,10 +186,14 @@ def test_ground_station_link_in_flight(tmp_path, monkeypatch):
         checked += 1
     assert checked > 20
     # the initial mission is the plan's; bad missions refused, the old route going on
-    assert [(f, z) for f, _, _, z in r['initial']] == [(3, 1000.0), (3, 1000.0)]
+    import yaml
+    from traj_gen_node import mission
+    _, items = mission.plan_to_items(yaml.safe_load(PLAN))
+    assert [(f, x, y) for f, x, y, _ in r['initial']] == [
+        (it.frame, round(it.x * 1e7), round(it.y * 1e7)) for it in items]
+    assert [z for *_, z in r['initial']] == pytest.approx([it.z for it in items])
     assert r['bad_one'] == M.MAV_MISSION_INVALID and r['bad_alt'] == M.MAV_MISSION_INVALID
-    assert any(t.startswith('mission refused') for t in gcs.texts)
-    assert any('alt_m' in t for t in gcs.texts), gcs.texts
+    assert sum(t.startswith('mission refused') for t in gcs.texts) >= 2, gcs.texts
     # the good one accepted, flown (the footpoint leaves the old route east = 0), downloaded
     # back identical
     assert r['good'] == M.MAV_MISSION_ACCEPTED

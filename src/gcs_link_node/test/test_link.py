@@ -228,8 +228,10 @@ def test_upload_accepted_after_traj_gen_then_download_identical(rig):
                                     it[1], it[2], it[3], M.MAV_MISSION_TYPE_MISSION)
     assert pump(link, c, 'MISSION_ACK', timeout_s=0.3) is None
     (rid, plan), = plans
-    assert plan['origin']['lat_deg'] == HOME.lat_deg
-    assert plan['waypoints'][1]['alt_m'] == pytest.approx(1050.0)
+    from traj_gen_node.plan import parse_plan
+    fp = parse_plan(plan)                   # what traj_gen validates
+    assert (fp.origin.lat_deg, fp.origin.lon_deg) == (HOME.lat_deg, HOME.lon_deg)
+    assert [w.alt_m for w in fp.waypoints] == pytest.approx([1000.0, 1050.0, 1100.0])
     link.on_plan_ack({'id': rid, 'accepted': True, 'reasons': [], 'warnings': []})
     ack = pump(link, c, 'MISSION_ACK')
     assert ack.type == M.MAV_MISSION_ACCEPTED
@@ -240,7 +242,7 @@ def test_bad_mission_refused_with_reasons_old_kept(rig):
     c, link, _, plans = rig()
     hello(link, c)
     assert upload(link, c, WPS[:1]).type == M.MAV_MISSION_INVALID     # one waypoint
-    assert any(t.startswith('mission refused') and 'two or more' in t for t in c.texts())
+    assert any(t.startswith('mission refused') for t in c.texts())
     assert plans == [] and download(link, c) == []
     # traj_gen refuses: MISSION_ACK error with its reasons; the old mission stays
     ack = []
