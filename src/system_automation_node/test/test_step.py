@@ -153,3 +153,14 @@ def test_the_plans_airspeed_changes_become_the_target_in_waypoint_nav():
     assert sa.rejected_log[-1]['reason'] == 'airspeed_kt 400.0 outside [70.0, 170.0]'
     assert len(sa.rejected_log) == 1
     assert run(5.0, 5.5, math.nan) == pytest.approx(120.0)   # none sent
+
+
+def test_mode_request_topic_queues_a_mapping_and_refuses_other_text_at_once():
+    """/autoflight/mode_request through the registry's Request (SystemAutomationStep.mode_request)."""
+    errors = []
+    sa = SystemAutomationStep({}, log_error=errors.append)
+    assert sa.mode_request('{"mode": "heading_hold", "heading_deg": 90}') == []
+    assert sa.requests == [{'mode': 'heading_hold', 'heading_deg': 90}]
+    (key, rj), = sa.mode_request('[1, 2]')
+    assert key == 'mode' and rj['rejected'] == '[1, 2]' and 'not a mapping' in rj['reason']
+    assert errors and 'rejected' in errors[0] and len(sa.requests) == 1
