@@ -203,6 +203,9 @@ class SystemAutomationStep:
         self._next_diag_ns = 0
         self._levels = None
         self._t_last = None
+        #: the stamp at which a mode that flies the trajectory was last engaged (from one that
+        #: does not): traj_ctrl's first answers may still be its not-controlling NaN
+        self._t_engaged = None
         self.epoch = 0
         self._plan_airspeed_kt = None    # the plan's commanded airspeed last applied
 
@@ -296,6 +299,7 @@ class SystemAutomationStep:
                 self._t_last is None
         self.new_transitions, self.rejections = [], []
         n0 = len(m.transitions)
+        mode0 = m.mode
         mon = self.monitor
         first = self._t_last is None
         # 1. a gap since the last stamp: signals stale before the new samples are taken
@@ -316,6 +320,10 @@ class SystemAutomationStep:
         if not traj_active:
             for n in TRAJECTORY_SIGNALS:
                 levels[n] = ('OK', 'suspended by the mode')
+        elif self._engaging(t, u) and levels.get('traj_ctrl', ('OK',))[0] == ERROR:
+            # (real time: traj_ctrl's answer to the last suspended trajectory, NaN = not
+            # controlled, may come after the mode that engages it; lockstep: never)
+            levels['traj_ctrl'] = ('OK', 'engaging: not controlling yet')
         plant = [(n, r) for n, (lv, r) in levels.items()
                  if mon.monitors[n].group == 'plant' and lv == ERROR]
         trajg = [(n, r) for n, (lv, r) in levels.items()
@@ -365,7 +373,18 @@ class SystemAutomationStep:
         self._levels = key
         self.levels = levels
         self._t_last = t
+        if m.mode in NEEDS_TRAJECTORY and mode0 not in NEEDS_TRAJECTORY:
+            self._t_engaged = t
         return self.mode_command()
+
+    def _engaging(self, t, u):
+        """Is ``u`` traj_ctrl's not-controlling answer (f_y and df_z NaN) within its stale
+        limit after a trajectory mode was engaged?"""
+        sm = self.monitor.monitors.get('traj_ctrl')
+        if self._t_engaged is None or sm is None or u is None or isinstance(u, Exception):
+            return False
+        return t - self._t_engaged <= sm.stale_after_s + 1e-9 and \
+            math.isnan(u[1]) and math.isnan(u[2])
 
     def _plan_airspeed(self, t, v_mps, traj_active):
         """The plan's airspeed change (a waypoint's airspeed_kt) as the target in waypoint_nav."""

@@ -164,3 +164,20 @@ def test_mode_request_topic_queues_a_mapping_and_refuses_other_text_at_once():
     (key, rj), = sa.mode_request('[1, 2]')
     assert key == 'mode' and rj['rejected'] == '[1, 2]' and 'not a mapping' in rj['reason']
     assert errors and 'rejected' in errors[0] and len(sa.requests) == 1
+
+
+def test_traj_ctrl_not_controlling_just_after_the_trajectory_is_engaged_is_no_fault():
+    """Real time: traj_ctrl's NaN answer (not controlled) to the last suspended trajectory can
+    arrive after waypoint_nav is engaged again; within traj_ctrl's stale limit (0.1 s) that is
+    no fault, longer it is."""
+    def run(nan_for_s):
+        sa = SystemAutomationStep({'events': '[{"t_s": 1.0, "mode": "heading_hold", "heading_rad": 1.0},'
+                                             ' {"t_s": 2.0, "mode": "waypoint_nav"}]'})
+        fly(sa, 0.0, 1.0, u_fn=lambda t: (0.0, 0.0, 0.0))
+        fly(sa, 1.0, 2.01, u_fn=lambda t: (math.nan,) * 3, active=False)   # (the request at 2.0)
+        mc = fly(sa, 2.01, 2.5, u_fn=lambda t: (math.nan,) * 3 if t < 2.0 + nan_for_s - 1e-9
+                 else (0.0, 0.0, 0.0))
+        return mc.mode, [h['mode'] for h in sa.history()]
+    assert run(0.05) == ('waypoint_nav', ['waypoint_nav', 'heading_hold', 'waypoint_nav'])
+    mode, hist = run(0.3)
+    assert 'failsafe_trajectory' in hist
