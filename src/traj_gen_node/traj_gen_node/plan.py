@@ -68,24 +68,56 @@ _MODE_TARGETS = {
 
 
 class PlanError(ValueError):
-    """A flight plan is unusable.  ``str(e)`` is one line ``"<source>: <field>: <problem>"``.
+    """A flight plan is unusable.  ``str(e)`` is one line ``"<source>: <field>: <problem>"``,
+    for several problems followed by ``" [N problems; also: <field>: <problem> | ...]"``.
 
     Attributes: ``field`` (e.g. ``'waypoints[2].lat_deg'``, ``''`` for the file as a whole),
-    ``problem`` (the message without source and field) and ``source`` (file name).
+    ``problem`` (the message without source and field) and ``source`` (file name) of the first
+    problem; ``problems``: every problem, a list of ``(field, problem)`` (one line each: print
+    them with :meth:`lines`).
     """
 
-    def __init__(self, field, problem, source='<string>'):
+    def __init__(self, field, problem, source='<string>', problems=None):
         self.field = str(field)
         self.problem = _one_line(problem)
         self.source = str(source)
-        parts = [Path(self.source).name or self.source]
-        if self.field:
-            parts.append(self.field)
-        parts.append(self.problem)
-        super().__init__(': '.join(parts))
+        self.problems = [(str(f), _one_line(p)) for f, p in problems] if problems else \
+            [(self.field, self.problem)]
+        name = Path(self.source).name or self.source
+        if len(self.problems) == 1:
+            text = ': '.join([name] + _field_problem(*self.problems[0]))
+        else:
+            # the first problem first (as for one), then the others
+            text = '%s: %s [%d problems; also: %s]' % (
+                name, ': '.join(_field_problem(*self.problems[0])), len(self.problems),
+                ' | '.join(': '.join(_field_problem(f, p)) for f, p in self.problems[1:]))
+        super().__init__(text)
+
+    @classmethod
+    def collect(cls, problems, source='<string>'):
+        """One PlanError of several ``(field, problem)`` pairs (or PlanErrors), in order."""
+        pairs = []
+        for p in problems:
+            pairs.extend(p.problems if isinstance(p, PlanError) else [p])
+        if not pairs:
+            raise ValueError('PlanError.collect needs at least one problem')
+        return cls(pairs[0][0], pairs[0][1], source, pairs)
+
+    def lines(self):
+        """The problems one per line: ``"<field>: <problem>"`` (the CLI prints them so)."""
+        return [': '.join(_field_problem(f, p)) for f, p in self.problems]
 
     def __reduce__(self):
-        return (PlanError, (self.field, self.problem, self.source))
+        return (PlanError, (self.field, self.problem, self.source, self.problems))
+
+
+def _field_problem(fld, problem):
+    return [fld, problem] if fld else [problem]
+
+
+class _Skipped(Exception):
+    """Inside the parser: a value that cannot be checked because of a problem already
+    reported (e.g. lat/lon of a waypoint when the origin is invalid)."""
 
 
 def _one_line(text):
@@ -210,25 +242,37 @@ class FlightPlan:
 
         ``min_leg_fn(plan, i)`` returns the horizontal length [m] leg i (from waypoints[i-1] to
         waypoints[i]) needs for the turns at its ends (None: no requirement).  Raises PlanError
-        ``"waypoints[i]: leg of 300 m too short for its turns (needs 812 m)"``.  Returns self.
+        ``"waypoints[i]: leg of 300 m too short for its turns (needs 812 m)"`` (every such leg:
+        :meth:`geometry_problems`).  Returns self.
         """
+        problems = self.geometry_problems(min_leg_fn)
+        if problems:
+            raise PlanError.collect(problems, self.source)
+        return self
+
+    def geometry_problems(self, min_leg_fn):
+        """[(field, problem)] of every leg too short for its turns (see check_geometry)."""
+        out = []
         for i in range(1, len(self.waypoints)):
             need = min_leg_fn(self, i)
             if need is None:
                 continue
             have = self.leg_length_m(i)
             if have < float(need):
-                raise PlanError('waypoints[%d]' % i,
-                                'leg of %.0f m too short for its turns (needs %.0f m)'
-                                % (have, float(need)), self.source)
-        return self
+                out.append(('waypoints[%d]' % i, 'leg of %.0f m too short for its turns '
+                                                 '(needs %.0f m)' % (have, float(need))))
+        return out
 
 
 # ----------------------------------------------------------------------------- loading
 
 def load_plan(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
-              max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT):
-    """Load and validate a flight-plan YAML file (str or Path). Raises PlanError."""
+              max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
+              warnings=None):
+    """Load and validate a flight-plan YAML file (str or Path). Raises PlanError (every
+    problem at once). ``max_descent_gradient`` (None: ``max_climb_gradient``) limits the
+    descents; ``warnings``: a list to which a leg steeper than the gradient limits is appended
+    as a warning (``--adapt``: flown as steep as the aircraft can) instead of an error."""
     source = str(path)
     try:
         with open(path, 'r', encoding='utf-8') as f:
@@ -241,11 +285,13 @@ def load_plan(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
         raise PlanError('', 'not UTF-8 text (byte %d)' % e.start, source) from None
     except (OSError, TypeError, ValueError) as e:
         raise PlanError('', 'cannot read file: %s' % _one_line(e), source) from None
-    return loads_plan(text, source, airspeed_limits_kt, max_climb_gradient)
+    return loads_plan(text, source, airspeed_limits_kt, max_climb_gradient,
+                      max_descent_gradient, warnings)
 
 
 def loads_plan(text, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
-               max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT):
+               max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
+               warnings=None):
     """Parse and validate a flight plan from YAML text. Raises PlanError."""
     if not isinstance(text, str) or not text.strip():
         raise PlanError('', 'empty file', source)
@@ -262,12 +308,15 @@ def loads_plan(text, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMI
         raise PlanError('', 'invalid YAML: nested too deeply', source) from None
     if obj is None:
         raise PlanError('', 'empty file (no YAML content)', source)
-    return parse_plan(obj, source, airspeed_limits_kt, max_climb_gradient)
+    return parse_plan(obj, source, airspeed_limits_kt, max_climb_gradient,
+                      max_descent_gradient, warnings)
 
 
 def parse_plan(obj, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
-               max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT):
-    """Validate an already-loaded YAML object and build a FlightPlan. Raises PlanError."""
+               max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
+               warnings=None):
+    """Validate an already-loaded YAML object and build a FlightPlan. Raises PlanError with
+    every problem (``problems``); the arguments as for :func:`load_plan`."""
     lo, hi = (float(v) for v in airspeed_limits_kt)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi):
         raise ValueError('airspeed_limits_kt must be finite with 0 < min < max, got %r'
@@ -275,8 +324,11 @@ def parse_plan(obj, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMIT
     gmax = float(max_climb_gradient)
     if not (gmax > 0.0 and not math.isnan(gmax)):
         raise ValueError('max_climb_gradient must be positive, got %r' % max_climb_gradient)
+    gdes = gmax if max_descent_gradient is None else float(max_descent_gradient)
+    if not (gdes > 0.0 and not math.isnan(gdes)):
+        raise ValueError('max_descent_gradient must be positive, got %r' % max_descent_gradient)
     try:
-        return _Parser(source, (lo, hi), gmax).plan(obj)
+        return _Parser(source, (lo, hi), gmax, gdes, warnings).plan(obj)
     except RecursionError:
         raise PlanError('', 'nested too deeply', source) from None
 
@@ -284,14 +336,36 @@ def parse_plan(obj, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMIT
 # ----------------------------------------------------------------------------- validation
 
 class _Parser:
-    def __init__(self, source, airspeed_limits_kt, max_climb_gradient):
+    """Checks everything it can and collects the problems (``problems``: (field, problem));
+    a value that depends on one with a problem is skipped (:class:`_Skipped`)."""
+
+    def __init__(self, source, airspeed_limits_kt, max_climb_gradient,
+                 max_descent_gradient=None, warnings=None):
         self.source = source
         self.v_min, self.v_max = airspeed_limits_kt
         self.gmax = max_climb_gradient
+        self.gmax_descent = max_climb_gradient if max_descent_gradient is None \
+            else max_descent_gradient
+        self.warnings = warnings
         self.origin = None
+        self.origin_bad = False
+        self.problems = []
 
     def err(self, fld, problem):
         return PlanError(fld, problem, self.source)
+
+    def report(self, fld, problem):
+        self.problems.append((fld, _one_line(problem)))
+
+    def soft(self, fn, *args, or_else=None, **kw):
+        """``fn(*args, **kw)``, its problem recorded (then ``or_else``)."""
+        try:
+            return fn(*args, **kw)
+        except PlanError as e:
+            self.problems.extend(e.problems)
+        except _Skipped:
+            pass
+        return or_else
 
     # --- generic helpers
     def mapping(self, obj, fld, what):
@@ -308,7 +382,7 @@ class _Parser:
                     if isinstance(key, str) else []
                 hint = "; did you mean '%s'?" % close[0] if close else \
                     '; allowed: %s' % ', '.join(allowed)
-                raise self.err(prefix + _one_line(name)[:60], 'unknown key' + hint)
+                self.report(prefix + _one_line(name)[:60], 'unknown key' + hint)
 
     def number(self, obj, key, prefix, lo=None, hi=None, unit='', required=True, default=None):
         fld = prefix + key
@@ -388,11 +462,15 @@ class _Parser:
                 raise self.err(prefix + k, 'missing (%s is given)' % other)
         if ned:
             lim = HORIZONTAL_LIMIT_M
-            n = self.number(obj, 'north_m', prefix, -lim, lim, ' m')
-            e = self.number(obj, 'east_m', prefix, -lim, lim, ' m')
+            n = self.soft(self.number, obj, 'north_m', prefix, -lim, lim, ' m')
+            e = self.soft(self.number, obj, 'east_m', prefix, -lim, lim, ' m')
+            if n is None or e is None:
+                raise _Skipped
             return n, e, None, None
-        lat = self.number(obj, 'lat_deg', prefix, -90.0, 90.0, ' deg')
-        lon = self.number(obj, 'lon_deg', prefix, -180.0, 180.0, ' deg')
+        lat = self.soft(self.number, obj, 'lat_deg', prefix, -90.0, 90.0, ' deg')
+        lon = self.soft(self.number, obj, 'lon_deg', prefix, -180.0, 180.0, ' deg')
+        if lat is None or lon is None or (self.origin is None and self.origin_bad):
+            raise _Skipped                      # (an invalid origin is reported once)
         if self.origin is None:
             raise self.err(prefix + 'lat_deg', 'lat_deg/lon_deg need a plan origin '
                                                '(add origin: {lat_deg: .., lon_deg: ..})')
@@ -413,6 +491,17 @@ class _Parser:
 
     # --- sections
     def plan(self, obj):
+        try:
+            plan = self.parse(obj)
+        except PlanError as e:
+            self.problems.extend(e.problems)
+        except _Skipped:
+            pass
+        if self.problems:
+            raise PlanError.collect(self.problems, self.source)
+        return plan
+
+    def parse(self, obj):
         if not isinstance(obj, dict):
             raise self.err('', 'top level must be a mapping (name, airspeed_kt, origin, start, '
                                'waypoints, events), got %s' % _show(obj))
@@ -422,24 +511,31 @@ class _Parser:
             stem = Path(self.source).stem
             name = stem if stem and not self.source.startswith('<') else 'unnamed'
         elif not isinstance(name, str):
-            raise self.err('name', 'must be a string, got %s' % _show(name))
-        airspeed = self.airspeed(obj, 'airspeed_kt', '', required=False,
-                                 default=DEFAULT_AIRSPEED_KT)
-        self.origin = self.parse_origin(obj.get('origin'))
-        waypoints = self.parse_waypoints(obj.get('waypoints'), 'waypoints' in obj)
-        start = self.parse_start(obj.get('start'), waypoints)
-        events = self.parse_events(obj.get('events'))
+            self.report('name', 'must be a string, got %s' % _show(name))
+        airspeed = self.soft(self.airspeed, obj, 'airspeed_kt', '', required=False,
+                             default=DEFAULT_AIRSPEED_KT)
+        n0 = len(self.problems)
+        self.origin = self.soft(self.parse_origin, obj.get('origin'))
+        self.origin_bad = len(self.problems) > n0
+        waypoints = self.soft(self.parse_waypoints, obj.get('waypoints'), 'waypoints' in obj)
+        start = self.soft(self.parse_start, obj.get('start'), waypoints)
+        events = self.soft(self.parse_events, obj.get('events'))
+        if self.problems:
+            raise _Skipped
         return FlightPlan(name=name, airspeed_kt=airspeed, origin=self.origin, start=start,
                           waypoints=waypoints, events=events, source=self.source)
 
     def parse_origin(self, obj):
         if obj is None:
             return None
+        n0 = len(self.problems)
         self.mapping(obj, 'origin', 'lat_deg, lon_deg, alt_m')
         self.keys(obj, _ORIGIN_KEYS, 'origin.')
-        lat = self.number(obj, 'lat_deg', 'origin.', -90.0, 90.0, ' deg')
-        lon = self.number(obj, 'lon_deg', 'origin.', -180.0, 180.0, ' deg')
-        alt = self.altitude(obj, 'alt_m', 'origin.', required=False)
+        lat = self.soft(self.number, obj, 'lat_deg', 'origin.', -90.0, 90.0, ' deg')
+        lon = self.soft(self.number, obj, 'lon_deg', 'origin.', -180.0, 180.0, ' deg')
+        alt = self.soft(self.altitude, obj, 'alt_m', 'origin.', required=False)
+        if len(self.problems) > n0:
+            raise _Skipped
         return LocalFrame(lat, lon, 0.0 if alt is None else alt)
 
     def parse_waypoints(self, obj, present):
@@ -451,48 +547,63 @@ class _Parser:
                            % _show(obj))
         if len(obj) < 2:
             raise self.err('waypoints', 'need two or more waypoints, got %d' % len(obj))
-        wps = [self.parse_waypoint(w, i) for i, w in enumerate(obj)]
+        wps = [self.soft(self.parse_waypoint, w, i) for i, w in enumerate(obj)]
         for i in range(1, len(wps)):
             a, b = wps[i - 1], wps[i]
+            if a is None or b is None:
+                continue
             dist = math.hypot(b.north_m - a.north_m, b.east_m - a.east_m)
             if dist < MIN_WAYPOINT_SPACING_M:
-                raise self.err('waypoints[%d]' % i, 'duplicate of waypoints[%d] (%.2f m apart '
-                                                    'horizontally, need >= %g m)'
-                               % (i - 1, dist, MIN_WAYPOINT_SPACING_M))
+                self.report('waypoints[%d]' % i, 'duplicate of waypoints[%d] (%.2f m apart '
+                                                 'horizontally, need >= %g m)'
+                            % (i - 1, dist, MIN_WAYPOINT_SPACING_M))
+                continue
             grad = (b.alt_m - a.alt_m) / dist
-            if abs(grad) > self.gmax:
-                raise self.err('waypoints[%d].alt_m' % i,
-                               'leg waypoints[%d] -> waypoints[%d]: %s gradient of %.1f %% '
-                               '(%+.0f m over %.0f m) exceeds the maximum of %g %%'
-                               % (i - 1, i, 'climb' if grad > 0 else 'descent',
-                                  abs(grad) * 100.0, b.alt_m - a.alt_m, dist, self.gmax * 100.0))
+            limit = self.gmax if grad > 0 else self.gmax_descent
+            if abs(grad) > limit:
+                fld = 'waypoints[%d].alt_m' % i
+                problem = ('leg waypoints[%d] -> waypoints[%d]: %s gradient of %.1f %% '
+                           '(%+.0f m over %.0f m) exceeds the maximum of %g %%'
+                           % (i - 1, i, 'climb' if grad > 0 else 'descent',
+                              abs(grad) * 100.0, b.alt_m - a.alt_m, dist, limit * 100.0))
+                if self.warnings is None:
+                    self.report(fld, problem)
+                else:                            # adapt: flown as steep as the aircraft can
+                    self.warnings.append('%s: %s: accepted (adapt), flown at the steepest '
+                                         'planned angle with the altitude reached late'
+                                         % (fld, problem))
+        if any(w is None for w in wps):
+            raise _Skipped
         return wps
 
     def parse_waypoint(self, obj, i):
         prefix = 'waypoints[%d].' % i
         self.mapping(obj, 'waypoints[%d]' % i, 'a waypoint with north_m/east_m or '
                                                'lat_deg/lon_deg and alt_m')
+        n0 = len(self.problems)
         self.keys(obj, _WAYPOINT_KEYS, prefix)
-        n, e, lat, lon = self.position(obj, prefix)
-        alt = self.altitude(obj, 'alt_m', prefix)
-        wtype = self.choice(obj, 'type', prefix, WAYPOINT_TYPES, 'fly_by')
-        radius = self.number(obj, 'radius_m', prefix, required=False)
+        n, e, lat, lon = self.soft(self.position, obj, prefix, or_else=(None,) * 4)
+        alt = self.soft(self.altitude, obj, 'alt_m', prefix)
+        wtype = self.soft(self.choice, obj, 'type', prefix, WAYPOINT_TYPES, 'fly_by')
+        radius = self.soft(self.number, obj, 'radius_m', prefix, required=False)
         if radius is not None and radius <= 0.0:
-            raise self.err(prefix + 'radius_m', 'must be positive, got %g' % radius)
-        if wtype != 'loiter':
+            self.report(prefix + 'radius_m', 'must be positive, got %g' % radius)
+        if wtype is not None and wtype != 'loiter':
             for k in _LOITER_ONLY_KEYS:
                 if obj.get(k) is not None:
-                    raise self.err(prefix + k, "only valid for type loiter (this waypoint is "
-                                               "'%s')" % wtype)
-        direction = self.choice(obj, 'direction', prefix, DIRECTIONS, 'right')
-        turns = self.number(obj, 'turns', prefix, required=False)
-        duration = self.number(obj, 'duration_s', prefix, required=False)
+                    self.report(prefix + k, "only valid for type loiter (this waypoint is "
+                                            "'%s')" % wtype)
+        direction = self.soft(self.choice, obj, 'direction', prefix, DIRECTIONS, 'right')
+        turns = self.soft(self.number, obj, 'turns', prefix, required=False)
+        duration = self.soft(self.number, obj, 'duration_s', prefix, required=False)
         if turns is not None and turns <= 0.0:
-            raise self.err(prefix + 'turns', 'must be positive, got %g' % turns)
+            self.report(prefix + 'turns', 'must be positive, got %g' % turns)
         if duration is not None and duration <= 0.0:
-            raise self.err(prefix + 'duration_s', 'must be positive, got %g' % duration)
+            self.report(prefix + 'duration_s', 'must be positive, got %g' % duration)
         if turns is not None and duration is not None:
-            raise self.err(prefix + 'duration_s', 'give either turns or duration_s, not both')
+            self.report(prefix + 'duration_s', 'give either turns or duration_s, not both')
+        if len(self.problems) > n0 or n is None or alt is None:
+            raise _Skipped
         if wtype == 'loiter' and turns is None and duration is None:
             turns = DEFAULT_LOITER_TURNS
         return Waypoint(north_m=n, east_m=e, alt_m=alt, type=wtype, radius_m=radius,
@@ -503,12 +614,16 @@ class _Parser:
         if obj is None:
             return None
         self.mapping(obj, 'start', 'north_m, east_m, alt_m, heading_deg')
+        n0 = len(self.problems)
         self.keys(obj, _START_KEYS, 'start.')
-        pos = self.position(obj, 'start.', required=False)
+        bad = object()
+        pos = self.soft(self.position, obj, 'start.', required=False, or_else=bad)
+        alt = self.soft(self.altitude, obj, 'alt_m', 'start.', required=False)
+        heading = self.soft(self.heading, obj, 'heading_deg', 'start.', required=False)
+        if len(self.problems) > n0 or pos is bad or not wps:
+            raise _Skipped
         w0 = wps[0]
         n, e = (w0.north_m, w0.east_m) if pos is None else pos[:2]
-        alt = self.altitude(obj, 'alt_m', 'start.', required=False)
-        heading = self.heading(obj, 'heading_deg', 'start.', required=False)
         if heading is None:
             if math.hypot(w0.north_m - n, w0.east_m - e) >= MIN_WAYPOINT_SPACING_M:
                 heading = math.atan2(w0.east_m - e, w0.north_m - n)   # towards waypoints[0]
@@ -523,28 +638,40 @@ class _Parser:
             return []
         if not isinstance(obj, list):
             raise self.err('events', 'must be a list of events, got %s' % _show(obj))
-        events = []
+        events, prev = [], None
         for i, ev in enumerate(obj):
-            prefix = 'events[%d].' % i
-            self.mapping(ev, 'events[%d]' % i, 't_s, mode and the mode\'s targets')
-            self.keys(ev, _EVENT_KEYS, prefix)
-            t = self.number(ev, 't_s', prefix, lo=0.0, unit=' s')
-            if events and t <= events[-1].t_s:
-                raise self.err(prefix + 't_s', 'must be later than events[%d].t_s (%g s), got '
-                                               '%g s (events must be in increasing time)'
-                               % (i - 1, events[-1].t_s, t))
-            if ev.get('mode') is None:
-                raise self.err(prefix + 'mode', 'missing (one of %s)' % ' | '.join(EVENT_MODES))
-            mode = self.choice(ev, 'mode', prefix, EVENT_MODES, None)
+            event = self.soft(self.parse_event, ev, i, prev)
+            if event is not None:
+                events.append(event)
+                prev = (i, event.t_s)
+        return events
+
+    def parse_event(self, ev, i, prev):
+        """events[i]; ``prev``: (index, t_s) of the last valid event before it, or None."""
+        prefix = 'events[%d].' % i
+        self.mapping(ev, 'events[%d]' % i, 't_s, mode and the mode\'s targets')
+        n0 = len(self.problems)
+        self.keys(ev, _EVENT_KEYS, prefix)
+        t = self.soft(self.number, ev, 't_s', prefix, lo=0.0, unit=' s')
+        if t is not None and prev is not None and t <= prev[1]:
+            self.report(prefix + 't_s', 'must be later than events[%d].t_s (%g s), got '
+                                        '%g s (events must be in increasing time)'
+                        % (prev[0], prev[1], t))
+        mode = None
+        if ev.get('mode') is None:
+            self.report(prefix + 'mode', 'missing (one of %s)' % ' | '.join(EVENT_MODES))
+        else:
+            mode = self.soft(self.choice, ev, 'mode', prefix, EVENT_MODES, None)
+        if mode is not None:
             required, optional = _MODE_TARGETS[mode]
             for k in ('heading_deg', 'alt_m'):
                 if ev.get(k) is not None and k not in required + optional:
-                    raise self.err(prefix + k, "not used by mode '%s'" % mode)
+                    self.report(prefix + k, "not used by mode '%s'" % mode)
                 if k in required and ev.get(k) is None:
-                    raise self.err(prefix + k, "missing (mode '%s' needs %s)" % (mode, k))
-            events.append(PlanEvent(
-                t_s=t, mode=mode,
-                heading_rad=self.heading(ev, 'heading_deg', prefix, required=False),
-                alt_m=self.altitude(ev, 'alt_m', prefix, required=False),
-                airspeed_kt=self.airspeed(ev, 'airspeed_kt', prefix, required=False)))
-        return events
+                    self.report(prefix + k, "missing (mode '%s' needs %s)" % (mode, k))
+        heading = self.soft(self.heading, ev, 'heading_deg', prefix, required=False)
+        alt = self.soft(self.altitude, ev, 'alt_m', prefix, required=False)
+        airspeed = self.soft(self.airspeed, ev, 'airspeed_kt', prefix, required=False)
+        if len(self.problems) > n0 or mode is None:
+            raise _Skipped
+        return PlanEvent(t_s=t, mode=mode, heading_rad=heading, alt_m=alt, airspeed_kt=airspeed)
