@@ -16,6 +16,20 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def print_error(e):
+    """``autoflight: error: ...`` on stderr: one line, or a plan's several problems
+    (PlanError.problems) one per line under the file's name."""
+    problems = getattr(e, 'problems', None)
+    if problems and len(problems) > 1 and hasattr(e, 'lines'):
+        from pathlib import Path
+        name = Path(e.source).name or e.source
+        print(f'autoflight: error: {name}: {len(problems)} problems:', file=sys.stderr)
+        for line in e.lines():
+            print(f'  {line}', file=sys.stderr)
+    else:
+        print(f'autoflight: error: {e}', file=sys.stderr)
+
+
 def build_parser():
     p = _Parser(prog='autoflight', description='Modular NDI auto-flight system on ROS 2 (after Schatz & Holzapfel).')
     sub = p.add_subparsers(dest='command', required=True, parser_class=_Parser)
@@ -53,6 +67,14 @@ def build_parser():
     f.add_argument('--no-record', action='store_true', help='do not record the graph into OUT/bag')
     f.add_argument('--airspeed-kt', type=float, default=None,
                    help="commanded CAS instead of the plan's airspeed_kt (within the aircraft's limits)")
+    f.add_argument('--adapt', action='store_true',
+                   help='fly what the aircraft can of the plan: a turn or loiter radius below the '
+                        "bank limit's minimum (at --wind-kt) raised to it, a leg steeper than the "
+                        'gradient limit flown as steep as it can with the altitude reached late '
+                        '(each warned)')
+    f.add_argument('--max-gradient', default=None, metavar='CLIMB[,DESCENT]',
+                   help="steepest climb (and descent) gradient between waypoints in %% (default: "
+                        "the aircraft file's max_climb_gradient / max_descent_gradient, 10 %%)")
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
@@ -196,7 +218,7 @@ def main(argv=None):
             print('autoflight: interrupted', file=sys.stderr)
             return 130
         except (ValueError, FileNotFoundError) as e:
-            print(f'autoflight: error: {e}', file=sys.stderr)
+            print_error(e)
             return 2
         except Exception as e:
             from .errors import GraphError
@@ -240,7 +262,8 @@ def main(argv=None):
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
                           airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
-                          namespace=args.namespace)
+                          namespace=args.namespace, adapt=args.adapt, max_gradient=args.max_gradient,
+                          on_warning=lambda w: print(f'autoflight: warning: {w}', file=sys.stderr))
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
                   f"{'completed' if res['completed'] else 'NOT completed'} in {res['sim_time_s']:.0f} s "
@@ -266,7 +289,7 @@ def main(argv=None):
     except (ValueError, FileNotFoundError) as e:
         if progress is not None:
             progress.close()
-        print(f'autoflight: error: {e}', file=sys.stderr)
+        print_error(e)
         return 2
     except Exception as e:
         if progress is not None:

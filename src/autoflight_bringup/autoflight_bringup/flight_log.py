@@ -88,10 +88,20 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
 @dataclasses.dataclass(frozen=True)
 class FailureLimits:
     """Where a flight counts as failed (and ends): a state that is not finite, or any of these
-    limits crossed (the lateral one only while the trajectory is flown)."""
+    limits crossed (the lateral one only while the trajectory is flown).  The ground: below
+    ``ground_alt_m`` (the plan's ground elevation, origin.alt_m) + ``min_height_agl_m``, or
+    below ``min_alt_m`` [m MSL] where that is given instead."""
     min_airspeed_kt: float = 45.0      # below: stall
-    min_alt_m: float = 30.0            # below: the ground
+    min_alt_m: float = None            # below: the ground (None: ground_alt_m + min_height_agl_m)
     max_abs_dev_lat_m: float = 2000.0  # beyond: lost the path
+    ground_alt_m: float = 0.0          # the plan's ground elevation [m MSL]
+    min_height_agl_m: float = 30.0     # lowest height above it
+
+    @property
+    def floor_alt_m(self):
+        """The lowest altitude [m MSL] of a flight that is not on the ground."""
+        return self.min_alt_m if self.min_alt_m is not None else \
+            self.ground_alt_m + self.min_height_agl_m
 
     def failure(self, r):
         """What failed at timeseries row ``r`` (a message with its time), or None."""
@@ -100,8 +110,11 @@ class FailureLimits:
         if r['airspeed_kt'] < self.min_airspeed_kt:
             return (f't={r["t_s"]:.2f} s: airspeed {r["airspeed_kt"]:.1f} kt below '
                     f'{self.min_airspeed_kt:g} kt (stall)')
-        if r['alt_m'] < self.min_alt_m:
-            return f't={r["t_s"]:.2f} s: altitude {r["alt_m"]:.0f} m (ground)'
+        floor = self.floor_alt_m
+        if r['alt_m'] < floor:
+            why = f'{self.min_alt_m:g} m MSL' if self.min_alt_m is not None else (
+                f'{self.min_height_agl_m:g} m above the ground elevation {self.ground_alt_m:g} m')
+            return f't={r["t_s"]:.2f} s: altitude {r["alt_m"]:.0f} m (ground: below {floor:.0f} m, {why})'
         if r['traj_active'] and abs(r['dev_lat_m']) > self.max_abs_dev_lat_m:
             return f't={r["t_s"]:.2f} s: lateral deviation {r["dev_lat_m"]:.0f} m'
         return None

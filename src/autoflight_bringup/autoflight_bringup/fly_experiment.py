@@ -16,16 +16,18 @@ import time
 
 import numpy as np
 from std_msgs.msg import String
+from traj_gen_node.feasibility import ground_elevation_m
 
 from autoflight_common import registry
 from autoflight_common.lockstep import period_ns
 
 from . import config, graph
-from .flight_log import FlightLog
+from .flight_log import FailureLimits, FlightLog
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, OUTER_TOPICS,
                           RUN_INFO_TOPIC, mode_history_from_msgs, mode_qos)
-from .run_inputs import check_graph_options, outer_rate, validate
+from .run_inputs import (check_graph_options, feasibility_limits, outer_rate, parse_max_gradient,
+                         plan_check_overrides, validate)
 from .run_overrides import estimate_duration_s, event_params, fly_overrides
 
 # The public API of this module (other code, the benchmarks and the tests import it from
@@ -47,17 +49,26 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
             inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
-            mass_kg=None, plots=True):
+            mass_kg=None, plots=True, adapt=False, max_gradient=None, on_warning=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
     ``outer_rate_hz`` the outer loops' rate (default: the aircraft file's); ``namespace`` the
     graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
-    writes no plots/ (Monte Carlo campaigns)."""
+    writes no plots/ (Monte Carlo campaigns); ``adapt`` (``--adapt``) flies what the aircraft
+    can of the plan (radii raised to the bank limit's minimum, steeper legs accepted),
+    ``max_gradient`` (``--max-gradient`` CLIMB[,DESCENT] %) replaces the aircraft file's
+    gradient limits; the plan's warnings are passed to ``on_warning`` (one line each) and kept
+    in metrics.json ``planned.warnings``."""
     wall0 = time.monotonic()
+    plan_warnings = []
     plan, files = validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
-                           max_sim_s, aircraft, log_rate_hz, airspeed_kt)
+                           max_sim_s, aircraft, log_rate_hz, airspeed_kt, adapt=adapt,
+                           max_gradient=max_gradient, warnings=plan_warnings)
+    limits = feasibility_limits(files, controller, parse_max_gradient(max_gradient))
+    for w in plan_warnings if on_warning is not None else ():
+        on_warning(w)
     if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
         raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
@@ -70,7 +81,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     overrides = fly_overrides(plan, plan_path, NODES, controller, wind_kt, wind_from_deg, turbulence,
                               seed, t_max, clock, airspeed_kt=airspeed_kt,
                               outer_rate_hz=outer_hz if outer_rate_hz is not None else None,
-                              faults=faults, ns=ns, extra_overrides=extra_overrides)
+                              faults=faults, ns=ns, extra_overrides=_with_plan_checks(
+                                  extra_overrides, plan_check_overrides(limits, wind_kt, adapt)))
     if mass_kg is not None:
         overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
     os.makedirs(out_dir, exist_ok=True)
@@ -78,8 +90,11 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                                     [n for n in NODES if n != 'plant_sim_node'])
     outer_ns = period_ns(outer_hz)
     # the samples come at the plant's rate of this run (its files and overrides)
+    ground_alt_m = ground_elevation_m(plan)
     log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max, outer_period_ns=outer_ns,
-                    rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]))
+                    rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]),
+                    limits=FailureLimits(ground_alt_m=ground_alt_m,
+                                         min_height_agl_m=limits.min_height_agl_m))
     latest = {}
     error = None
     headless = nodes == 'none'
@@ -96,6 +111,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'max_sim_s': t_max, 'outer_rate_hz': outer_hz, 'namespace': ns or '/',
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
+        'ground_alt_m': ground_alt_m, 'min_height_agl_m': limits.min_height_agl_m,
+        'adapt': bool(adapt), 'plan_warnings': plan_warnings,
     }
     kills = [(f.target, f.t_s, None if math.isinf(f.duration_s) else f.t_end_s)
              for f in faults if f.kind == 'kill']
@@ -155,6 +172,13 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             res['headless_us_per_step'] = hl.us_per_step
             res['headless_cpu_us_per_step'] = hl.cpu_us_per_step
     return finalize(out_dir, log, res, latest, error, plots=plots)
+
+
+def _with_plan_checks(extra_overrides, checks):
+    """The run's extra overrides with traj_gen_node's plan checks first (theirs win)."""
+    out = {k: dict(v) for k, v in (extra_overrides or {}).items()}
+    out['traj_gen_node'] = dict(checks, **out.get('traj_gen_node', {}))
+    return out
 
 
 def _recorder(bag_dir, info, context, namespace=''):

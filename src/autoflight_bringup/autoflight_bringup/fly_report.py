@@ -11,7 +11,7 @@ from autoflight_common import codec
 from autoflight_common.lockstep import period_ns
 
 from . import metrics, outputs
-from .flight_log import FLY_COLUMNS, FlightLog
+from .flight_log import FLY_COLUMNS, FailureLimits, FlightLog
 from .fly_plots import plot_fly
 from .fly_samples import (LATCHED, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, RUN_INFO_TOPIC,
                           diag_values, mode_history_from_msgs, path_points, planned_from_status)
@@ -31,9 +31,13 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
     res['failure'] = error or log.failure
     full = log.full
     res.update(metrics.flight_metrics(full) if full['t_s'] else {})
-    res['planned'] = {'turn_radii_m': planned.get('turn_radii_m', []),
-                      'loiter_radius_m': planned.get('loiter_radius_m'),
-                      'loiter_radii_m': planned.get('loiter_radii_m', [])}
+    res['planned'] = dict(res.get('planned') or {}, turn_radii_m=planned.get('turn_radii_m', []),
+                          loiter_radius_m=planned.get('loiter_radius_m'),
+                          loiter_radii_m=planned.get('loiter_radii_m', []))
+    # the plan's validation warnings (--adapt, steep legs) appended to any already there
+    warns = list(res['planned'].get('warnings') or [])
+    res['planned']['warnings'] = warns + [w for w in res.get('plan_warnings') or []
+                                          if w not in warns]
     res['loiter_last_circle_mean_abs_dev_lat_m'] = metrics.last_circle_mean_abs(
         full['t_s'], full['dev_lat_m'], full['chi_ref_deg'], full['segment_kind'])
     res['mode_history'] = latest.get('mode_history') or []
@@ -123,8 +127,12 @@ def report(bag_dir, out_dir):
     stamps = [st for st in sorted(per_stamp) if set(per_stamp[st]) >= need]
     # the outer loops' grid; a bag without it: every stamp (outer_rate_hz absent: rate_hz)
     outer_ns = period_ns(info['outer_rate_hz']) if 'outer_rate_hz' in info else 0
+    # the ground of the run (a bag without it: sea level + 30 m, as flown then)
+    limits = FailureLimits(ground_alt_m=float(info.get('ground_alt_m', 0.0)),
+                           min_height_agl_m=float(info.get('min_height_agl_m', 30.0)))
     log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf),
-                    outer_period_ns=outer_ns, rate_hz=grid_rate_hz(stamps))  # None: the default
+                    outer_period_ns=outer_ns, rate_hz=grid_rate_hz(stamps),  # None: the default
+                    limits=limits)
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)
     for st in stamps:

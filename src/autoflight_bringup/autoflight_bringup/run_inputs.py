@@ -3,7 +3,6 @@
 Every problem of a plan or an option is a ValueError naming the option (``autoflight``: exit
 2), raised before a results directory is touched.
 """
-import dataclasses
 import math
 
 from autoflight_common import faults as faultmod, registry
@@ -19,12 +18,19 @@ MAX_WIND_KT = 80.0                     # --wind-kt's upper bound
 
 
 def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
-             aircraft, log_rate_hz, airspeed_kt=None):
+             aircraft, log_rate_hz, airspeed_kt=None, adapt=False, max_gradient=None,
+             warnings=None):
     """Everything checked before a node starts; returns (plan, parameter files).
     ``airspeed_kt`` (``--airspeed-kt``) replaces the plan's commanded airspeed (e.g. for an
-    aircraft whose speed range excludes it) and is checked against the aircraft's limits."""
+    aircraft whose speed range excludes it) and is checked against the aircraft's limits.
+    The plan is checked against the aircraft (traj_gen_node.feasibility: the turn radii at the
+    bank limit in ``wind_kt``, the climb/descent gradients of the aircraft file or
+    ``max_gradient`` (``--max-gradient`` CLIMB[,DESCENT] in %), the height above its ground
+    elevation) and the legs against their turns, every problem in one PlanError; ``adapt``
+    (``--adapt``) flies what it can instead (the plan returned is the one flown), its warnings
+    appended to the list ``warnings``."""
+    from traj_gen_node.feasibility import load_feasible
     from traj_gen_node.generator import GeneratorConfig, min_leg_fn
-    from traj_gen_node.plan import load_plan
     from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
     if controller not in CONTROLLERS:
         raise ValueError(f'--controller must be one of {", ".join(CONTROLLERS)}, got {controller!r}')
@@ -46,20 +52,79 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
         raise ValueError(f'--max-sim-s must be positive, got {max_sim_s:g}')
     if not 1.0 <= log_rate_hz <= 100.0:
         raise ValueError(f'--log-rate-hz must be within 1..100, got {log_rate_hz:g}')
+    gradient = parse_max_gradient(max_gradient)
     files = config.aircraft_files(aircraft)
     tg = config.load_node_params(files, 'traj_gen_node')
     lim = tg.get('airspeed_limits_kt', TRAJ_GEN_SCHEMA.default('airspeed_limits_kt'))
-    if airspeed_kt is None:
-        plan = load_plan(plan_path, airspeed_limits_kt=(float(lim[0]), float(lim[1])))
-    else:
+    if airspeed_kt is not None:
         if not (math.isfinite(airspeed_kt) and float(lim[0]) <= airspeed_kt <= float(lim[1])):
             raise ValueError(f'--airspeed-kt must be within {float(lim[0]):g}..{float(lim[1]):g} kt '
                              f'for aircraft {aircraft}, got {airspeed_kt:g}')
-        plan = load_plan(plan_path, airspeed_limits_kt=(1.0, 1000.0))
-        plan = dataclasses.replace(plan, airspeed_kt=float(airspeed_kt))
     gcfg = GeneratorConfig(**{k: float(v) for k, v in (tg.get('generator') or {}).items()})
-    plan.check_geometry(min_leg_fn(gcfg, wind_kt * KT_TO_MPS))
+    limits = feasibility_limits(files, controller, gradient)
+    plan, found = load_feasible(plan_path, (float(lim[0]), float(lim[1])), limits,
+                                wind_kt * KT_TO_MPS, adapt, gcfg, airspeed_kt=airspeed_kt,
+                                min_leg_fn=min_leg_fn(gcfg, wind_kt * KT_TO_MPS))
+    if warnings is not None:
+        warnings.extend(found)
     return plan, files
+
+
+def parse_max_gradient(value):
+    """``--max-gradient`` CLIMB[,DESCENT] in percent (a number or the text; None: the aircraft
+    file's) -> (climb, descent) as fractions, or None."""
+    if value is None:
+        return None
+    parts = [value] if isinstance(value, (int, float)) else str(value).split(',')
+    try:
+        pct = [float(p) for p in parts]
+        if not 1 <= len(pct) <= 2 or not all(math.isfinite(p) and 0.0 < p <= 100.0 for p in pct):
+            raise ValueError
+    except (TypeError, ValueError):
+        raise ValueError(f'--max-gradient must be CLIMB[,DESCENT] in percent (each in (0, 100]), '
+                         f'e.g. 15 or 15,10, got {value!r}') from None
+    return pct[0] / 100.0, pct[-1] / 100.0
+
+
+def bank_limit_deg(files, controller):
+    """The bank limit [deg] the plan's turns are checked against: the smaller of the trajectory
+    controller variant's ``bank_max_deg`` and the command transformation's ``bank_max_rad``
+    (where the aircraft files give them; the trajectory generation's declared default else)."""
+    from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
+    found = []
+    ctrl = (config.load_node_params(files, 'traj_ctrl_node').get(controller) or {})
+    if ctrl.get('bank_max_deg') is not None:
+        found.append(float(ctrl['bank_max_deg']))
+    ct = (config.load_node_params(files, 'cmd_transform_node').get('limits') or {})
+    if ct.get('bank_max_rad') is not None:
+        found.append(math.degrees(float(ct['bank_max_rad'])))
+    return min(found) if found else float(TRAJ_GEN_SCHEMA.default('bank_max_deg'))
+
+
+def feasibility_limits(files, controller, gradient=None):
+    """The traj_gen_node.feasibility.FeasibilityLimits of a run: the aircraft files'
+    traj_gen_node gradients and min_height_agl_m (``gradient``: (climb, descent) overriding
+    them) and the controllers' bank limit."""
+    from traj_gen_node.feasibility import FeasibilityLimits
+    from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
+    tg = config.load_node_params(files, 'traj_gen_node')
+
+    def get(k):
+        return float(tg.get(k, TRAJ_GEN_SCHEMA.default(k)))
+    climb, descent = gradient if gradient is not None else (
+        get('max_climb_gradient'), get('max_descent_gradient'))
+    return FeasibilityLimits(bank_max_deg=bank_limit_deg(files, controller),
+                             max_climb_gradient=climb, max_descent_gradient=descent,
+                             min_height_agl_m=get('min_height_agl_m'))
+
+
+def plan_check_overrides(limits, wind_kt, adapt):
+    """traj_gen_node's parameters that make it check (and adapt) the plan as ``validate`` did."""
+    return {'bank_max_deg': float(limits.bank_max_deg),
+            'max_climb_gradient': float(limits.max_climb_gradient),
+            'max_descent_gradient': float(limits.descent_gradient),
+            'min_height_agl_m': float(limits.min_height_agl_m),
+            'check_wind_kt': float(wind_kt), 'adapt': bool(adapt)}
 
 
 def outer_rate(files, outer_rate_hz=None):

@@ -79,6 +79,9 @@ traj_gen_node:
     outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     plan_file: ''                 # set by `autoflight fly` (or -p plan_file:=... by hand)
     airspeed_limits_kt: [60.0, 120.0]   # V_S clean ~48 KCAS (POH, 2400 lb); V_NO 127 KIAS; 5 deg/s at 90 kt needs 22 deg bank
+    max_climb_gradient: 0.10      # steepest climb between waypoints a plan may ask (autoflight fly --max-gradient)
+    max_descent_gradient: 0.10    # the same for descents
+    min_height_agl_m: 30.0        # lowest height of a plan (and of a flight) above its ground elevation origin.alt_m
     generator:
       turn_rate_dps: 5.0          # paper Sect. 2.1
       roll_rate_max_dps: 15.0     # inner-loop roll-rate limit used for the clothoid length

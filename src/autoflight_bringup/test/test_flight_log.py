@@ -48,9 +48,20 @@ def test_the_failure_limits_end_the_flight():
     log = _fly(FlightLog(20.0, limits=FailureLimits(min_airspeed_kt=30.0)), 3, 10_000_000,
                cas_mps=20.0)
     assert log.failure is None and not log.ended
-    assert FlightLog(20.0).limits == FailureLimits(45.0, 30.0, 2000.0)
+    assert FlightLog(20.0).limits == FailureLimits(45.0, None, 2000.0, 0.0, 30.0)
+    assert FlightLog(20.0).limits.floor_alt_m == 30.0
     log = _fly(FlightLog(20.0), 2, 10_000_000, alt_m=20.0)
-    assert log.failure == 't=0.00 s: altitude 20 m (ground)'
+    assert log.failure == ('t=0.00 s: altitude 20 m (ground: below 30 m, 30 m above the ground '
+                           'elevation 0 m)')
+    # the plan's ground elevation: 30 m MSL is 50 m above a ground at -20 m, 500 m is on the
+    # ground at 500 m
+    low = FailureLimits(ground_alt_m=-20.0)
+    assert _fly(FlightLog(20.0, limits=low), 2, 10_000_000, alt_m=30.0).failure is None
+    log = _fly(FlightLog(20.0, limits=FailureLimits(ground_alt_m=500.0)), 2, 10_000_000,
+               alt_m=510.0)
+    assert log.ended and 'ground: below 530 m' in log.failure
+    log = _fly(FlightLog(20.0, limits=FailureLimits(min_alt_m=100.0)), 2, 10_000_000, alt_m=50.0)
+    assert log.failure == 't=0.00 s: altitude 50 m (ground: below 100 m, 100 m MSL)'
     log = _fly(FlightLog(20.0), 2, 10_000_000, dy=-2500.0)
     assert log.failure == 't=0.00 s: lateral deviation -2500 m'
     log = _fly(FlightLog(20.0), 2, 10_000_000, alt_m=math.nan)

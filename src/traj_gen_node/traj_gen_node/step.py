@@ -16,10 +16,13 @@ import json
 from autoflight_common import codec
 from autoflight_common.modes import FAILSAFE_MODES, LOITER_HOLD, NEEDS_TRAJECTORY, WAYPOINT_NAV
 from autoflight_common.params import ConfigError, dataclass_from
+from autoflight_common.units import KT_TO_MPS
 from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 
+from .feasibility import (DEFAULT_BANK_MAX_DEG, DEFAULT_MIN_HEIGHT_AGL_M, FeasibilityLimits,
+                          load_feasible)
 from .generator import GeneratorConfig, TrajectoryGenerator
-from .plan import DEFAULT_AIRSPEED_LIMITS_KT, PlanError, load_plan
+from .plan import DEFAULT_AIRSPEED_LIMITS_KT, DEFAULT_MAX_CLIMB_GRADIENT, PlanError
 
 #: GeneratorConfig's fields as parameters: (unit, description, further Param arguments)
 _GENERATOR = {
@@ -64,6 +67,22 @@ SCHEMA = Schema('traj_gen_node', LOCKSTEP + [
           'plan\'s commanded airspeed (and of airspeed_kt)', min=0.0, length=2, **_WITH_PLAN),
     Param('airspeed_kt', 0.0, 'kt', 'replaces the plan\'s commanded airspeed (autoflight fly '
           '--airspeed-kt; 0: the plan\'s)', min=0.0, **_WITH_PLAN),
+    # what the plan is checked against when it is loaded (traj_gen_node.feasibility)
+    Param('max_climb_gradient', DEFAULT_MAX_CLIMB_GRADIENT, '', 'steepest climb |d alt| / '
+          'horizontal distance between waypoints the plan may ask (autoflight fly --max-gradient)',
+          min=0.0, **_WITH_PLAN),
+    Param('max_descent_gradient', DEFAULT_MAX_CLIMB_GRADIENT, '', 'the same for descents',
+          min=0.0, **_WITH_PLAN),
+    Param('min_height_agl_m', DEFAULT_MIN_HEIGHT_AGL_M, 'm', 'lowest height of the plan (and of '
+          'the flight) above its ground elevation origin.alt_m', min=0.0, **_WITH_PLAN),
+    Param('bank_max_deg', DEFAULT_BANK_MAX_DEG, 'deg', 'bank limit the turn radii are checked '
+          'against (autoflight fly: the trajectory controller\'s and command transformation\'s)',
+          min=0.0, max=89.0, **_WITH_PLAN),
+    Param('check_wind_kt', 0.0, 'kt', 'wind speed the turn radii are checked at (autoflight fly: '
+          '--wind-kt)', min=0.0, **_WITH_PLAN),
+    Param('adapt', False, '', 'fly what the aircraft can: a radius below the bank limit\'s '
+          'minimum raised to it, a leg steeper than max_climb/descent_gradient accepted '
+          '(warned; autoflight fly --adapt)', **_WITH_PLAN),
 ] + from_dataclass('generator', GeneratorConfig,
                    units={k: v[0] for k, v in _GENERATOR.items()},
                    descriptions={k: v[1] for k, v in _GENERATOR.items()},
@@ -74,6 +93,12 @@ def generator_config(d):
     return dataclass_from(GeneratorConfig, d, 'generator')
 
 
+def feasibility_limits(params):
+    """The FeasibilityLimits of the node's parameters (ValueError on a bad value)."""
+    return FeasibilityLimits(**{k: float(params.get(k, SCHEMA.default(k))) for k in (
+        'bank_max_deg', 'max_climb_gradient', 'max_descent_gradient', 'min_height_agl_m')})
+
+
 #: spacing [m] of the points of the planned path (/traj_gen/path)
 PATH_SPACING_M = 25.0
 
@@ -81,6 +106,8 @@ PATH_SPACING_M = 25.0
 class TrajGenStep:
     def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or (lambda msg: None)
+        self.log_info = log_info or (lambda msg: None)
+        self.plan_warnings = []
         self.mode_cmd = None
         self.core = None
         self._plan_file = None
@@ -105,19 +132,27 @@ class TrajGenStep:
             v_over = float(params.get('airspeed_kt', SCHEMA.default('airspeed_kt')) or 0.0)
         except (TypeError, ValueError):
             raise ConfigError(f'parameter airspeed_kt must be a number, got {params.get("airspeed_kt")!r}') from None
+        if v_over and not lo <= v_over <= hi:   # the plan's airspeed replaced (--airspeed-kt)
+            raise ConfigError(f'parameter airspeed_kt {v_over:g} outside {lo:g}..{hi:g} kt')
+        gcfg = generator_config(params.get('generator'))
         try:
-            if v_over:                     # the plan's airspeed replaced (autoflight fly --airspeed-kt)
-                if not lo <= v_over <= hi:
-                    raise ConfigError(f'parameter airspeed_kt {v_over:g} outside {lo:g}..{hi:g} kt')
-                plan = dataclasses.replace(load_plan(plan_file, airspeed_limits_kt=(1.0, 1000.0)),
-                                           airspeed_kt=v_over)
-            else:
-                plan = load_plan(plan_file, airspeed_limits_kt=(lo, hi))
+            limits = feasibility_limits(params)
+            wind_kt = float(params.get('check_wind_kt', SCHEMA.default('check_wind_kt')))
+        except (TypeError, ValueError) as e:
+            raise ConfigError(f'traj_gen_node parameters: {e}') from None
+        try:
+            plan, warnings = load_feasible(
+                plan_file, (lo, hi), limits, wind_kt * KT_TO_MPS,
+                bool(params.get('adapt', SCHEMA.default('adapt'))), gcfg,
+                airspeed_kt=v_over or None)
         except PlanError as e:
             raise ConfigError(str(e)) from None
         if self.core is not None and self._plan_file == plan_file:
             return                               # a run-time parameter change: keep flying the plan
-        core = TrajectoryGenerator(plan, generator_config(params.get('generator')))
+        for w in warnings:
+            self.log_info(f'plan: {w}')
+        self.plan_warnings = warnings
+        core = TrajectoryGenerator(plan, gcfg)
         self._plan_file = plan_file
         self.plan = plan
         self.core = core
