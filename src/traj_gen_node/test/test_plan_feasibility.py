@@ -88,9 +88,15 @@ def test_the_bank_limit_bounds_the_radii_in_calm_air_and_in_wind():
     auto = base()
     del auto['waypoints'][1]['radius_m'], auto['waypoints'][2]['radius_m']
     assert check_feasible(parse_plan(auto), 40 * KT_TO_MPS)[2] == []
-    _, _, problems = check_feasible(parse_plan(auto), 70 * KT_TO_MPS)
-    assert [f for f, _ in problems] == ['waypoints[1]', 'waypoints[2]']
-    assert problems[0][1].startswith('automatic turn radius ')
+    # (the generator's own choice: warned, flown with the bank at its limit; adapt: raised)
+    _, warnings, problems = check_feasible(parse_plan(auto), 70 * KT_TO_MPS)
+    assert problems == [] and len(warnings) == 2
+    assert warnings[0].startswith('waypoints[1]: automatic turn radius 969 m (5 deg/s) needs '
+                                  '37.0 deg of bank, below 1043 m')
+    assert warnings[1].startswith('waypoints[2]: automatic loiter radius 969 m')
+    adapted, warnings, _ = check_feasible(parse_plan(auto), 70 * KT_TO_MPS, adapt=True)
+    assert [w.radius_m for w in adapted.waypoints] == [None, 1043, 1043]
+    assert 'raised to 1043 m' in warnings[0]
 
 
 def test_adapt_raises_the_radii_with_warnings():

@@ -95,8 +95,9 @@ def check_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False, 
 
     - a ``radius_m`` below the bank limit's minimum (loiters, fly-by / fly-over turns): a
       problem naming ``waypoints[i].radius_m`` (``adapt``: raised to the minimum, warned); an
-      automatic radius (5 deg/s rule at TAS + wind) below it likewise names ``waypoints[i]``
-      (``adapt``: radius_m set to the minimum);
+      automatic radius (5 deg/s rule at TAS + wind) below it is a warning naming
+      ``waypoints[i]`` (the generator's own choice, flown with the bank at its limit;
+      ``adapt``: radius_m set to the minimum);
     - a leg steeper than the generator's ``max_climb_deg`` / ``max_descent_deg``: a warning (it
       is flown at that angle, the altitude reached late);
     - a waypoint, the start or an event altitude below the ground elevation (origin.alt_m)
@@ -141,10 +142,12 @@ def check_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False, 
             if adapt:
                 warnings.append(f'{fld}: automatic {kind} radius {r_auto:.0f} m '
                                 f'({gcfg.turn_rate_dps:g} deg/s) raised to {r_min:.0f} m, {why}')
-            else:
-                problems.append((fld, f'automatic {kind} radius {r_auto:.0f} m '
-                                      f'({gcfg.turn_rate_dps:g} deg/s) is below {r_min:.0f} m, '
-                                      f'{why} (give radius_m >= {r_min:.0f} or --adapt)'))
+            else:                  # the generator's own choice: flown, the bank at its limit
+                bank = math.degrees(math.atan(vk * vk / (g * r_auto)))
+                warnings.append(f'{fld}: automatic {kind} radius {r_auto:.0f} m '
+                                f'({gcfg.turn_rate_dps:g} deg/s) needs {bank:.1f} deg of bank, '
+                                f'below {r_min:.0f} m, {why}: flown with the bank at its limit '
+                                f'(give radius_m >= {r_min:.0f} or --adapt)')
                 continue
         wps[i] = dataclasses.replace(w, radius_m=r_min)
     # climbs and descents steeper than the generator flies them
