@@ -36,7 +36,7 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
                           loiter_radii_m=planned.get('loiter_radii_m', []))
     # the plan's validation warnings (--adapt, steep legs) appended to any already there
     warns = list(res['planned'].get('warnings') or [])
-    res['planned']['warnings'] = warns + [w for w in res.get('plan_warnings') or []
+    res['planned']['warnings'] = warns + [w for w in res.pop('plan_warnings', None) or []
                                           if w not in warns]
     res['loiter_last_circle_mean_abs_dev_lat_m'] = metrics.last_circle_mean_abs(
         full['t_s'], full['dev_lat_m'], full['chi_ref_deg'], full['segment_kind'])
