@@ -8,12 +8,21 @@ import functools
 import os
 import sys
 
+from .errors import error_lines
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.print_usage(sys.stderr)
         print(f'{self.prog}: error: {message}', file=sys.stderr)
         raise SystemExit(2)
+
+
+def print_error(e):
+    """``autoflight: error: ...`` on stderr: one line, or a plan's or a mission's several
+    problems one per line under the file's name (errors.error_lines)."""
+    for line in error_lines(e):
+        print(f'autoflight: error: {line}', file=sys.stderr)
 
 
 def build_parser():
@@ -57,6 +66,14 @@ def build_parser():
     f.add_argument('--no-record', action='store_true', help='do not record the graph into OUT/bag')
     f.add_argument('--airspeed-kt', type=float, default=None,
                    help="commanded CAS instead of the plan's airspeed_kt (within the aircraft's limits)")
+    f.add_argument('--adapt', action='store_true',
+                   help='fly what the aircraft can of the plan: a turn or loiter radius below the '
+                        "bank limit's minimum (at --wind-kt) raised to it, a leg steeper than the "
+                        'gradient limit flown as steep as it can with the altitude reached late '
+                        '(each warned)')
+    f.add_argument('--max-gradient', default=None, metavar='CLIMB[,DESCENT]',
+                   help="steepest climb (and descent) gradient between waypoints in %% (default: "
+                        "the aircraft file's max_climb_gradient / max_descent_gradient, 10 %%)")
     f.add_argument('--inject', action='append', default=[], metavar='KIND:TARGET@T[+DUR]',
                    help='inject a fault (repeatable): KIND kill|nan|freeze|drop, TARGET a node '
                         'name or a topic, at sim time T [s] for DUR [s] (default: to the end)')
@@ -222,7 +239,7 @@ def main(argv=None):
             print('autoflight: interrupted', file=sys.stderr)
             return 130
         except (ValueError, FileNotFoundError) as e:
-            print(f'autoflight: error: {e}', file=sys.stderr)
+            print_error(e)
             return 2
         except Exception as e:
             from .errors import GraphError
@@ -266,7 +283,8 @@ def main(argv=None):
                           aircraft=args.aircraft, log_rate_hz=args.log_rate_hz,
                           record=not args.no_record, clock=args.clock, inject=args.inject,
                           airspeed_kt=args.airspeed_kt, outer_rate_hz=args.outer_rate_hz, progress=progress,
-                          namespace=args.namespace, airborne=args.airborne,
+                          namespace=args.namespace, airborne=args.airborne, adapt=args.adapt,
+                          max_gradient=args.max_gradient,
                           on_warning=lambda w: print(f'autoflight: warning: {w}', file=sys.stderr),
                           mavlink=_mavlink_args(args))
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
@@ -294,9 +312,7 @@ def main(argv=None):
     except (ValueError, FileNotFoundError) as e:
         if progress is not None:
             progress.close()
-        from .mission_cli import error_lines
-        for line in error_lines(e):
-            print(f'autoflight: error: {line}', file=sys.stderr)
+        print_error(e)
         return 2
     except Exception as e:
         if progress is not None:

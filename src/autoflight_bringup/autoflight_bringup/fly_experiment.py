@@ -17,16 +17,18 @@ import time
 
 import numpy as np
 from std_msgs.msg import String
+from traj_gen_node.feasibility import ground_elevation_m
 
 from autoflight_common import registry
 from autoflight_common.lockstep import period_ns
 
 from . import config, graph
-from .flight_log import FlightLog
+from .flight_log import FailureLimits, FlightLog
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, OUTER_TOPICS,
                           RUN_INFO_TOPIC, mode_history_from_msgs, mode_qos)
-from .run_inputs import check_graph_options, outer_rate, validate, validate_run  # noqa: F401
+from .run_inputs import (check_graph_options, feasibility_limits, outer_rate, parse_max_gradient,  # noqa: F401
+                         plan_check_overrides, validate, validate_run)
 from .run_overrides import estimate_duration_s, event_params, fly_overrides
 
 # The public API of this module (other code, the benchmarks and the tests import it from
@@ -48,7 +50,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             turbulence='none', seed=0, nodes='processes', max_sim_s=None, aircraft='da42',
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
             inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
-            mass_kg=None, plots=True, airborne=False, on_warning=None, mavlink=None):
+            mass_kg=None, plots=True, airborne=False, adapt=False, max_gradient=None,
+            on_warning=None, mavlink=None):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
@@ -56,16 +59,21 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
     writes no plots/ (Monte Carlo campaigns); ``airborne``: a mission file's takeoff and
-    landing are dropped (warned) instead of refused; ``on_warning`` is called with each
-    warning of the plan (what a mission file's translation dropped or adapted; they are in
-    metrics.json ``planned.warnings``); ``mavlink`` adds the ground-station link
+    landing are dropped (warned) instead of refused; ``adapt`` (``--adapt``) flies what the
+    aircraft can of the plan (radii raised to the bank limit's minimum, steeper legs accepted),
+    ``max_gradient`` (``--max-gradient`` CLIMB[,DESCENT] %) replaces the aircraft file's
+    gradient limits; the plan's warnings (what a mission file's translation dropped or adapted,
+    what --adapt changed) are passed to ``on_warning`` (one line each) and kept in
+    metrics.json ``planned.warnings``; ``mavlink`` adds the ground-station link
     (gcs_link_node) to the graph: a dict of its options ``port``, ``target`` ('HOST:PORT'),
     ``key_file``, ``bind``, ``rates`` (['GROUP=HZ', ...]) (docs/ground_station.md), checked
     before anything starts."""
     wall0 = time.monotonic()
     plan, files, plan_warnings = validate_run(plan_path, controller, wind_kt, wind_from_deg,
                                               turbulence, seed, nodes, max_sim_s, aircraft,
-                                              log_rate_hz, airspeed_kt, airborne)
+                                              log_rate_hz, airspeed_kt, airborne, adapt,
+                                              max_gradient)
+    limits = feasibility_limits(files, controller, parse_max_gradient(max_gradient))
     if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
         raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)
@@ -79,7 +87,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     overrides = fly_overrides(plan, plan_path, NODES, controller, wind_kt, wind_from_deg, turbulence,
                               seed, t_max, clock, airspeed_kt=airspeed_kt,
                               outer_rate_hz=outer_hz if outer_rate_hz is not None else None,
-                              faults=faults, ns=ns, extra_overrides=extra_overrides,
+                              faults=faults, ns=ns, extra_overrides=_with_plan_checks(
+                                  extra_overrides, plan_check_overrides(limits, wind_kt, adapt)),
                               airborne=airborne)
     if mass_kg is not None:
         overrides['plant_sim_node']['initial']['mass_kg'] = float(mass_kg)
@@ -92,8 +101,11 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                                     [n for n in NODES if n != 'plant_sim_node'])
     outer_ns = period_ns(outer_hz)
     # the samples come at the plant's rate of this run (its files and overrides)
+    ground_alt_m = ground_elevation_m(plan)
     log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max, outer_period_ns=outer_ns,
-                    rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]))
+                    rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]),
+                    limits=FailureLimits(ground_alt_m=ground_alt_m,
+                                         min_height_agl_m=limits.min_height_agl_m))
     latest = {}
     error = None
     headless = nodes == 'none'
@@ -110,7 +122,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'max_sim_s': t_max, 'outer_rate_hz': outer_hz, 'namespace': ns or '/',
         'faults': [f.as_dict() for f in faults],
         'events': json.loads(event_params(plan)),
-        'plan_warnings': list(plan_warnings),
+        'ground_alt_m': ground_alt_m, 'min_height_agl_m': limits.min_height_agl_m,
+        'adapt': bool(adapt), 'plan_warnings': list(plan_warnings),
     }
     for w in plan_warnings if on_warning is not None else ():
         on_warning(w)
@@ -245,6 +258,13 @@ def _mavlink_overrides(opts, nodes, plan, plan_path, files):
                                           not bind.startswith('127.'))),
             'plan_file': os.path.abspath(plan_path), 'origin': origin,
             **({'rates_hz': rates} if rates else {})}
+
+
+def _with_plan_checks(extra_overrides, checks):
+    """The run's extra overrides with traj_gen_node's plan checks first (theirs win)."""
+    out = {k: dict(v) for k, v in (extra_overrides or {}).items()}
+    out['traj_gen_node'] = dict(checks, **out.get('traj_gen_node', {}))
+    return out
 
 
 def _recorder(bag_dir, info, context, namespace=''):

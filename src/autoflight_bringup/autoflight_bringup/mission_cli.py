@@ -5,6 +5,8 @@
 import os
 import sys
 
+from .errors import error_lines
+
 
 def add_parsers(sub):
     im = sub.add_parser('import', help='translate a mission file (QGC .plan or QGC WPL 110, by '
@@ -23,14 +25,6 @@ def add_parsers(sub):
                     help='plan: QGroundControl .plan (JSON) | wpl: QGC WPL 110 text')
     ex.add_argument('--out', default=None, help='file to write (default: stdout)')
     ex.add_argument('--force', action='store_true', help='overwrite an existing --out')
-
-
-def error_lines(e):
-    """The lines of an error: one per problem of a MissionError, else its message."""
-    problems = getattr(e, 'problems', None)
-    if problems and len(problems) > 1:
-        return ['%s: %d problems:' % (e.source, len(problems))] + ['  %s' % p for p in problems]
-    return [str(e)]
 
 
 def _fail(e):

@@ -351,30 +351,34 @@ def _translate(mission, airborne, terrain_alt_m, airspeed_kt=None):
 
 
 def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, airborne=False,
-                     terrain_alt_m=None):
+                     terrain_alt_m=None, max_descent_gradient=None, warnings=None):
     """(FlightPlan, warnings) of a flight-plan YAML or a mission file (by content).
 
     A mission file is translated (``mission.items_to_plan``) and validated as a plan; its
-    warnings list everything dropped or adapted (a YAML plan has none).  Raises PlanError or
-    MissionError (both ValueError) naming every problem of a mission file."""
+    warnings list everything dropped or adapted (a YAML plan has none).  The gradients and
+    ``warnings`` (a list: gradient problems become warnings in it, ``--adapt``) are
+    ``plan.parse_plan``'s.  Raises PlanError or MissionError (both ValueError) naming every
+    problem of a mission file."""
     from .plan import (DEFAULT_AIRSPEED_LIMITS_KT, DEFAULT_MAX_CLIMB_GRADIENT, PlanError,
                        load_plan, parse_plan)
     lim = DEFAULT_AIRSPEED_LIMITS_KT if airspeed_limits_kt is None else airspeed_limits_kt
     grad = DEFAULT_MAX_CLIMB_GRADIENT if max_climb_gradient is None else max_climb_gradient
+    kw = dict(max_descent_gradient=max_descent_gradient, warnings=warnings)
     source = str(path)
     try:
         text = _read_text(path)
     except MissionError:
-        return load_plan(path, lim, grad), []       # its own message for a missing file
+        return load_plan(path, lim, grad, **kw), []     # its own message for a missing file
     if detect(text) is None:
-        return load_plan(path, lim, grad), []
+        return load_plan(path, lim, grad, **kw), []
     mission = parse_mission(text, source)
-    obj, warnings, seqs = _translate(mission, airborne, terrain_alt_m)
+    obj, found, seqs = _translate(mission, airborne, terrain_alt_m)
     try:
-        plan = parse_plan(obj, source=source, airspeed_limits_kt=lim, max_climb_gradient=grad)
+        plan = parse_plan(obj, source=source, airspeed_limits_kt=lim, max_climb_gradient=grad, **kw)
     except PlanError as e:
-        raise MissionError([_item_problem(e, seqs)], source) from None
-    return plan, warnings
+        raise MissionError([_item_problem(PlanError(f, p, source), seqs)
+                            for f, p in (e.problems or [(e.field, e.problem)])], source) from None
+    return plan, found
 
 
 def _item_problem(e, seqs):
