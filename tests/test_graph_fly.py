@@ -134,7 +134,7 @@ def test_bad_plan_exits_2_and_keeps_results(tmp_path, text, field):
     assert 'Traceback' not in r.stderr and field in lines[min(1, len(lines) - 1)], r.stderr
     # one problem: one line; several (the short legs): a heading line, then one per problem
     assert len(lines) == 1 or (lines[0].endswith(f'{len(lines) - 1} problems:') and
-                               all(line.startswith('  ') for line in lines[1:])), r.stderr
+                               all(line.startswith('autoflight: error:   ') for line in lines[1:])), r.stderr
     assert sorted(os.listdir(out)) == ['keep.txt']
 
 

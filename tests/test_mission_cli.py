@@ -118,7 +118,7 @@ def test_bad_files_exit_2_with_every_problem_and_nothing_touched(tmp_path, capsy
         rc, _, err = _run(capsys, *argv)
         assert rc == 2
         lines = err.strip().splitlines()
-        assert lines == [f'autoflight: error: {bad}: 3 problems:',
+        assert lines == [f'autoflight: error: {bad.name}: 3 problems:',
                          'autoflight: error:   item 1 (NAV_WAYPOINT): frame LOCAL_NED is not '
                          'supported (GLOBAL, GLOBAL_RELATIVE_ALT, GLOBAL_TERRAIN_ALT and their '
                          '_INT variants)',

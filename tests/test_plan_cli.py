@@ -49,23 +49,23 @@ def test_every_problem_is_listed_one_per_line(tmp_path):
     lines = _bad(tmp_path, plan)
     assert lines == [
         'autoflight: error: bad.yaml: 6 problems:',
-        "  waypoints[0].radius: unknown key; did you mean 'radius_m'?",
-        "  waypoints[1].east_m: must be a number, got 'abc'",
-        '  waypoints[2].alt_m: must be <= 10000 m MSL, got 99999',
-        "  waypoints[2].type: must be one of fly_by | fly_over | loiter, got 'hover' (did you "
+        "autoflight: error:   waypoints[0].radius: unknown key; did you mean 'radius_m'?",
+        "autoflight: error:   waypoints[1].east_m: must be a number, got 'abc'",
+        'autoflight: error:   waypoints[2].alt_m: must be <= 10000 m MSL, got 99999',
+        "autoflight: error:   waypoints[2].type: must be one of fly_by | fly_over | loiter, got 'hover' (did you "
         "mean 'fly_over'?)",
-        '  events[0].t_s: must be >= 0 s, got -1',
-        "  events[0].heading_deg: missing (mode 'heading_hold' needs heading_deg)"]
+        'autoflight: error:   events[0].t_s: must be >= 0 s, got -1',
+        "autoflight: error:   events[0].heading_deg: missing (mode 'heading_hold' needs heading_deg)"]
     # what the aircraft cannot fly: both radii (calm and in wind) and the ground, at once
     plan = _plan(tmp_path, SMALL.replace('alt_m: 1000, type: loiter', 'alt_m: 520, type: loiter')
                  .replace('2500, east_m: 2500', '2500, east_m: 8000'), 'small.yaml')
     lines = _bad(tmp_path, plan, '--wind-kt', '20')
     assert lines[0] == 'autoflight: error: small.yaml: 3 problems:'
-    assert lines[1].startswith('  waypoints[1].radius_m: turn radius 250 m is below 505 m, the '
+    assert lines[1].startswith('autoflight: error:   waypoints[1].radius_m: turn radius 250 m is below 505 m, the '
                                'minimum for the 35 deg bank limit at 90 kt CAS')
     assert '+ 20 kt wind' in lines[1] and 'or --adapt' in lines[1]
-    assert lines[2].startswith('  waypoints[2].radius_m: loiter radius 200 m is below 486 m')  # 520 m
-    assert lines[3] == ('  waypoints[2].alt_m: 520 m MSL is below 530 m MSL, the ground '
+    assert lines[2].startswith('autoflight: error:   waypoints[2].radius_m: loiter radius 200 m is below 486 m')  # 520 m
+    assert lines[3] == ('autoflight: error:   waypoints[2].alt_m: 520 m MSL is below 530 m MSL, the ground '
                         'elevation 500 m MSL (origin.alt_m) + min_height_agl_m 30 m')
     # one problem: one line, as before
     lines = _bad(tmp_path, _plan(tmp_path, SMALL, 'small.yaml'), '--controller', 'ndi',
