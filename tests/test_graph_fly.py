@@ -176,7 +176,7 @@ def test_fly_bag_is_complete_and_readable_by_rosbags(flown):
         for conn, _, raw in r.messages():
             ts.deserialize_cdr(raw, conn.msgtype)
             seen[conn.topic] = seen.get(conn.topic, 0) + 1
-    assert seen == counts
+    assert seen == {t: n for t, n in counts.items() if n}   # (a topic no message came on: 0)
     # the graph's lockstep stream is complete: one odometry message per simulated step
     assert counts['/plant/odom'] >= res['samples']
 

@@ -136,11 +136,18 @@ def test_benchmark_overrides_validate(written, tmp_path):
     for extra in extras:
         with pytest.raises(_Written):
             run_fly(TRIANGLE, str(tmp_path), extra_overrides=extra)
+    # make compare's controller variants (campaign specs: the tuned periods), as a flight
+    # of the campaign applies them (campaign.run.fly_kwargs)
+    from autoflight_bringup.campaign.run import fly_kwargs
+    from autoflight_bringup.campaign.spec import spec_from_dict
     compare = _benchmark('compare')
-    for law, lat in (('l1', {'period_s': 12.0}), ('npfg', {'period_s': 8.0})):
-        sp = compare.spec('triangle', law, 20.0, 'none', lat, 'none')
+    cs = spec_from_dict(compare.comparison_spec({'triangle': TRIANGLE}, compare.WINDS[1:2], 1,
+                                                'none', {'l1': 12.0, 'npfg': 8.0}))
+    rows = [r for r in cs.rows() if r['controller'] in ('l1_tuned', 'npfg_tuned')]
+    info = {'max_sim_s': None, 'log_rate_hz': 20.0, 'variants': cs.variants}
+    for r in rows:
         with pytest.raises(_Written):
-            compare.fly((str(tmp_path / law), sp))
+            run_fly(TRIANGLE, str(tmp_path / r['controller']), **fly_kwargs(r, info))
     assert len(written) == len(extras) + 2
     for over in written:
         assert _check_overrides(over) == 4
