@@ -110,8 +110,12 @@ def test_adapt_raises_the_radii_with_warnings():
                            'minimum for the 35 deg bank limit at 90 kt CAS (94 kt TAS at 1000 m) '
                            f'+ 20 kt wind, ground speed up to 58.9 m/s')
     assert warnings[1].startswith(f'waypoints[2].radius_m: loiter radius 200 m raised to {need} m')
-    # the adapted plan passes; the first waypoint and a last fly-by have no turn of their own
-    assert check_feasible(adapted, 20 * KT_TO_MPS) == (adapted, [], [])
+    # the adapted plan passes (its radii at the minimum: the bank at its limit, warned); the
+    # first waypoint and a last fly-by have no turn of their own
+    again, warned, problems = check_feasible(adapted, 20 * KT_TO_MPS)
+    assert again is adapted and problems == []
+    assert [w.split(':')[0] for w in warned] == ['waypoints[1].radius_m', 'waypoints[2].radius_m']
+    assert all('little bank left' in w for w in warned)
     last = base()
     last['waypoints'][2] = {'north_m': 4000, 'east_m': 4000, 'alt_m': 1000, 'radius_m': 10}
     last['waypoints'][0]['radius_m'] = 10
@@ -210,3 +214,17 @@ def test_load_feasible_reports_parse_feasibility_and_leg_problems(tmp_path):
         load_feasible(path, airspeed_kt=120.0, adapt=False,
                       limits=FeasibilityLimits(bank_max_deg=35.0))
     assert f'below {r_min(0.0, cas_kt=120.0)} m' in ei.value.problem
+
+
+def test_a_radius_just_above_the_minimum_is_flown_and_warned():
+    """At R_min the steady turn takes the whole bank limit: nothing is left to correct a
+    deviation with (a 400 m loiter at 97 kt: max |dy| 16 m, bank at 35.1 deg). A radius that
+    needs more than 90 % of the limit is flown, and warned; a wider one is not."""
+    near = base()
+    need = r_min(20.0)
+    near['waypoints'][1]['radius_m'] = need + 5            # 34.7 deg of 35
+    near['waypoints'][2]['radius_m'] = 2 * need            # 19 deg
+    _, warnings, problems = check_feasible(parse_plan(near), 20 * KT_TO_MPS)
+    assert problems == [] and len(warnings) == 1
+    assert warnings[0].startswith(f'waypoints[1].radius_m: turn radius {need + 5} m needs 34.')
+    assert 'of the 35 deg bank limit' in warnings[0] and 'little bank left' in warnings[0]

@@ -28,6 +28,9 @@ __all__ = ['FeasibilityLimits', 'check_feasible', 'load_feasible', 'min_turn_rad
 
 DEFAULT_BANK_MAX_DEG = 35.0        # the trajectory controllers' bank limit (aircraft files)
 DEFAULT_MIN_HEIGHT_AGL_M = 30.0    # below the ground elevation + this: the ground
+#: a turn that needs more than this fraction of the bank limit in the steady turn leaves little
+#: bank to correct a deviation with: flown, and warned
+BANK_MARGIN = 0.9
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,6 +127,12 @@ def check_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False, 
         kind = 'loiter' if w.is_loiter else 'turn'
         if w.radius_m is not None:
             if w.radius_m >= r_min:
+                bank = math.degrees(math.atan(vk * vk / (g * w.radius_m)))
+                if bank > BANK_MARGIN * phi:
+                    warnings.append(f'waypoints[{i}].radius_m: {kind} radius {w.radius_m:.0f} m '
+                                    f'needs {bank:.1f} deg of the {phi:g} deg bank limit at ground '
+                                    f'speed {vk:.1f} m/s: little bank left to correct deviations '
+                                    f'with (more than {BANK_MARGIN:.0%} of the limit)')
                 continue
             fld = f'waypoints[{i}].radius_m'
             if adapt:
