@@ -242,3 +242,19 @@ def test_a_node_says_once_that_an_input_is_not_of_its_run(rclpy_context):
     assert foreign == ["input odom on /iso_test/odom has stamp t=0.50 s older than this run's "
                        't=2.00 s: another graph on this ROS domain? (ignored; 1 publisher of '
                        '/iso_test/odom)'], said                  # once: not again for 0.7 s
+
+
+def test_a_node_that_hangs_in_its_teardown_still_ends():
+    """node_base's stop watchdog: once the context is shut down (what rclpy's SIGINT/SIGTERM
+    handlers do), a process stuck afterwards (as in a middleware teardown that hangs) ends
+    within the grace time, status 1, saying so."""
+    code = ('import time, rclpy\n'
+            'from autoflight_common.ros.node_base import _stop_watchdog\n'
+            'ctx = rclpy.Context(); rclpy.init(context=ctx)\n'
+            '_stop_watchdog(ctx, "hung_node", 0.5)\n'
+            'rclpy.shutdown(context=ctx)\n'
+            'time.sleep(60)\n')
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 1 and time.monotonic() - t0 < 20.0
+    assert 'hung_node: still stopping 0.5 s after the shutdown: exiting' in r.stderr

@@ -586,6 +586,28 @@ def check_params_files(args):
     return '; '.join(problems) or None
 
 
+#: after a shutdown (SIGINT/SIGTERM: rclpy's handlers shut the context down at once) a node
+#: process ends within this, even when the middleware hangs in its teardown
+STOP_GRACE_S = 6.0
+
+
+def _stop_watchdog(context, name, grace_s=STOP_GRACE_S):
+    """A daemon thread: once ``context`` is shut down, the process has ``grace_s`` to end by
+    itself (destroy the node, shut rclpy down); then it exits (os._exit, status 1) with a line
+    on stderr. A node that hangs in the middleware's teardown (seen rarely with Fast DDS under
+    load) would otherwise outlive its run and keep its ROS domain busy."""
+    import threading
+
+    def watch():
+        while context.ok():
+            time.sleep(0.1)
+        time.sleep(grace_s)
+        print(f'{name}: still stopping {grace_s:g} s after the shutdown: exiting',
+              file=sys.stderr, flush=True)
+        os._exit(1)
+    threading.Thread(target=watch, name='stop-watchdog', daemon=True).start()
+
+
 def run_node(node_factory, args=None, name='node'):
     """main() of a node executable: clear one-line errors, clean shutdown on SIGINT/SIGTERM
     (and on the death of the runner that started it, see :func:`die_with_parent`)."""
@@ -607,6 +629,7 @@ def run_node(node_factory, args=None, name='node'):
     code = 0
     try:
         node = node_factory()
+        _stop_watchdog(node.context, name)
         executor = make_executor()
         executor.add_node(node)
         # EventsExecutor.spin() busy-waits and ignores SIGINT in these wheels: a Spinner runs
