@@ -395,8 +395,15 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
     done = failed = 0
     ac = as_completed(futs)
     last_poll = 0.0
+    # Ctrl-C (SIGINT) sets a flag the loop checks: a KeyboardInterrupt raised wherever the
+    # signal lands (inside distributed's calls it can be swallowed) would not always stop it
+    interrupted = threading.Event()
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, lambda *_: interrupted.set()) if main else None
     try:
         while not ac.is_empty():
+            if interrupted.is_set():
+                raise KeyboardInterrupt
             batch = ac.next_batch(block=False)
             for fut in batch:
                 if fut.status == 'finished':
@@ -426,6 +433,8 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
             if not batch:
                 time.sleep(0.1)
     finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
         if progress is not None:
             progress.close()
     return done, failed
