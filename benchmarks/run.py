@@ -133,15 +133,20 @@ def main(argv=None):
                     help='flights of the campaign throughput rows (0: none; default 40)')
     ap.add_argument('--campaign-sim-s', type=float, default=60.0,
                     help='simulated seconds of each campaign flight (default 60)')
+    ap.add_argument('--campaign-only', action='store_true',
+                    help='the campaign throughput rows alone (not the plant, graph and real-time rows)')
     args = ap.parse_args(argv)
     rates = [float(r) for r in args.outer_rates.split(',') if r.strip()]
     rt_rates = rates if args.realtime_rates is None else [
         float(r) for r in args.realtime_rates.split(',') if r.strip()]
     print(f'machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()}', flush=True)
-    for turb, (rtf, us) in plant_rtf().items():
+    if args.campaign_only:
+        rates, rt_rates = [], []
+    for turb, (rtf, us) in ({} if args.campaign_only else plant_rtf()).items():
         print(f'plant alone (turbulence {turb}): real-time factor {rtf:7.1f}  ({us:6.1f} us/step)', flush=True)
-    ok, line = recorder_burst()
-    print(f"recorder at 20 000 msgs/s: {'nothing lost' if ok else 'LOST MESSAGES'} ({line})", flush=True)
+    if not args.campaign_only:
+        ok, line = recorder_burst()
+        print(f"recorder at 20 000 msgs/s: {'nothing lost' if ok else 'LOST MESSAGES'} ({line})", flush=True)
     S = f'triangle {args.sim_s:.0f} s'
     for rate in rates:
         hl = fly('none', args.sim_s, outer_rate_hz=rate)
@@ -159,6 +164,7 @@ def main(argv=None):
                       flush=True)
     if args.campaign_flights:
         n, cs = args.campaign_flights, args.campaign_sim_s
+        fly('none', cs)                             # (warm: the imports and caches of a worker)
         one = fly('none', cs)
         one_rtf = cs / one['wall_total_s']          # one `autoflight fly` headless, start-up included
         loop_rtf = cs / one['wall_time_s']
