@@ -474,3 +474,30 @@ def test_mode_graph_flies_the_rows_of_the_headless_campaign(tmp_path):
     assert t['controller'] == ['ndi', 'l1'] and not any(t['failed'])
     assert same_tables({c: v for c, v in tables['headless'].items() if c != 'src_version'},
                        {c: v for c, v in t.items() if c != 'src_version'})
+
+
+WPL_WITH_TAKEOFF = '\n'.join([
+    'QGC WPL 110',
+    '0\t1\t0\t16\t0\t0\t0\t0\t48.25\t11.65\t500\t1',
+    '1\t0\t3\t22\t15\t0\t0\t0\t48.25\t11.65\t150\t1',
+    '2\t0\t3\t16\t0\t0\t0\t0\t48.30\t11.65\t500\t1',
+    '3\t0\t3\t16\t0\t0\t0\t0\t48.30\t11.75\t500\t1', ''])
+
+
+def test_a_mission_with_a_takeoff_needs_airborne(tmp_path):
+    """A campaign over a mission file (ArduPilot's .txt): its takeoff is refused before anything
+    flies, unless the spec says ``airborne: true`` (fly --airborne), which the rows then fly."""
+    (tmp_path / 'mission.txt').write_text(WPL_WITH_TAKEOFF)
+    raw = dict(plans=['mission.txt'], samples=1, max_sim_s=5.0, keep=0)
+    with pytest.raises(SpecError) as e:
+        spec_from_dict(dict(raw), base_dir=str(tmp_path))
+    assert any('NAV_TAKEOFF' in p and '--airborne' in p for p in e.value.problems), e.value.problems
+    with pytest.raises(SpecError) as e:
+        spec_from_dict(dict(raw, airborne='yes', adapt=1), base_dir=str(tmp_path))
+    assert [p for p in e.value.problems if p.startswith(('airborne:', 'adapt:'))] == [
+        "airborne: expected true or false, got 'yes'", 'adapt: expected true or false, got 1']
+    s = spec_from_dict(dict(raw, airborne=True), base_dir=str(tmp_path))
+    assert s.airborne and s.canonical()['airborne'] is True and 'adapt' not in s.canonical()
+    info = {'max_sim_s': 5.0, 'log_rate_hz': 20.0, 'airborne': True}
+    r = crun.fly_task(s.rows()[0], info, s.plan_texts['mission'], keep=0)['row']
+    assert not r['failed'], r['failure']

@@ -56,7 +56,8 @@ def _campaign_info(spec, src, git):
             'max_sim_s': spec.max_sim_s, 'log_rate_hz': spec.log_rate_hz, 'keep': spec.keep,
             'worst_by': spec.worst_by, 'rows': spec.n_rows, 'cells': len(spec.cells),
             'samples': spec.samples, 'src_version': src, 'git': git,
-            'variants': spec.variants, 'mode': spec.mode,
+            'variants': spec.variants, 'mode': spec.mode, 'airborne': spec.airborne,
+            'adapt': spec.adapt,
             'plans': {n: f'plans/{n}.yaml' for n in spec.plans}}
 
 

@@ -131,7 +131,8 @@ def fly_kwargs(row, spec_info):
     aircraft = plant.split(':', 1)[1] if plant.startswith('jsbsim:') else plant
     v = (spec_info.get('variants') or {}).get(row['controller'])
     law, params = (row['controller'], None) if v is None else (v['controller'], v['params'] or None)
-    return dict(controller=law, extra_overrides=params, wind_kt=row['wind_speed_kt'],
+    flags = {k: True for k in ('airborne', 'adapt') if spec_info.get(k)}
+    return dict(controller=law, extra_overrides=params, wind_kt=row['wind_speed_kt'], **flags,
                 wind_from_deg=row['wind_from_deg'], turbulence=row['turbulence'],
                 seed=int(row['turbulence_seed']), max_sim_s=spec_info['max_sim_s'],
                 aircraft=aircraft, log_rate_hz=spec_info['log_rate_hz'],
@@ -381,7 +382,8 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
     Returns (number finished, number failed)."""
     from distributed import as_completed
     info = {'max_sim_s': spec.max_sim_s, 'log_rate_hz': spec.log_rate_hz,
-            'variants': spec.variants, 'nodes': spec.nodes}
+            'variants': spec.variants, 'nodes': spec.nodes, 'airborne': spec.airborne,
+            'adapt': spec.adapt}
     keeper = Keeper(out_dir, spec.keep, spec.worst_by)
     keeper.restore(finished_rows(out_dir).values())
     digest = spec.digest()

@@ -25,7 +25,7 @@ from autoflight_common.schema import finite
 #: top-level fields of a spec
 FIELDS = ('name', 'plans', 'controllers', 'plants', 'samples', 'seed', 'sampling', 'factorial',
           'cases', 'dispersions', 'max_sim_s', 'keep', 'worst_by', 'retries', 'log_rate_hz',
-          'mode')
+          'mode', 'airborne', 'adapt')
 SAMPLING = ('random', 'lhs')
 #: how the flights fly: headless (the default; the graph's trajectory bit for bit) or through
 #: the node graph (``--nodes single``, or ``processes``: one process per node; each flight on a
@@ -135,6 +135,8 @@ class Spec:
     variants: dict = dataclasses.field(default_factory=dict)
     cases: list = dataclasses.field(default_factory=list)       # [{input: value}], crossed
     mode: str = 'headless'
+    airborne: bool = False      # a mission file's takeoff and landing dropped (fly --airborne)
+    adapt: bool = False         # fly what the aircraft can of the plans (fly --adapt)
 
     @property
     def nodes(self):
@@ -199,6 +201,9 @@ class Spec:
             out['cases'] = [dict(c) for c in self.cases]
         if self.mode != 'headless':
             out['mode'] = self.mode
+        for k in ('airborne', 'adapt'):
+            if getattr(self, k):
+                out[k] = True
         return out
 
     def digest(self):
@@ -442,7 +447,8 @@ def _check_flights(spec, problems):
             def problem(v):
                 try:
                     validate(path, 'ndi', float(wind_hi), 0.0, 'none', 0, 'none', spec.max_sim_s,
-                             aircraft, spec.log_rate_hz, airspeed_kt=v)
+                             aircraft, spec.log_rate_hz, airspeed_kt=v, adapt=spec.adapt,
+                             airborne=spec.airborne)
                 except (ValueError, OSError) as e:
                     return str(e).splitlines()[0]
                 return None
@@ -603,6 +609,13 @@ def spec_from_dict(raw, base_dir='.', source=''):
                             f'one of {", ".join(CONTROLLERS)}')
     if len(set(controllers)) != len(controllers):
         problems.append(f'controllers: a name is given twice: {controllers!r}')
+    flags = {}
+    for k in ('airborne', 'adapt'):
+        v = raw.get(k, False)
+        if not isinstance(v, bool):
+            problems.append(f'{k}: expected true or false, got {v!r}')
+            v = False
+        flags[k] = v
     mode = raw.get('mode', 'headless')
     if mode not in MODES:
         problems.append(f'mode: expected one of {", ".join(MODES)}, got {mode!r}{_closest(str(mode), MODES)}')
@@ -695,7 +708,7 @@ def spec_from_dict(raw, base_dir='.', source=''):
                 max_sim_s=float(max_sim_s) if max_sim_s is not None else None, keep=keep,
                 worst_by=worst_by, retries=retries, log_rate_hz=float(log_rate_hz),
                 plan_texts=texts, source=os.path.abspath(source) if source else '',
-                variants=variants, cases=cases, mode=mode)
+                variants=variants, cases=cases, mode=mode, **flags)
     if spec.n_rows > MAX_ROWS:
         problems.append(f'samples: {spec.n_rows} rows ({len(spec.cells)} cells x {samples}) '
                         f'is more than {MAX_ROWS}')
