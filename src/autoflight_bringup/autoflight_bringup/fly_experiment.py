@@ -27,8 +27,8 @@ from .flight_log import FailureLimits, FlightLog
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, OUTER_TOPICS,
                           RUN_INFO_TOPIC, mode_history_from_msgs, mode_qos)
-from .run_inputs import (check_graph_options, feasibility_limits, outer_rate, parse_max_gradient,  # noqa: F401
-                         plan_check_overrides, validate, validate_run)
+from .run_inputs import (check_graph_options, outer_rate, plan_check_overrides,  # noqa: F401
+                         validate, validate_run)
 from .run_overrides import estimate_duration_s, event_params, fly_overrides
 
 # The public API of this module (other code, the benchmarks and the tests import it from
@@ -69,11 +69,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     ``key_file``, ``bind``, ``rates`` (['GROUP=HZ', ...]) (docs/ground_station.md), checked
     before anything starts."""
     wall0 = time.monotonic()
-    plan, files, plan_warnings = validate_run(plan_path, controller, wind_kt, wind_from_deg,
-                                              turbulence, seed, nodes, max_sim_s, aircraft,
-                                              log_rate_hz, airspeed_kt, airborne, adapt,
-                                              max_gradient)
-    limits = feasibility_limits(files, controller, parse_max_gradient(max_gradient))
+    plan, files, plan_warnings, limits = validate_run(
+        plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
+        aircraft, log_rate_hz, airspeed_kt, airborne, adapt, max_gradient)
     if mass_kg is not None and not (math.isfinite(mass_kg) and mass_kg > 0.0):
         raise ValueError(f'mass_kg must be a positive number, got {mass_kg!r}')
     outer_hz = outer_rate(files, outer_rate_hz)

@@ -29,9 +29,9 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
     elevation) and the legs against their turns, every problem in one PlanError; ``adapt``
     (``--adapt``) flies what it can instead (the plan returned is the one flown); the plan's
     warnings are appended to the list ``warnings``."""
-    plan, files, found = validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence,
-                                      seed, nodes, max_sim_s, aircraft, log_rate_hz, airspeed_kt,
-                                      airborne, adapt, max_gradient)
+    plan, files, found, _ = validate_run(plan_path, controller, wind_kt, wind_from_deg,
+                                         turbulence, seed, nodes, max_sim_s, aircraft, log_rate_hz,
+                                         airspeed_kt, airborne, adapt, max_gradient)
     if warnings is not None:
         warnings.extend(found)
     return plan, files
@@ -40,9 +40,10 @@ def validate(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, no
 def validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes,
                  max_sim_s, aircraft, log_rate_hz, airspeed_kt=None, airborne=False, adapt=False,
                  max_gradient=None):
-    """:func:`validate` and the warnings of the plan: what the translation of a mission file
-    (QGC .plan or WPL, by content) dropped or adapted (``airborne``: its takeoff and landing
-    dropped), and what ``adapt`` changed or a steep leg will fly late."""
+    """(plan, parameter files, warnings, FeasibilityLimits): :func:`validate`, the warnings of
+    the plan (what the translation of a mission file, QGC .plan or WPL by content, dropped or
+    adapted, ``airborne``: its takeoff and landing dropped; what ``adapt`` changed or a steep
+    leg will fly late) and the limits the plan was checked against."""
     from traj_gen_node.feasibility import load_feasible
     from traj_gen_node.generator import GeneratorConfig, min_leg_fn
     from traj_gen_node.step import SCHEMA as TRAJ_GEN_SCHEMA
@@ -79,7 +80,7 @@ def validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed
     plan, found = load_feasible(plan_path, (float(lim[0]), float(lim[1])), limits,
                                 wind_kt * KT_TO_MPS, adapt, gcfg, airspeed_kt=airspeed_kt,
                                 min_leg_fn=min_leg_fn(gcfg, wind_kt * KT_TO_MPS), airborne=airborne)
-    return plan, files, found
+    return plan, files, found, limits
 
 
 def parse_max_gradient(value):
