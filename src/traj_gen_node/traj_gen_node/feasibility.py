@@ -197,6 +197,19 @@ def check_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False, 
     return plan, warnings, problems
 
 
+def require_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False, generator=None,
+                     min_leg_fn=None):
+    """(plan as flown, warnings) of :func:`check_feasible`, with the leg check ``min_leg_fn``
+    (``planner.min_leg_fn``) on the plan as flown; every problem in one PlanError.  What a plan
+    file and an uploaded route (traj_gen's plan_request) both go through."""
+    plan, warnings, problems = check_feasible(plan, wind_mps, limits, adapt, generator)
+    if min_leg_fn is not None:
+        problems += plan.geometry_problems(min_leg_fn)
+    if problems:
+        raise PlanError.collect(problems, plan.source)
+    return plan, warnings
+
+
 def load_feasible(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT, limits=FeasibilityLimits(),
                   wind_mps=0.0, adapt=False, generator=None, airspeed_kt=None, min_leg_fn=None,
                   airborne=False):
@@ -218,9 +231,5 @@ def load_feasible(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT, limits=Fe
     if airspeed_kt is not None:
         plan = with_airspeed(plan, float(airspeed_kt))
     warnings = list(translated) + (warnings or [])
-    plan, more, problems = check_feasible(plan, wind_mps, limits, adapt, generator)
-    if min_leg_fn is not None:
-        problems += plan.geometry_problems(min_leg_fn)
-    if problems:
-        raise PlanError.collect(problems, plan.source)
+    plan, more = require_feasible(plan, wind_mps, limits, adapt, generator, min_leg_fn)
     return plan, warnings + more

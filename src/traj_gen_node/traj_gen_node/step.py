@@ -27,7 +27,7 @@ from autoflight_common.units import KT_TO_MPS
 from autoflight_common.schema import LOCKSTEP, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 
 from .feasibility import (DEFAULT_BANK_MAX_DEG, DEFAULT_MIN_HEIGHT_AGL_M, FeasibilityLimits,
-                          check_feasible, load_feasible)
+                          load_feasible, require_feasible)
 from .generator import GeneratorConfig, TrajectoryGenerator
 from .mission import MissionError
 from .plan import DEFAULT_AIRSPEED_LIMITS_KT, DEFAULT_MAX_CLIMB_GRADIENT, PlanError, parse_plan
@@ -248,8 +248,11 @@ class TrajGenStep:
         except PlanError as e:
             raise _Refused(rid, e.lines()) from None
         # what the aircraft can fly (turn radii at the bank limit, the ground), as a plan file
-        plan, _, found = check_feasible(plan, wind, limits, adapt, gcfg)
-        problems = [': '.join(x for x in fp if x) for fp in found]
+        problems = []
+        try:
+            plan, _ = require_feasible(plan, wind, limits, adapt, gcfg)
+        except PlanError as e:
+            problems = e.lines()
         mine, new = self.plan.origin, plan.origin
         if mine is not None and new is not None and (
                 abs(mine.lat_deg - new.lat_deg) > 1e-7 or abs(mine.lon_deg - new.lon_deg) > 1e-7):
