@@ -974,10 +974,10 @@ def is_home_item(it, home):
         return False
     rel = it.frame in (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
                        mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
+    from autoflight_common.geodesy import LocalFrame
     try:
         dz = float(it.z) if rel else float(it.z) - float(home.alt_m)
-        dn = (float(it.x) - home.lat_deg) * 111_320.0
-        de = (float(it.y) - home.lon_deg) * 111_320.0 * math.cos(math.radians(home.lat_deg))
+        dn, de, _ = LocalFrame(home.lat_deg, home.lon_deg, 0.0).to_ned(float(it.x), float(it.y), 0.0)
     except (TypeError, ValueError):
         return False
     tol = HOME_ITEM_TOLERANCE_M
