@@ -32,6 +32,8 @@ import time
 
 import yaml
 
+from sections import replace_section      # (benchmarks/, beside this script)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PLANS = {
     'triangle': os.path.join(ROOT, 'src', 'autoflight_bringup', 'plans', 'triangle.yaml'),
@@ -517,8 +519,7 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
     winds = winds or WINDS
     names = [c[0] for c in ctrls]
     mark = lambda k: ' †' if k in marked else ''  # noqa: E731
-    lines = ['', '## Comparison', '',
-             _how_flown(nodes, wall, flights, reused, total or len(flights), options) +
+    lines = [_how_flown(nodes, wall, flights, reused, total or len(flights), options) +
              _trees_text(trees) +
              _winds_text(winds, seed) + 'Every controller drives the same command '
              'transformation and inner loop; l1 and npfg replace only the lateral law (the vertical '
@@ -559,17 +560,7 @@ def write_doc(path, res, tune, best, ctrls, nodes, wall, figs=None, flights=(), 
         for (plan, w), name in figs.items():
             lines.append(f'- {plan}, {w}: ![](figures/{name})')
         lines.append('')
-    text, after = '# Controller comparison\n', ''
-    if os.path.exists(path):
-        with open(path) as f:
-            text = f.read()
-    if '\n## Comparison\n' in text:                 # the sections after it stay (## Dispersion)
-        i = text.index('\n## Comparison\n')
-        j = text.find('\n## ', i + 1)
-        after = text[j:] if j >= 0 else ''
-        text = text[:i]
-    with open(path, 'w') as f:
-        f.write(text.rstrip('\n') + '\n' + '\n'.join(lines).rstrip('\n') + '\n' + after)
+    replace_section(path, '## Comparison', lines, title='# Controller comparison')
 
 
 if __name__ == '__main__':

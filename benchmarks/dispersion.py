@@ -16,28 +16,11 @@ import shutil
 import sys
 import time
 
+from sections import replace_section      # (benchmarks/, beside this script)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPEC = os.path.join(ROOT, 'benchmarks', 'dispersion.yaml')
 HEADING = '## Dispersion'
-
-
-def replace_section(path, heading, body):
-    """Write ``body`` (lines) as the section ``heading`` of the markdown file ``path``: in place of
-    the section there is (up to the next heading of its level), else at the end."""
-    text = ''
-    if os.path.exists(path):
-        with open(path) as f:
-            text = f.read()
-    block = '\n'.join([heading, ''] + body).rstrip('\n') + '\n'
-    marker = f'\n{heading}\n'
-    if marker in text:
-        i = text.index(marker) + 1
-        j = text.find('\n## ', i)
-        text = text[:i] + block + (text[j:] if j >= 0 else '')
-    else:
-        text = text.rstrip('\n') + '\n\n' + block
-    with open(path, 'w') as f:
-        f.write(text)
 
 
 def render(out, doc, wall_s=None):
