@@ -467,6 +467,12 @@ def _check_flights(spec, problems):
                     break
 
 
+def _is_name(name):
+    """A name of a plan or a controller variant: letters, digits, - and _ (it names files and
+    figures)."""
+    return isinstance(name, str) and bool(name) and all(c.isalnum() or c in '-_' for c in name)
+
+
 def _variant(field, raw, problems):
     """(name, {'controller', 'params'}) of a controller variant: ``{name: l1_tuned, controller:
     l1, params: {traj_ctrl_node: {l1: {period_s: 10}}}}`` (the parameters are checked against
@@ -480,7 +486,7 @@ def _variant(field, raw, problems):
             problems.append(f'{field}.{k}: unknown field{_closest(str(k), VARIANT_FIELDS)}; a '
                             f'variant has {", ".join(VARIANT_FIELDS)}')
     name, law = raw.get('name'), raw.get('controller')
-    if not (isinstance(name, str) and name and all(ch.isalnum() or ch in '-_' for ch in name)):
+    if not _is_name(name):
         problems.append(f'{field}.name: expected a name of letters, digits, - and _, got {name!r}')
     if law not in CONTROLLERS:
         problems.append(f'{field}.controller: expected one of {", ".join(CONTROLLERS)}, got '
@@ -573,8 +579,7 @@ def spec_from_dict(raw, base_dir='.', source=''):
         if isinstance(p, dict):             # {name: NAME, file: PATH}: a plan under a name
             bad = [k for k in p if k not in ('name', 'file')]
             pname, p = p.get('name'), p.get('file')
-            if bad or not isinstance(p, str) or not (
-                    isinstance(pname, str) and pname and all(c.isalnum() or c in '-_' for c in pname)):
+            if bad or not isinstance(p, str) or not _is_name(pname):
                 problems.append(f'plans[{i}]: expected a plan name or file, or {{name: NAME, file: '
                                 f'PATH}} with a name of letters, digits, - and _')
                 continue
