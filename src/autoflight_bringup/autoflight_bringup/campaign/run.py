@@ -408,14 +408,18 @@ def run_rows(spec, rows, out_dir, client, progress=None, on_row=None):
                 raise KeyboardInterrupt
             batch = ac.next_batch(block=False)
             for fut in batch:
-                if fut.status == 'finished':
-                    out = fut.result()
-                    row, ts = out['row'], out['timeseries']
-                else:                       # lost more often than allowed (KilledWorker), ...
+                exc = None
+                if fut.status != 'finished':
+                    # a result lost with the worker that held it (killed after the flight, before
+                    # the client took it) is computed again: exception() waits for that
                     try:
                         exc = fut.exception()
                     except Exception as e:  # e.g. cancelled
                         exc = e
+                if exc is None and fut.status == 'finished':
+                    out = fut.result()
+                    row, ts = out['row'], out['timeseries']
+                else:                       # lost more often than allowed (KilledWorker), ...
                     idx = int(fut.key.rsplit('-', 1)[1])
                     row = result_row(by_index[idx], None, f'{DASK_FAILURE}{type(exc).__name__}: {exc}',
                                      None, spec.max_sim_s)
