@@ -87,8 +87,8 @@ def cdr_to_air_data(data):
     return wire.wire_to_air_data(t, d), wire.wire_wind_ned(d)
 
 
-def actuators_to_cdr(act, stamp_ns):
-    return cdr.encode_named(stamp_ns, BODY_FRAME, *wire.actuators_to_wire(act))
+def actuators_to_cdr(act, stamp_ns, struts_m=None):
+    return cdr.encode_named(stamp_ns, BODY_FRAME, *wire.actuators_to_wire(act, struts_m))
 
 
 @_same_bytes

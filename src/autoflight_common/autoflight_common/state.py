@@ -83,6 +83,12 @@ class AirData:
 
 #: names of the actuator command / position channels (sensor_msgs/JointState names)
 ACTUATOR_NAMES = ('elevator', 'aileron', 'rudder', 'throttle_left', 'throttle_right')
+#: the ground and high-lift channels after them (docs/interfaces.md, docs/plant.md#ground-contact):
+#: the flap lever 0 (UP) .. 1 (LDG), wheel brakes 0..1, the nose-wheel steering angle [rad]
+GROUND_ACTUATOR_NAMES = ('flaps', 'brake_left', 'brake_right', 'nose_wheel')
+#: strut compressions [m] of the landing gear (nose, left main, right main) on /plant/actuators:
+#: > 0 is weight on that wheel
+GEAR_NAMES = ('strut_nose_m', 'strut_left_m', 'strut_right_m')
 
 
 @dataclass
@@ -92,22 +98,36 @@ class ActuatorCommand:
     Sign conventions: elevator positive trailing edge down (nose-down moment),
     aileron positive gives a right-wing-down rolling moment, rudder positive
     trailing edge left (nose-left yawing moment).
+
+    The ground and high-lift channels (``GROUND_ACTUATOR_NAMES``): ``flaps`` the flap lever,
+    0 UP .. 1 LDG (the plant maps it to its detents), ``brake_left``/``brake_right`` 0..1 of the
+    full wheel-brake pressure, ``nose_wheel`` the steering angle [rad], positive turns the
+    aircraft to the right when rolling forward.  ``values()`` is the five flight channels.
     """
     elevator: float = 0.0
     aileron: float = 0.0
     rudder: float = 0.0
     throttle_left: float = 0.0
     throttle_right: float = 0.0
+    flaps: float = 0.0
+    brake_left: float = 0.0
+    brake_right: float = 0.0
+    nose_wheel: float = 0.0
 
     def values(self):
         return [self.elevator, self.aileron, self.rudder, self.throttle_left, self.throttle_right]
+
+    def ground_values(self):
+        """The GROUND_ACTUATOR_NAMES channels: flaps, brake_left, brake_right, nose_wheel."""
+        return [self.flaps, self.brake_left, self.brake_right, self.nose_wheel]
 
     @classmethod
     def from_values(cls, values):
         return cls(*[float(v) for v in values])
 
     def is_finite(self):
-        return all(math.isfinite(v) for v in self.values())
+        return (all(math.isfinite(v) for v in self.values())
+                and all(math.isfinite(v) for v in self.ground_values()))
 
 
 @dataclass

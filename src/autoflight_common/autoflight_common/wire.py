@@ -20,7 +20,7 @@ from operator import attrgetter, itemgetter
 import numpy as np
 
 from . import frames
-from .state import (ACTUATOR_NAMES, ActuatorCommand, AircraftState, AirData, TrajectoryData,
+from .state import (ACTUATOR_NAMES, GEAR_NAMES, GROUND_ACTUATOR_NAMES, ActuatorCommand, AircraftState, AirData, TrajectoryData,
                     segment_kind_code, segment_kind_name)
 
 NAN = float('nan')
@@ -104,15 +104,33 @@ _ACT_SET = frozenset(ACTUATOR_NAMES)
 _act_values = itemgetter(*ACTUATOR_NAMES)
 
 
-def actuators_to_wire(cmd: ActuatorCommand):
-    return named_vector(ACTUATOR_NAMES, cmd.values())
+def actuators_to_wire(cmd: ActuatorCommand, struts_m=None):
+    """The five flight channels, the ground channels (GROUND_ACTUATOR_NAMES) and, from a plant
+    with landing gear, the strut compressions ``struts_m`` (nose, left, right) [m]."""
+    if struts_m is None:
+        return named_vector(ACTUATOR_NAMES + GROUND_ACTUATOR_NAMES,
+                            cmd.values() + cmd.ground_values())
+    return named_vector(ACTUATOR_NAMES + GROUND_ACTUATOR_NAMES + GEAR_NAMES,
+                        cmd.values() + cmd.ground_values() + list(struts_m))
 
 
 def wire_to_actuators(d) -> ActuatorCommand:
+    """The five flight channels are required; a ground channel a message lacks is 0 (flaps
+    up, brakes off, nose wheel straight)."""
     if not d.keys() >= _ACT_SET:
         missing = [n for n in ACTUATOR_NAMES if n not in d]
         raise ValueError(f'actuator message lacks {missing}')
-    return ActuatorCommand(*_act_values(d))
+    g = d.get
+    return ActuatorCommand(*_act_values(d), g('flaps', 0.0), g('brake_left', 0.0),
+                           g('brake_right', 0.0), g('nose_wheel', 0.0))
+
+
+def wire_to_struts(d):
+    """(nose, left, right) strut compressions [m] of /plant/actuators, or None from a plant
+    without landing gear (weight on a wheel: its compression > 0)."""
+    if 'strut_nose_m' not in d:
+        return None
+    return d['strut_nose_m'], d['strut_left_m'], d['strut_right_m']
 
 
 # --------------------------------------------------------------------------- commands
