@@ -18,10 +18,31 @@ FAILSAFE_PLANT = 'failsafe_plant'
 #: navigation solution (air data, heading and the last wind estimate) until the GNSS is back
 DEAD_RECKONING = 'dead_reckoning'
 
+#: the phases of the automatic takeoff and landing module (takeoff_landing_node, docs/modes.md,
+#: docs/takeoff_landing.md): entered when the module's phase changes (the route between them is
+#: waypoint_nav); go_around also on an operator's request during the approach or the flare
+TAKEOFF_ROLL = 'takeoff_roll'
+ROTATE = 'rotate'
+CLIMB_OUT = 'climb_out'
+APPROACH = 'approach'
+FLARE = 'flare'
+ROLLOUT = 'rollout'
+STOPPED = 'stopped'
+GO_AROUND = 'go_around'
+
 OPERATOR_MODES = (STANDBY, WAYPOINT_NAV, ALTITUDE_HOLD, HEADING_HOLD, FLIGHT_LEVEL_CHANGE,
                   LOITER_HOLD)
 FAILSAFE_MODES = (FAILSAFE_TRAJECTORY, FAILSAFE_PLANT, DEAD_RECKONING)  # (codes: appended)
-MODES = OPERATOR_MODES + FAILSAFE_MODES
+TAKEOFF_LANDING_MODES = (TAKEOFF_ROLL, ROTATE, CLIMB_OUT, APPROACH, FLARE, ROLLOUT, STOPPED,
+                         GO_AROUND)                                      # (codes: appended)
+#: the takeoff and landing phases on the ground (the ground-roll law steers; no route)
+GROUND_MODES = (TAKEOFF_ROLL, ROTATE, ROLLOUT, STOPPED)
+MODES = OPERATOR_MODES + FAILSAFE_MODES + TAKEOFF_LANDING_MODES
+#: the module's phases, its wire code the index (takeoff_landing/trajectory ``phase``): its
+#: modes, and 'route' (not the module's: traj_gen's route is flown, waypoint_nav)
+ROUTE_PHASE = 'route'
+TAKEOFF_LANDING_PHASES = (TAKEOFF_ROLL, ROTATE, CLIMB_OUT, ROUTE_PHASE, APPROACH, FLARE, ROLLOUT,
+                          STOPPED, GO_AROUND)
 
 #: modes that fly traj_gen's trajectory (and so need valid trajectory data)
 NEEDS_TRAJECTORY = (WAYPOINT_NAV, LOITER_HOLD, DEAD_RECKONING)
@@ -37,6 +58,10 @@ LAWS = {
     FAILSAFE_TRAJECTORY: ('heading_hold', 'altitude_hold', 'autothrust'),
     FAILSAFE_PLANT: ('hold_wings_level', 'hold', 'hold'),
     DEAD_RECKONING: ('trajectory', 'trajectory', 'autothrust'),
+    # the takeoff and landing module's trajectory (traj_ctrl flies the active source; the
+    # module's ground command overrides the throttle in the takeoff, the flare and the rollout,
+    # and every flight channel on the ground)
+    **{m: ('trajectory', 'trajectory', 'autothrust') for m in TAKEOFF_LANDING_MODES},
 }
 
 #: names of the per-step named vector /autoflight/mode_cmd (sensor_msgs/JointState)

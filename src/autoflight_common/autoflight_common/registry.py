@@ -57,6 +57,10 @@ TOPICS = {
     'nav_health': Topic('nav/health', 'sensor_msgs/msg/JointState'),
     # the chain
     'traj': Topic('traj_gen/trajectory', 'sensor_msgs/msg/JointState'),
+    # the takeoff and landing module (takeoff_landing_node): its trajectory in the form of
+    # traj_gen's (with its phase) and its ground command (actuator channels, NaN: not overridden)
+    'tl_traj': Topic('takeoff_landing/trajectory', 'sensor_msgs/msg/JointState'),
+    'tl_cmd': Topic('takeoff_landing/ground_cmd', 'sensor_msgs/msg/JointState'),
     'path': Topic('traj_gen/path', 'nav_msgs/msg/Path', 'latched', False),
     'status': Topic('traj_gen/status', 'diagnostic_msgs/msg/DiagnosticArray', 'latched', False),
     'u': Topic('traj_ctrl/u_ol_nrm_K', 'geometry_msgs/msg/Vector3Stamped'),
@@ -113,6 +117,8 @@ class Input:
     #: only when the node reads the navigation solution (``state_source: navigation``), e.g.
     #: system automation's monitoring of the navigation's health
     navigation: bool = False
+    #: only when takeoff_landing_node runs (the node's parameter ``takeoff_landing``)
+    takeoff_landing: bool = False
 
 
 @dataclass(frozen=True)
@@ -167,8 +173,10 @@ class NodeSpec:
         """The inputs of this node under its parameters: ({key: Input}, optional keys)."""
         modes = self._modes(params)
         nav = params.get('state_source', 'plant') == 'navigation'
+        tl = params.get('takeoff_landing', False) is True
         ins = {i.key: (replace(i, topic=NAV_STATE[i.topic]) if nav and i.state else i)
-               for i in self.inputs if (modes or not i.modes) and (nav or not i.navigation)}
+               for i in self.inputs if (modes or not i.modes) and (nav or not i.navigation)
+               and (tl or not i.takeoff_landing)}
         optional = tuple(k for k, i in ins.items()
                          if i.optional is True or (i.optional == 'modes' and modes))
         return ins, optional
@@ -227,7 +235,8 @@ NODES = {
     'traj_ctrl_node': NodeSpec(
         'traj_ctrl_node', 'traj_ctrl_node.node', 'TrajCtrlNode', 'traj_ctrl_node.step:TrajCtrlStep',
         inputs=_PLANT_STATE + (Input('traj', 'traj'),
-                               Input('gl', 'gamma_limits', optional=True, modes=True)),
+                               Input('gl', 'gamma_limits', optional=True, modes=True),
+                               Input('tl', 'tl_traj', takeoff_landing=True)),
         outputs=(Output('u', 'u'),), outer=True),
     'cmd_transform_node': NodeSpec(
         'cmd_transform_node', 'cmd_transform_node.node', 'CmdTransformNode',
@@ -246,7 +255,8 @@ NODES = {
         'system_automation_node.step:SystemAutomationStep',
         inputs=_PLANT_STATE + (Input('traj', 'traj', optional=True),
                                Input('u', 'u', optional=True),
-                               Input('nav', 'nav_health', optional=True, navigation=True)),
+                               Input('nav', 'nav_health', optional=True, navigation=True),
+                               Input('tl', 'tl_traj', optional=True, takeoff_landing=True)),
         outputs=(Output('mode_cmd', 'mode_cmd', next_stamp=True), Output('mode', 'mode'),
                  Output('diagnostics', 'diagnostics')),
         outer=True, requests=(Request('mode_request', 'mode_request'),)),
@@ -254,7 +264,9 @@ NODES = {
         'inner_loop_node', 'inner_loop_node.node', 'InnerLoopNode', 'inner_loop_node.step:InnerLoopStep',
         inputs=_PLANT_STATE + (Input('act', 'act'),
                                Input('cmd', 'il_cmd', optional=True, outer=True),
-                               Input('thr', 'thr', optional=True, outer=True)),
+                               Input('thr', 'thr', optional=True, outer=True),
+                               Input('ground', 'tl_cmd', optional=True, outer=True,
+                                     takeoff_landing=True)),
         outputs=(Output('cmd', 'actuator_cmd'),)),
     # not in the lockstep: the MAVLink ground-station link (autoflight fly --mavlink) watches
     # the plant, the trajectory and the modes and injects mode and plan requests

@@ -283,6 +283,9 @@ STATE = [
           "truth: plant/odom, plant/imu, plant/air_data) or navigation (the navigation solution "
           "on the same forms: nav/odom, nav/imu, nav/air_data)", choices=('plant', 'navigation'),
           read_only=True),
+    Param('takeoff_landing', False, '', 'takeoff_landing_node runs (a plan with a takeoff: or '
+          'landing: block): the node takes its inputs of the module too (registry '
+          'Input.takeoff_landing)', read_only=True),
 ]
 
 

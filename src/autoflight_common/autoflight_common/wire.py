@@ -201,16 +201,20 @@ _traj_values = itemgetter(*TrajectoryData.FIELDS)
 
 
 def trajectory_to_wire(td: TrajectoryData, footpoint_speed=NAN, active=True,
-                       airspeed_cmd_mps=NAN):
+                       airspeed_cmd_mps=NAN, phase=None):
     """TrajectoryData as the named vector of /traj_gen/trajectory (``active`` 0: the
     trajectory is suspended by the auto-flight mode, the values are the last ones flown;
-    ``airspeed_cmd_mps`` the plan's commanded airspeed on the active leg, NaN: none)."""
+    ``airspeed_cmd_mps`` the plan's commanded airspeed on the active leg, NaN: none).
+    ``phase``: the takeoff and landing module's phase code (index in
+    ``modes.TAKEOFF_LANDING_PHASES``), appended as ``phase`` (takeoff_landing/trajectory)."""
     kappa = td.chi_T_dot / footpoint_speed if footpoint_speed and math.isfinite(footpoint_speed) \
         and abs(footpoint_speed) > 1e-3 else NAN
     vals = list(_traj_fields(td)) + [
         td.ref_pos_ned[0], td.ref_pos_ned[1], td.ref_pos_ned[2], td.segment,
         segment_kind_code(td.segment_kind), 1.0 if td.complete else 0.0, footpoint_speed, kappa,
         1.0 if active else 0.0, airspeed_cmd_mps]
+    if phase is not None:
+        return named_vector(_TRAJ_OUT + ('phase',), vals + [phase])
     return named_vector(_TRAJ_OUT, vals)
 
 
@@ -226,4 +230,5 @@ def wire_to_trajectory(t_s, d):
         complete=d['complete'] > 0.5)
     return td, {'footpoint_speed_mps': d['footpoint_speed_mps'], 'kappa_h': d['kappa_h'],
                 'active': d['active'] > 0.5 if math.isfinite(d['active']) else True,
-                'airspeed_cmd_mps': d.get('airspeed_cmd_mps', NAN)}
+                'airspeed_cmd_mps': d.get('airspeed_cmd_mps', NAN),
+                'phase': d.get('phase', NAN)}

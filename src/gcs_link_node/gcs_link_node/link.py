@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autoflight_common import frames
-from autoflight_common.modes import (ALTITUDE_HOLD, DEAD_RECKONING, FAILSAFE_MODES, FAILSAFE_PLANT,
+from autoflight_common.modes import (TAKEOFF_LANDING_MODES, ALTITUDE_HOLD, DEAD_RECKONING, FAILSAFE_MODES, FAILSAFE_PLANT,
                                      FAILSAFE_TRAJECTORY, FLIGHT_LEVEL_CHANGE, HEADING_HOLD,
                                      LOITER_HOLD, MODES, STANDBY, WAYPOINT_NAV)
 from autoflight_common.units import KT_TO_MPS
@@ -41,7 +41,9 @@ from autoflight_common.units import KT_TO_MPS
 #: LOITER and their ``mode AUTO`` ... commands work), numbers of our own above ArduPlane's else
 CUSTOM_MODES = {STANDBY: 2, WAYPOINT_NAV: 10, ALTITUDE_HOLD: 6, HEADING_HOLD: 7,
                 FLIGHT_LEVEL_CHANGE: 30, LOITER_HOLD: 12, FAILSAFE_TRAJECTORY: 31,
-                FAILSAFE_PLANT: 32, DEAD_RECKONING: 33}
+                FAILSAFE_PLANT: 32, DEAD_RECKONING: 33,
+                # the takeoff and landing phases (project numbers, after the failsafes')
+                **{m: 34 + i for i, m in enumerate(TAKEOFF_LANDING_MODES)}}
 assert set(CUSTOM_MODES) == set(MODES)
 MODE_OF_CUSTOM = {v: k for k, v in CUSTOM_MODES.items()}
 #: the custom mode of a request only (ArduPlane's RTL): return to the origin (a route there)

@@ -10,6 +10,7 @@ outer loops' commands are held between their stamps and when their publishers ar
 import math
 
 from autoflight_common import codec
+from autoflight_common.state import ACTUATOR_NAMES, GROUND_ACTUATOR_NAMES, ActuatorCommand
 from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, STATE, NO_DEFAULT, Param, Schema, from_dataclass
 
@@ -79,6 +80,24 @@ SCHEMA = Schema('inner_loop_node', LOCKSTEP + STATE + [
   + _LIMITS)
 
 
+NAN = float('nan')
+INF = float('inf')
+#: the channels of the inner loop's law (the ground command may override each)
+FLIGHT_CHANNELS = ACTUATOR_NAMES
+_ALL_CHANNELS = ACTUATOR_NAMES + GROUND_ACTUATOR_NAMES
+
+
+def override(cmd, g):
+    """``cmd`` with the channels the ground command ``g`` ({name: value}) gives (finite
+    values; NaN: not overridden) replaced: takeoff_landing/ground_cmd over the law's output."""
+    vals = dict(zip(_ALL_CHANNELS, cmd.values() + cmd.ground_values()))
+    for n in _ALL_CHANNELS:
+        v = g.get(n, NAN)
+        if v == v and v not in (INF, -INF):
+            vals[n] = v
+    return ActuatorCommand(**vals)
+
+
 class InnerLoopStep:
     def __init__(self, params, log_error=None, log_info=None):
         self.log_error = log_error or _ignore
@@ -88,6 +107,8 @@ class InnerLoopStep:
         self._held = ((0.0, 1.0), None)
         self.rejected = 0
         self._act0 = None
+        #: takeoff_landing/ground_cmd's last channels ({name: value}), held between its stamps
+        self._ground = None
         self.configure(params)
 
     def configure(self, params):
@@ -144,5 +165,18 @@ class InnerLoopStep:
         self._held = (cmd, thr)
         if thr is None:
             thr = float('nan')
-        out = self.step(state, air, act, cmd[0], cmd[1], thr)
+        if 'ground' in m:
+            self._ground = codec.cdr_to_named(m['ground'])[1]
+        g = self._ground
+        if g is not None and all(math.isfinite(g.get(n, NAN)) for n in FLIGHT_CHANNELS):
+            # every flight channel overridden (on the ground): the law does not run, and
+            # starts bumpless from the overridden command when it flies again
+            base = self.last_cmd if self.last_cmd is not None else (act or ActuatorCommand())
+            out = override(base, g)
+            self.needs_reset = True
+        else:
+            out = self.step(state, air, act, cmd[0], cmd[1], thr)
+            if g is not None:
+                out = override(out, g)
+        self.last_cmd = out
         return [('cmd', codec.actuators_to_cdr(out, stamp_ns))]

@@ -42,7 +42,11 @@ from autoflight_common.modes import (  # noqa: F401 - the shared vocabulary, re-
     ALTITUDE_HOLD, DEAD_RECKONING, FAILSAFE_MODES, FAILSAFE_PLANT, FAILSAFE_TRAJECTORY,
     FLIGHT_LEVEL_CHANGE,
     HEADING_HOLD, LAWS, LOITER_HOLD, MODES, NEEDS_TRAJECTORY, OPERATOR_MODES, STANDBY,
-    WAYPOINT_NAV, hold_command)
+    WAYPOINT_NAV, hold_command,
+    APPROACH, CLIMB_OUT, FLARE, GO_AROUND, GROUND_MODES, ROLLOUT, ROTATE, STOPPED,
+    TAKEOFF_LANDING_MODES, TAKEOFF_ROLL)
+
+_AIR_OPERATOR = (STANDBY, HEADING_HOLD, ALTITUDE_HOLD, FLIGHT_LEVEL_CHANGE, LOITER_HOLD)
 
 #: the operator transitions allowed from each operator mode (a mode to itself: new targets).
 #: The failsafe modes accept no operator request except those listed here.
@@ -63,6 +67,23 @@ ALLOWED = {
     FAILSAFE_PLANT: (),
     # dead reckoning: the operator may take over with a mode that does not need the position
     DEAD_RECKONING: (STANDBY, HEADING_HOLD, ALTITUDE_HOLD, FLIGHT_LEVEL_CHANGE),
+    # the takeoff and landing phases (entered by the module's phase, docs/modes.md): on the
+    # ground no operator mode; in the air the operator may take over, and command a go-around
+    # during the approach and the flare
+    **{m: () for m in GROUND_MODES},
+    CLIMB_OUT: _AIR_OPERATOR + (WAYPOINT_NAV,),
+    APPROACH: _AIR_OPERATOR + (WAYPOINT_NAV, GO_AROUND),
+    FLARE: (GO_AROUND,),
+    GO_AROUND: _AIR_OPERATOR + (WAYPOINT_NAV,),
+}
+
+#: the reason recorded when the takeoff and landing module enters a phase (docs/modes.md)
+PHASE_REASONS = {
+    TAKEOFF_ROLL: 'takeoff: ground roll at takeoff power', ROTATE: 'takeoff: rotation speed',
+    CLIMB_OUT: 'takeoff: lift-off', WAYPOINT_NAV: 'handover height: the route rejoined',
+    APPROACH: 'final approach captured', FLARE: 'flare height', ROLLOUT: 'touchdown',
+    STOPPED: 'stopped on the runway',
+    GO_AROUND: 'go-around: approach not stable below the decision height',
 }
 
 REQUEST_KEYS = ('mode', 'heading_rad', 'alt_m', 'airspeed_kt', 't_s')
@@ -210,6 +231,8 @@ class ModeMachine:
             self._reject(t, req, f'unknown mode {mode!r} (modes: {", ".join(OPERATOR_MODES)})')
         if mode in FAILSAFE_MODES:
             self._reject(t, req, f'{mode} is entered on invalid data only, not on request')
+        if mode in TAKEOFF_LANDING_MODES and mode != GO_AROUND:
+            self._reject(t, req, f'{mode} is entered by the takeoff and landing module only')
         try:
             hdg = _num(req.get('heading_rad'), 'heading_rad')
             alt = _num(req.get('alt_m'), 'alt_m')
@@ -217,7 +240,8 @@ class ModeMachine:
         except RequestRejected as e:
             self._reject(t, req, e.reason)
         if mode not in ALLOWED[self.mode]:
-            why = {FAILSAFE_PLANT: 'plant data invalid: no mode change until it recovers',
+            why = {**{g: f'{g}: on the ground, no operator mode' for g in GROUND_MODES},
+                   FAILSAFE_PLANT: 'plant data invalid: no mode change until it recovers',
                    FAILSAFE_TRAJECTORY: 'trajectory data invalid: '
                                         f'{mode} needs it (re-engaged on recovery)',
                    DEAD_RECKONING: 'navigation invalid (GNSS lost): '
@@ -271,6 +295,28 @@ class ModeMachine:
         self.t_s = max(self.t_s, t)
         # a flight level change already at its target captures at once
         self._check_capture(t)
+        return self.transitions[-1]
+
+    def follow_phase(self, t_s, phase):
+        """The takeoff and landing module entered ``phase`` (a TAKEOFF_LANDING_MODES name, or
+        'route': its handover to the route, waypoint_nav): the mode follows, with the phase's
+        reason, unless a failsafe holds or the module is handing over to the route while the
+        mode is not one of its phases.  Returns the transition or None."""
+        t = float(t_s)
+        target = WAYPOINT_NAV if phase == 'route' else phase
+        if target == self.mode or self.mode in FAILSAFE_MODES:
+            return None
+        if target == WAYPOINT_NAV and self.mode not in TAKEOFF_LANDING_MODES:
+            return None
+        if target not in TAKEOFF_LANDING_MODES and target != WAYPOINT_NAV:
+            return None
+        # a landing phase is entered from the route (or the module's own phases), never from
+        # an operator mode the operator chose instead
+        if target in (APPROACH, FLARE) and self.mode not in (WAYPOINT_NAV,) + TAKEOFF_LANDING_MODES:
+            return None
+        self.targets = dict(self.targets, heading_rad=None, alt_m=None)
+        self._record(t, target, PHASE_REASONS[target])
+        self.t_s = max(self.t_s, t)
         return self.transitions[-1]
 
     def try_request(self, t_s, req):

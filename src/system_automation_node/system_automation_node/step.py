@@ -21,8 +21,9 @@ import json
 import math
 
 from autoflight_common import codec, frames
-from autoflight_common.modes import (FAILSAFE_MODES, NEEDS_TRAJECTORY, STANDBY, WAYPOINT_NAV,
-                                     ModeCommand)
+from autoflight_common.modes import (FAILSAFE_MODES, GROUND_MODES, NEEDS_TRAJECTORY, STANDBY,
+                                     TAKEOFF_LANDING_MODES, TAKEOFF_LANDING_PHASES, TAKEOFF_ROLL,
+                                     WAYPOINT_NAV, ModeCommand)
 from autoflight_common.lockstep import outer_rate_hz
 from autoflight_common.params import ConfigError
 from autoflight_common.schema import LOCKSTEP, STATE, NO_DEFAULT, Param, Schema
@@ -69,8 +70,12 @@ NAV_SIGNALS = ('nav_gnss', 'nav_solution', 'nav_airspeed')
 #: the signals a suspended trajectory (an operator mode that does not fly it) stops monitoring
 TRAJECTORY_SIGNALS = ('trajectory', 'traj_ctrl')
 
-#: engage: the mode engaged at the first stamp ('' and standby: none)
-ENGAGE = ('', STANDBY, WAYPOINT_NAV)
+#: engage: the mode engaged at the first stamp ('' and standby: none; takeoff_roll: a plan
+#: that starts with a takeoff from the runway, flown by the takeoff and landing module)
+ENGAGE = ('', STANDBY, WAYPOINT_NAV, TAKEOFF_ROLL)
+#: on the ground (the takeoff and landing module's ground phases) these signals' range and
+#: frozen checks are not judged: air data below the flight range, a position at rest
+GROUND_UNJUDGED = ('air_data', 'odom')
 
 
 def _defaults(fn):
@@ -135,7 +140,8 @@ SCHEMA = Schema('system_automation_node', LOCKSTEP + STATE + [
           'outer_rate_hz (an outer loop computes at outer_rate_hz)', type='float', min=1e-3,
           read_only=True),
     Param('engage', WAYPOINT_NAV, '', 'the mode engaged at the first stamp: waypoint_nav (the '
-          'flight plan), standby or \'\' (none)', choices=ENGAGE, read_only=True),
+          'flight plan), standby, \'\' (none) or takeoff_roll (a takeoff from the runway, '
+          'flown by takeoff_landing_node)', choices=ENGAGE, read_only=True),
     Param('events', '', '', 'the plan\'s scheduled mode requests: a JSON list of {t_s, mode, '
           'heading_rad?, alt_m?, airspeed_kt?} (\'\': none; autoflight fly: the plan\'s events)'),
 ] + [Param(f'modes.{k}', _MODES_DEFAULT[k], unit, desc, read_only=True, **kw)
@@ -198,7 +204,8 @@ class SystemAutomationStep:
             machine = ModeMachine.from_params(p.get('modes') or {})
             engage = str(p.get('engage', SCHEMA.default('engage')))
             if engage not in ENGAGE:
-                raise ValueError(f"parameter engage must be 'waypoint_nav', 'standby' or '', got {engage!r}")
+                raise ValueError(f"parameter engage must be 'waypoint_nav', 'standby', "
+                                 f"'takeoff_roll' or '', got {engage!r}")
             events = parse_events(p.get('events', SCHEMA.default('events')))
         except ConfigError:
             raise
@@ -227,6 +234,7 @@ class SystemAutomationStep:
         self._t_engaged = None
         self.epoch = 0
         self._plan_airspeed_kt = None    # the plan's commanded airspeed last applied
+        self._tl_phase = None            # the takeoff and landing module's last phase
 
     # ------------------------------------------------------------------ operator requests
     def request(self, req):
@@ -314,7 +322,7 @@ class SystemAutomationStep:
         return out
 
     def step(self, t_s, state, air, traj=None, u=None, traj_active=None, plan_airspeed_mps=None,
-             nav=None):
+             nav=None, tl=None):
         """Monitor, events, requests, mode machine at stamp ``t_s``; returns the ModeCommand
         for the next stamp.  ``traj_active`` False: traj_gen reports its trajectory suspended
         by the mode (an operator mode that does not fly it): its signals are then not judged;
@@ -322,7 +330,9 @@ class SystemAutomationStep:
         airspeed on the active leg (traj_gen; a waypoint's airspeed_kt): in waypoint_nav a
         change of it becomes the airspeed target (an operator's target holds until the plan's
         next change).  ``nav``: the navigation's health ({name: value} of nav/health; flown on the
-        navigation solution only)."""
+        navigation solution only).  ``tl``: (phase, airspeed_cmd_mps) of the takeoff and
+        landing module (takeoff_landing/trajectory): the mode follows its phase changes
+        (``ModeMachine.follow_phase``), its airspeed is the target in its phases."""
         t = float(t_s)
         m = self.machine
         if traj_active is None:
@@ -348,6 +358,11 @@ class SystemAutomationStep:
             if n in gaps and lv != ERROR:
                 lv, r = ERROR, gaps[n]                 # the gap is the fault of this stamp
             levels[n] = (lv, r)
+        if m.mode in GROUND_MODES or (first and self.engage == TAKEOFF_ROLL):
+            for n in GROUND_UNJUDGED:               # at rest or slow on the runway
+                lv, r = levels.get(n, ('OK', ''))
+                if lv == ERROR and (r.startswith('value') or r.startswith('frozen')):
+                    levels[n] = ('OK', f'on the ground: {r.split()[0]} not judged')
         if not traj_active:
             for n in TRAJECTORY_SIGNALS:
                 levels[n] = ('OK', 'suspended by the mode')
@@ -374,7 +389,10 @@ class SystemAutomationStep:
                 all(math.isfinite(x) for x in vals['odom']):
             _, chi, _ = frames.kinematic_angles(state.vel_ned)
             alt, hdg, vs = -float(state.pos_ned[2]), float(chi), -float(state.vel_ned[2])
-        # 3. engage the plan at the first stamp
+        # 3. engage the plan (or the takeoff) at the first stamp
+        if first and self.engage == TAKEOFF_ROLL:
+            m.update(t, plant_valid, True, alt_m=alt, heading_rad=hdg, vs_mps=vs)
+            m.follow_phase(t, TAKEOFF_ROLL)
         if first and self.engage == WAYPOINT_NAV:
             m.update(t, plant_valid, True, alt_m=alt, heading_rad=hdg, vs_mps=vs)
             ok, res = m.try_request(t, {'mode': WAYPOINT_NAV})
@@ -392,6 +410,8 @@ class SystemAutomationStep:
             m.update(t, plant_valid, traj_valid or not traj_active, alt_m=alt, heading_rad=hdg,
                      vs_mps=vs, nav_valid=nav_valid)
             self._apply(t, req, source)
+        if tl is not None:
+            self._follow_takeoff_landing(t, *tl)
         if not traj_active and m.mode in NEEDS_TRAJECTORY:
             traj_valid, tr = True, ''
         self._plan_airspeed(t, plan_airspeed_mps, traj_active)
@@ -419,6 +439,14 @@ class SystemAutomationStep:
             return False
         return t - self._t_engaged <= sm.stale_after_s + 1e-9 and \
             math.isnan(u[1]) and math.isnan(u[2])
+
+    def _follow_takeoff_landing(self, t, phase, v_mps):
+        """The module's phase changes become modes; in its phases its airspeed is the target."""
+        if phase != self._tl_phase:
+            self._tl_phase = phase
+            self.machine.follow_phase(t, phase)
+        if self.machine.mode in TAKEOFF_LANDING_MODES and v_mps is not None and math.isfinite(v_mps):
+            self.machine.targets['airspeed_kt'] = float(v_mps) / KT_TO_MPS
 
     def _plan_airspeed(self, t, v_mps, traj_active):
         """The plan's airspeed change (a waypoint's airspeed_kt) as the target in waypoint_nav."""
@@ -463,13 +491,22 @@ class SystemAutomationStep:
                 traj = e
         if 'u' in m:
             u = codec.cdr_to_vector3(m['u'])
+        tl = None
+        if 'tl' in m:
+            try:
+                _, tx = codec.cdr_to_trajectory(m['tl'])
+                code = tx.get('phase', math.nan)
+                if math.isfinite(code) and 0 <= int(code) < len(TAKEOFF_LANDING_PHASES):
+                    tl = (TAKEOFF_LANDING_PHASES[int(code)], tx.get('airspeed_cmd_mps'))
+            except ValueError as e:
+                self.log_error(f'takeoff_landing/trajectory unreadable: {e}')
         nav = None
         if 'nav' in m:
             try:
                 nav = codec.cdr_to_named(m['nav'])[1]
             except ValueError as e:
                 nav = e
-        mc = self.step(stamp_ns * 1e-9, state, air, traj, u, active, v_plan, nav)
+        mc = self.step(stamp_ns * 1e-9, state, air, traj, u, active, v_plan, nav, tl)
         out = [('mode_cmd', codec.mode_cmd_to_cdr(mc, stamp_ns + self.dt_ns))]
         out += [('mode', tr) for tr in self.new_transitions]
         out += [('mode', rj) for rj in self.rejections]
@@ -488,8 +525,8 @@ class SystemAutomationStep:
     def initial_command(self):
         """The mode command of the first stamp, before any data (the consumers' stamp 0 must
         not wait for the trajectory chain that needs it): what the first step engages."""
-        if self.engage == WAYPOINT_NAV:
-            return ModeCommand(WAYPOINT_NAV, None, None, self.machine.targets['airspeed_kt'] * KT_TO_MPS,
+        if self.engage in (WAYPOINT_NAV, TAKEOFF_ROLL):
+            return ModeCommand(self.engage, None, None, self.machine.targets['airspeed_kt'] * KT_TO_MPS,
                                True, True, 1)
         return self.mode_command()
 

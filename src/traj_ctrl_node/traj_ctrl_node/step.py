@@ -231,11 +231,17 @@ class TrajCtrlStep:
 
     def on_msgs(self, stamp_ns, m):
         """One stamp from the serialized inputs: [('u', /traj_ctrl/u_ol_nrm_K bytes)]; an
-        unreadable trajectory is rejected like an invalid one."""
+        unreadable trajectory is rejected like an invalid one.  With takeoff_landing_node
+        (input 'tl') its trajectory is flown while it is active (its modes), traj_gen's
+        otherwise: one controller, two trajectory sources (paper Fig. 1)."""
         s = codec.cdr_to_state(m['odom'], m['imu'])
         air = wind = None
         try:
             traj, extra = codec.cdr_to_trajectory(m['traj'])
+            if 'tl' in m:                  # the takeoff and landing module's, when it is active
+                tl = codec.cdr_to_trajectory(m['tl'])
+                if tl[1]['active']:
+                    traj, extra = tl
             if self.needs_air:
                 air, wind = codec.cdr_to_air_data(m['air'])
         except ValueError as e:
