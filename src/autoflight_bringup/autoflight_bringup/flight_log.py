@@ -11,6 +11,7 @@ import dataclasses
 import math
 
 from autoflight_common import frames
+from autoflight_common.modes import GROUND_MODES, STOPPED, TAKEOFF_LANDING_MODES
 from autoflight_common.lockstep import period_ns
 from autoflight_common.units import MPS_TO_KT, RAD_TO_DEG
 
@@ -155,9 +156,16 @@ class FailureLimits:
             self.ground_alt_m + self.min_height_agl_m
 
     def failure(self, r):
-        """What failed at timeseries row ``r`` (a message with its time), or None."""
+        """What failed at timeseries row ``r`` (a message with its time), or None.  In the
+        takeoff and landing phases the ground is the runway: no floor; on the ground (its
+        ground phases) no stall either."""
         if not all(math.isfinite(r[c]) for c in ('north_m', 'east_m', 'alt_m', 'airspeed_kt')):
             return f't={r["t_s"]:.2f} s: the flown state is not finite'
+        if r['mode'] in TAKEOFF_LANDING_MODES:
+            if r['mode'] not in GROUND_MODES and r['airspeed_kt'] < self.min_airspeed_kt:
+                return (f't={r["t_s"]:.2f} s: airspeed {r["airspeed_kt"]:.1f} kt below '
+                        f'{self.min_airspeed_kt:g} kt (stall) in {r["mode"]}')
+            return None
         if r['airspeed_kt'] < self.min_airspeed_kt:
             return (f't={r["t_s"]:.2f} s: airspeed {r["airspeed_kt"]:.1f} kt below '
                     f'{self.min_airspeed_kt:g} kt (stall)')
@@ -227,7 +235,7 @@ class FlightLog:
             self.full[k].append(r[k])
         k = int(round(stamp_ns / self.period_ns))
         self.t = r['t_s']
-        if r['complete']:
+        if r['complete'] or r['mode'] == STOPPED:    # the plan done, or stopped after a landing
             self.complete = True
         if k % self.every == 0 or self.complete or r['mode'] != self._mode:
             self.rows.append(r)                # (every mode change is in the timeseries)

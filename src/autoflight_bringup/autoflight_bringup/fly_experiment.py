@@ -84,6 +84,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     outer_hz = outer_rate(files, outer_rate_hz)
     check_sensors(sensors, sensor_seed)
     sensing = sensors != 'ideal'
+    #: a plan with a takeoff or a landing: takeoff_landing_node flies them
+    takeoff_landing = getattr(plan, 'takeoff', None) is not None or \
+        getattr(plan, 'landing', None) is not None
     fly_nodes = registry.lockstep_order(NODES + list(registry.SENSING_NODES)) if sensing else NODES
     ns, faults = check_graph_options(namespace, inject, nodes, clock, fly_nodes)
     link = _mavlink_overrides(mavlink, nodes, plan, plan_path, files) if mavlink is not None else None
@@ -142,14 +145,14 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     extra_nodes = []
     if record:
         extra_nodes.append(lambda context: _recorder(os.path.join(out_dir, 'bag'), info, context, ns,
-                                                     sensing))
+                                                     sensing, takeoff_landing))
     done = lambda: log.ended  # noqa: E731
     hl = None
     try:
         if headless:
             from .headless import run_headless
             hl = run_headless(fly_nodes, [str(f) for f in files] + [params], log.on_sample,
-                              done=done, log_topics=log_keys(sensing))
+                              done=done, log_topics=log_keys(sensing, takeoff_landing))
             samples = hl.samples
             pts = hl.side.get('path')
             latest = {'path_pts': np.array(pts if pts else np.zeros((0, 3))).reshape(-1, 3),
@@ -170,11 +173,12 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 print(f"autoflight: MAVLink on {link['bind']}:{link['port']} -> {link['target']}"
                       + (' (signed)' if link.get('key_file') else ''), file=sys.stderr)
             samples, _ = graph.run_graph(
-                graph_nodes, [str(f) for f in files] + [params], log_topics(sensing), log.on_sample,
+                graph_nodes, [str(f) for f in files] + [params], log_topics(sensing, takeoff_landing), log.on_sample,
                 done=done, mode=nodes, log_dir=os.path.join(out_dir, 'logs'), latched=LATCHED,
-                on_finish=on_finish, extra_nodes=extra_nodes, optional=OPTIONAL_TOPICS,
+                on_finish=on_finish, extra_nodes=extra_nodes,
+                optional=[k for k in OPTIONAL_TOPICS if k in log_keys(sensing, takeoff_landing)],
                 collect={'mode': (String, MODE_TOPIC, mode_qos())}, kills=kills,
-                on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS},
+                on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS if k in log_keys(sensing, takeoff_landing)},
                 namespace=ns, nice=REALTIME_NICE if clock == 'realtime' else None,
                 realtime=clock == 'realtime')
     except graph.GraphError as e:
@@ -277,7 +281,7 @@ def _with_plan_checks(extra_overrides, checks):
     return out
 
 
-def _recorder(bag_dir, info, context, namespace='', sensing=False):
+def _recorder(bag_dir, info, context, namespace='', sensing=False, takeoff_landing=False):
     """The rosbag2 recorder of a fly run (all topics, under its namespace), with the run's
     description latched; its :attr:`~recorder_node.RecorderNode.gate` is the supervisor's ack
     gate (``recorder_node.StampGate``): every logged stamp the supervisor acknowledges is in the
@@ -290,6 +294,6 @@ def _recorder(bag_dir, info, context, namespace='', sensing=False):
     pub = rec.create_publisher(String, RUN_INFO_TOPIC, qos.LATCHED)
     pub.publish(String(data=json.dumps(info)))
     rec._run_info_pub = pub
-    rec.make_gate([t for _, t in log_topics(sensing).values()],
+    rec.make_gate([t for _, t in log_topics(sensing, takeoff_landing).values()],
                   required=[registry.topic('clock'), RUN_INFO_TOPIC])
     return rec

@@ -90,7 +90,7 @@ def report(bag_dir, out_dir):
     files = bagmod.mcap_files(bag_dir, meta)
     info, latest = None, {}
     # (the navigation's topics too, where the run flew on it: --sensors)
-    topic_keys = {topic: key for key, (_, topic) in log_topics(True).items()}
+    topic_keys = {topic: key for key, (_, topic) in log_topics(True, True).items()}
     latched_keys = {topic: key for key, (_, topic) in LATCHED.items()}
     per_stamp = {}
     mode_msgs = []

@@ -17,9 +17,9 @@ from autoflight_common.ros.messages import topic_type
 LOG_KEYS = {'odom': 'odom', 'imu': 'imu', 'air': 'air', 'act': 'act', 'traj': 'traj', 'u': 'u',
             'il': 'il_cmd', 'cmd': 'actuator_cmd', 'mode': 'mode_cmd', 'u_ap': 'u_ap', 'thr': 'thr'}
 #: the plant's topics are required for a sample; the others may stay away (a dead node)
-OPTIONAL_TOPICS = ('traj', 'u', 'il', 'cmd', 'mode', 'u_ap', 'thr')
+OPTIONAL_TOPICS = ('traj', 'u', 'il', 'cmd', 'mode', 'u_ap', 'thr', 'tl')
 #: the outer loops' topics: on the outer grid only (outer_rate_hz), held in between
-OUTER_TOPICS = ('traj', 'u', 'il', 'mode', 'u_ap', 'thr')
+OUTER_TOPICS = ('traj', 'u', 'il', 'mode', 'u_ap', 'thr', 'tl')
 MODE_TOPIC = registry.topic('mode')
 #: the navigation solution, logged next to the truth when the flight flies on it (`--sensors
 #: nominal|degraded`): the estimate the controllers saw, its wind and its health
@@ -27,15 +27,23 @@ NAV_LOG_KEYS = {'nav_odom': 'nav_odom', 'nav_imu': 'nav_imu', 'nav_air': 'nav_ai
                 'nav_health': 'nav_health'}
 
 
-def log_keys(sensing=False):
-    """The logged topics of a run (sample key -> registry topic key): LOG_KEYS, and with the
-    sensors and the navigation (``sensing``) NAV_LOG_KEYS."""
-    return dict(LOG_KEYS, **NAV_LOG_KEYS) if sensing else dict(LOG_KEYS)
+#: the takeoff and landing module's trajectory, logged when it runs (a plan with `takeoff:` or
+#: `landing:`): the deviations of the timeseries are of the trajectory flown, its or traj_gen's
+TL_LOG_KEYS = {'tl': 'tl_traj'}
 
 
-def log_topics(sensing=False):
+def log_keys(sensing=False, takeoff_landing=False):
+    """The logged topics of a run (sample key -> registry topic key): LOG_KEYS, with the
+    sensors and the navigation (``sensing``) NAV_LOG_KEYS, with takeoff_landing_node
+    TL_LOG_KEYS."""
+    out = dict(LOG_KEYS, **NAV_LOG_KEYS) if sensing else dict(LOG_KEYS)
+    return dict(out, **TL_LOG_KEYS) if takeoff_landing else out
+
+
+def log_topics(sensing=False, takeoff_landing=False):
     """sample key -> (message type, topic name) of :func:`log_keys`."""
-    return {k: (topic_type(t), registry.topic(t)) for k, t in log_keys(sensing).items()}
+    return {k: (topic_type(t), registry.topic(t))
+            for k, t in log_keys(sensing, takeoff_landing).items()}
 
 
 #: the logged topics of a flight on the truth: sample key -> (message type, topic name)
@@ -62,6 +70,16 @@ def fly_sample(m, last=None, held=()):
             traj = codec.cdr_to_trajectory(m['traj'])
         except ValueError:
             pass
+    if 'tl' in m:                    # the takeoff and landing module's, flown while active
+        try:
+            tl = codec.cdr_to_trajectory(m['tl'])
+            d['tl_phase'] = tl[1]['phase']
+            if tl[1]['active']:
+                traj = tl
+        except ValueError:
+            pass
+    elif 'tl' in held:
+        d['tl_phase'] = last.get('tl_phase')
     d['traj'] = traj[0] if traj is not None else last.get('traj')
     d['traj_active'] = traj is not None and traj[1]['active']
     if 'traj' in held:
