@@ -118,6 +118,53 @@ def _fcs_surfaces(aircraft):
     return found
 
 
+#: the ground channels of ``ActuatorCommand`` -> JSBSim (``JSBSimModel.set_ground_controls``)
+GROUND_PROPS = {'flaps': 'fcs/flap-cmd-norm', 'brake_left': 'fcs/left-brake-cmd-norm',
+                'brake_right': 'fcs/right-brake-cmd-norm', 'nose_wheel': 'fcs/steer-cmd-norm'}
+#: project nose-wheel sign (+ turns right rolling forward) = STEER_SIGN * JSBSim steer angle
+#: (measured, see test_jsbsim_ground)
+STEER_SIGN = 1.0
+
+
+def gear_info(aircraft):
+    """The landing gear of the aircraft's XML (``ground_reactions``): ``{'nose', 'left',
+    'right'}`` -> JSBSim gear unit index (the contacts' order in the file, STRUCTURE contacts
+    included), ``'max_steer_rad'`` of the nose unit, ``'retractable'``; or None if the model
+    has no nose gear and two mains (BOGEY contacts). The nose unit is the most forward BOGEY
+    (smallest structural x), the left main the one of the other two with the smaller y
+    (structural frame: x aft, y right)."""
+    import jsbsim
+    check_aircraft(aircraft)
+    path = os.path.join(jsbsim.get_default_root_dir(), 'aircraft', aircraft, aircraft + '.xml')
+    gr = ET.parse(path).getroot().find('ground_reactions')
+    if gr is None:
+        return None
+    bogeys = []
+    for i, c in enumerate(gr.findall('contact')):
+        if (c.get('type') or '').upper() != 'BOGEY':
+            continue
+        loc = c.find('location')
+        if loc is None:
+            continue
+        k = {'IN': 1.0, 'FT': 12.0, 'M': 1.0 / 0.0254}.get((loc.get('unit') or 'IN').upper(), 1.0)
+        xyz = tuple(float(loc.findtext(a)) * k for a in 'xyz')
+        ms = c.find('max_steer')
+        steer = 0.0
+        if ms is not None:
+            steer = float(ms.text)
+            if (ms.get('unit') or 'DEG').upper() == 'DEG':
+                steer = math.radians(steer)
+        retract = (c.findtext('retractable') or '0').strip() not in ('0', '')
+        bogeys.append((i, c.get('name'), xyz, steer, retract))
+    if len(bogeys) != 3:
+        return None
+    nose = min(bogeys, key=lambda b: b[2][0])
+    left, right = sorted((b for b in bogeys if b is not nose), key=lambda b: b[2][1])
+    return {'nose': nose[0], 'left': left[0], 'right': right[0], 'max_steer_rad': abs(nose[3]),
+            'retractable': any(b[4] for b in bogeys),
+            'names': (nose[1], left[1], right[1]),
+            'location_in': (nose[2], left[2], right[2])}
+
 
 class JSBSimModel:
     """One JSBSim FDM of an aircraft with the project's conventions (no actuator model)."""
@@ -152,6 +199,7 @@ class JSBSimModel:
         for n in range(self.n_eng):
             f[f'fcs/mixture-cmd-norm[{n}]'] = float(p['mixture_cmd_norm'])
             f[f'fcs/advance-cmd-norm[{n}]'] = float(p['advance_cmd_norm'])
+        self.gear = gear_info(aircraft)
         self.mass0_kg = self._mass_now()
         if p['mass_kg'] is not None:
             self.set_mass(p['mass_kg'])
@@ -190,6 +238,53 @@ class JSBSimModel:
             f[cmd] = self.surface_norm(name, v)
         for n in range(self.n_eng):
             f[f'fcs/throttle-cmd-norm[{n}]'] = clamp(float(throttles[n]), 0.0, 1.0)
+
+    def set_ground_controls(self, flaps, brake_left, brake_right, nose_wheel_rad):
+        """The ground channels: flap lever 0..1, brakes 0..1, nose-wheel angle [rad, + right],
+        normalised by the nose gear's max steer angle (clamped to +-1)."""
+        f = self.f
+        f[GROUND_PROPS['flaps']] = clamp(float(flaps), 0.0, 1.0)
+        f[GROUND_PROPS['brake_left']] = clamp(float(brake_left), 0.0, 1.0)
+        f[GROUND_PROPS['brake_right']] = clamp(float(brake_right), 0.0, 1.0)
+        ms = self.gear['max_steer_rad'] if self.gear else 0.0
+        f[GROUND_PROPS['nose_wheel']] = (clamp(STEER_SIGN * float(nose_wheel_rad) / ms, -1.0, 1.0)
+                                        if ms > 0.0 else 0.0)
+
+    def ground_controls(self):
+        """(flap position 0..1, left brake, right brake, nose-wheel angle [rad, + right])."""
+        f = self.f
+        steer = 0.0
+        if self.gear and self.gear['max_steer_rad'] > 0.0:
+            steer = STEER_SIGN * math.radians(f[f'fcs/steer-pos-deg[{self.gear["nose"]}]'])
+        return (f['fcs/flap-pos-norm'], f[GROUND_PROPS['brake_left']],
+                f[GROUND_PROPS['brake_right']], steer)
+
+    def struts_m(self):
+        """(nose, left main, right main) strut compressions [m] (0 off the ground); None
+        without such gear."""
+        if self.gear is None:
+            return None
+        f = self.f
+        return tuple(f[f'gear/unit[{self.gear[k]}]/compression-ft'] * FT
+                     if f[f'gear/unit[{self.gear[k]}]/WOW'] else 0.0
+                     for k in ('nose', 'left', 'right'))
+
+    def set_terrain(self, elevation_m):
+        """Terrain elevation [m MSL] (JSBSim's flat terrain, default 0)."""
+        self.f['position/terrain-elevation-asl-ft'] = float(elevation_m) / FT
+
+    def set_gear_down(self, down):
+        """Retractable gear down (True) or up; no-op for fixed gear."""
+        if self.info['retract']:
+            v = 1.0 if down else 0.0
+            self.f['gear/gear-cmd-norm'] = v
+            self.f['gear/gear-pos-norm'] = v
+
+    def touch_height_m(self):
+        """Height of the CG above flat ground at which the lowest wheel just touches, wings
+        level at theta 0 (from the gear locations and the CG, structural frame z up)."""
+        cgz = self.f['inertia/cg-z-in']
+        return max(cgz - loc[2] for loc in self.gear['location_in']) * 0.0254
 
     def surfaces(self):
         f = self.f

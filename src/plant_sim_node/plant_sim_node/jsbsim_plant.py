@@ -6,7 +6,7 @@ The backend is split by job (docs/plants.md for the choices made):
 * ``jsbsim_adapter``: the FGFDMExec of an aircraft with the project's units, frames, signs and
   FCS limits (``JSBSimModel``), the parameter defaults;
 * ``jsbsim_plant`` (this module): the plant that steps: servo and lever model, wind, outputs;
-* ``jsbsim_trim``: ``trim_jsbsim``;
+* ``jsbsim_trim``: ``trim_jsbsim`` (air start), ``trim_jsbsim_on_ground`` (at rest on the gear);
 * ``jsbsim_linearize``: ``linearize_jsbsim`` (the finite differences of ``linearize``).
 
 Here:
@@ -34,11 +34,12 @@ from .jsbsim_adapter import (AIRCRAFT, FT, G, KT, LBF, PSF, SIGN, SLUG, SLUGFT3,
                              TURBULENCE_SOURCES, _DEFAULTS, JSBSimModel, check_aircraft,
                              surface_limits_deg, surface_limits_rad)
 from .jsbsim_linearize import linearize_jsbsim
-from .jsbsim_trim import RESIDUAL_TOL, trim_jsbsim
+from .jsbsim_trim import RESIDUAL_TOL, trim_jsbsim, trim_jsbsim_on_ground
 
 __all__ = ['AIRCRAFT', 'FT', 'G', 'KT', 'LBF', 'PSF', 'SIGN', 'SLUG', 'SLUGFT3', 'SURFACES',
            'TURBULENCE_SOURCES', '_DEFAULTS', 'JSBSimModel', 'check_aircraft', 'surface_limits_deg',
            'surface_limits_rad', 'linearize_jsbsim', 'RESIDUAL_TOL', 'trim_jsbsim',
+           'trim_jsbsim_on_ground',
            'JSB_TURBULENCE', 'JSBSimPlant']
 
 #: MIL-spec turbulence of JSBSim (turb-type 3): (wind speed at 20 ft [ft/s], severity)
@@ -84,6 +85,7 @@ class JSBSimPlant:
         self._srv = [0.0] * 6          # elevator, rate, aileron, rate, rudder, rate
         self._lever = [0.0, 0.0]
         self._cmd = (0.0,) * 5
+        self._gcmd = (0.0,) * 4         # flaps, brake_left, brake_right, nose_wheel (direct)
         self._ws = (np.zeros(3), np.zeros(3), np.zeros(3))
         self.trim = None
 
@@ -121,14 +123,30 @@ class JSBSimPlant:
         return w + frames.T_BO_from_quat(quat).T @ g
 
     def reset(self, trim_point, pos_ned=(0.0, 0.0, -1000.0), psi=0.0):
-        """Start from a trim point (``trim_jsbsim``) at ``pos_ned`` with the track ``psi``; the
-        trim's air-relative velocity is kept (ground velocity = air velocity + wind)."""
+        """Start from a trim point at ``pos_ned`` with the track ``psi``.
+
+        Air start (``trim_jsbsim``): the trim's air-relative velocity is kept (ground velocity =
+        air velocity + wind); terrain at JSBSim's default 0 m, retractable gear up.
+        Ground start (``trim_jsbsim_on_ground``, ``extra['ground']``): at rest on the gear on
+        terrain at ``extra['ground_alt_m']`` with the settled attitude, heading ``psi``; the
+        down position must be the settled one, ``-trim_point.alt_m`` (ValueError if it is more
+        than 0.5 m off)."""
         tp = trim_point
         ex = tp.extra
         if ex.get('aircraft') != self.aircraft:
             raise ValueError(f'trim point is for {ex.get("aircraft")!r}, plant is {self.aircraft!r}')
         if abs(tp.mass_kg - self.mass_kg) > 1e-6:
             self.m.set_mass(tp.mass_kg)
+        ground = bool(ex.get('ground'))
+        if ground and abs(-float(pos_ned[2]) - tp.alt_m) > 0.5:
+            raise ValueError(f'ground start: pos_ned down {float(pos_ned[2]):.2f} m is not the '
+                             f'settled -alt_m {-tp.alt_m:.2f} m of the trim point')
+        self.m.set_terrain(ex.get('ground_alt_m', 0.0))
+        self.m.set_gear_down(ground)
+        g = tp.command
+        self._gcmd = (float(g.flaps), float(g.brake_left), float(g.brake_right),
+                      float(g.nose_wheel))
+        self.m.set_ground_controls(*self._gcmd)
         self._k = 0
         self._alt0 = -float(pos_ned[2])
         if self.wind is not None and hasattr(self.wind, 'reset'):
@@ -142,7 +160,7 @@ class JSBSimPlant:
         v_air = np.array([V * math.cos(a) * math.cos(b), V * math.sin(b),
                           V * math.sin(a) * math.cos(b)])
         wind = self._wind_total_ned(quat)
-        v_b = v_air + T @ wind
+        v_b = np.zeros(3) if ground else v_air + T @ wind
         self.m.set_wind(wind)
         self.m.set_ic(float(pos_ned[0]), float(pos_ned[1]), -float(pos_ned[2]), v_b, euler,
                       (0.0, 0.0, 0.0))
@@ -195,10 +213,13 @@ class JSBSimPlant:
         """Advance one step dt holding ``cmd`` (ActuatorCommand) and the current wind sample."""
         u = (float(cmd.elevator), float(cmd.aileron), float(cmd.rudder),
              float(cmd.throttle_left), float(cmd.throttle_right))
-        if not all(math.isfinite(v) for v in u):
-            raise ValueError(f'actuator command must be finite, got {u}')
+        gc = tuple(float(v) for v in cmd.ground_values())
+        if not all(math.isfinite(v) for v in u + gc):
+            raise ValueError(f'actuator command must be finite, got {u + gc}')
         if self.trim is None:
             raise RuntimeError('JSBSimPlant.step before reset')
+        self._gcmd = gc
+        self.m.set_ground_controls(*gc)                 # flaps, brakes, steering: JSBSim's own
         self._apply()                                   # surfaces and wind at t_k
         for _ in range(self.m.substeps):
             self.m.f.run()
@@ -238,12 +259,28 @@ class JSBSimPlant:
 
     @property
     def actuators(self):
+        """Surface and lever positions (project servo model) and the ground channels as
+        JSBSim has them: flap position 0..1 (``fcs/flap-pos-norm``), brake commands, nose-wheel
+        angle [rad, + right] (``fcs/steer-pos-deg`` of the nose unit)."""
         s, x = self.servo, self._srv
+        fl, bl, br, nw = self.m.ground_controls()
         return ActuatorCommand(elevator=s.surface_position(0, x[0]),
                                aileron=s.surface_position(1, x[2]),
                                rudder=s.surface_position(2, x[4]),
                                throttle_left=clamp(self._lever[0], 0.0, 1.0),
-                               throttle_right=clamp(self._lever[1], 0.0, 1.0))
+                               throttle_right=clamp(self._lever[1], 0.0, 1.0),
+                               flaps=fl, brake_left=bl, brake_right=br, nose_wheel=nw)
+
+    @property
+    def struts_m(self):
+        """(nose, left main, right main) strut compressions [m] (codec.GEAR_NAMES), 0 when
+        the wheel is off the ground; None if the model has no such gear."""
+        return self.m.struts_m()
+
+    @property
+    def weight_on_wheels(self):
+        """Any gear unit in contact (JSBSim's ``gear/wow``)."""
+        return bool(self.m.f['gear/wow'])
 
     @property
     def jsbsim_surfaces(self):

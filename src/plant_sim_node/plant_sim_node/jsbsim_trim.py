@@ -107,3 +107,88 @@ def trim_jsbsim(aircraft, tas_mps, alt_m, mass_kg=None, gamma_rad=0.0):
                             'x_names': ('V', 'alpha', 'beta', 'p', 'q', 'r', 'phi', 'theta',
                                         'psi', 'elevator', 'aileron', 'rudder', 'throttle')})
 
+
+
+#: the settling of ``trim_jsbsim_on_ground``: at most this long [s], done when the speeds are
+#: below these (after at least GROUND_SETTLE_MIN_S)
+GROUND_SETTLE_MAX_S = 30.0
+GROUND_SETTLE_MIN_S = 3.0
+GROUND_REST_MPS = 1e-4
+GROUND_REST_RADPS = 1e-4
+#: the blade angle [deg] the c310's constant-speed propellers are started at on the ground (the
+#: fine-pitch stop, propC10v minpitch): JSBSim's steady-state start with the governor on at
+#: rest drives the blades to the coarse stop and stalls the engines
+FINE_PITCH_DEG = 11.0
+
+
+def trim_jsbsim_on_ground(aircraft, ground_alt_m, mass_kg=None):
+    """The aircraft at rest on its gear on flat terrain at ``ground_alt_m`` MSL, engines
+    running at idle (throttle 0, mixture ``mixture_cmd_norm``, magnetos both, by JSBSim's
+    ``propulsion/set-running``; constant-speed propellers started at ``FINE_PITCH_DEG``, then
+    governed), brakes on, flaps up, nose wheel straight, retractable gear
+    down, heading north.
+
+    The static equilibrium is found by letting JSBSim settle it: the CG is put at the height
+    where the lowest wheel touches (wings level, theta 0), brakes on, and the model runs until
+    the speeds and rates are ~0 (``GROUND_SETTLE_*``). The returned ``TrimPoint`` has
+    ``alt_m`` = the settled CG altitude MSL (start with ``pos_ned`` down = ``-alt_m``),
+    ``theta`` and ``extra['phi']`` the settled attitude, ``tas_mps`` 0, the command (brakes 1)
+    in ``command``; ``extra``: ``ground`` True, ``ground_alt_m``, ``h_cg_agl_m``, ``struts_m``
+    (nose, left, right compressions), ``settle_s`` and the aircraft name. ``residual`` is the
+    largest |acceleration| left at the end. Raises ValueError if the model has no nose gear and
+    two mains, or does not come to rest."""
+    m = shared_model(aircraft, mass_kg)
+    hg = _num('ground_alt_m', ground_alt_m)
+    if m.gear is None:
+        raise ValueError(f'trim_jsbsim_on_ground: {aircraft} has no nose gear and two mains')
+    f = m.f
+    cmd = ActuatorCommand(brake_left=1.0, brake_right=1.0)
+    m.set_terrain(hg)
+    m.set_gear_down(True)
+    blade = FINE_PITCH_DEG if m.info['constant_speed'] else None
+    m.set_controls(0.0, 0.0, 0.0, [0.0] * m.n_eng)
+    m.set_ground_controls(cmd.flaps, cmd.brake_left, cmd.brake_right, cmd.nose_wheel)
+    m.set_wind((0.0, 0.0, 0.0))
+    saved_turb = f['atmosphere/turb-type']
+    f['atmosphere/turb-type'] = 0
+    try:
+        m.set_ic(0.0, 0.0, hg + m.touch_height_m() + 0.001, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                 (0.0, 0.0, 0.0))
+        m.fixed_pitch(blade)            # start at the fine-pitch stop, then the governor
+        m.start_engines([0.0] * m.n_eng)
+        m.fixed_pitch(None)
+        dt = f.get_delta_t()
+        n_min, n_max = int(round(GROUND_SETTLE_MIN_S / dt)), int(round(GROUND_SETTLE_MAX_S / dt))
+        k = 0
+        while k < n_max:
+            f.run()
+            k += 1
+            if k >= n_min and k % 10 == 0:
+                if (max(abs(v) for v in m.vel_ned()) < GROUND_REST_MPS
+                        and max(abs(v) for v in m.pqr()) < GROUND_REST_RADPS):
+                    break
+        else:
+            raise ValueError(f'trim_jsbsim_on_ground: {aircraft} not at rest after '
+                             f'{GROUND_SETTLE_MAX_S:.0f} s (v {m.vel_ned()}, pqr {m.pqr()})')
+        running = [f[f'propulsion/engine[{n}]/set-running'] for n in range(m.n_eng)]
+        if not all(running):
+            raise ValueError(f'trim_jsbsim_on_ground: {aircraft} engine(s) not running at idle')
+        psi, th, phi = m.euler()
+        h = -float(m.pos_ned()[2])
+        m.converge()
+        (ud, vd, wd), (pd, qd, rd) = m.accelerations()
+        res = max(abs(v) for v in (ud, vd, wd, pd, qd, rd))
+        struts = m.struts_m()
+        rpm = m.rpm()
+        thrust = m.thrust_n()[0]
+    finally:
+        f['atmosphere/turb-type'] = saved_turb
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, phi, th, 0.0, 0.0, 0.0, 0.0, 0.0])
+    return TrimPoint(tas_mps=0.0, alt_m=h, mass_kg=m.mass_kg, gamma_rad=0.0, alpha=0.0, theta=th,
+                     elevator=0.0, aileron=0.0, rudder=0.0, throttle=0.0, command=cmd, x=x,
+                     residual=res, CL=0.0, thrust_n=thrust, cas_mps=0.0,
+                     extra={'aircraft': aircraft, 'ground': True, 'ground_alt_m': hg,
+                            'h_cg_agl_m': h - hg, 'struts_m': struts, 'beta': 0.0, 'phi': phi,
+                            'psi': 0.0, 'blade_deg': blade, 'rpm': rpm, 'settle_s': k * dt,
+                            'x_names': ('V', 'alpha', 'beta', 'p', 'q', 'r', 'phi', 'theta',
+                                        'psi', 'elevator', 'aileron', 'rudder', 'throttle')})
