@@ -228,7 +228,11 @@ class JSBSimPlant:
         self._k += 1
         self._sample_wind(self.m.f['velocities/vt-fps'] * FT)
         self._apply()                                   # outputs at t_k+1 consistent
-        self.m.zero_run()
+        if not self.m.f['gear/wow']:
+            # Not with weight on wheels: a zero-length run between two steps breaks JSBSim's
+            # gear friction (its Lagrange multipliers): the brakes would not decelerate. On the
+            # ground the outputs' forces are those of the last run (one step old).
+            self.m.zero_run()
 
     def run(self, cmd, duration_s):
         for _ in range(int(round(duration_s / self.dt))):

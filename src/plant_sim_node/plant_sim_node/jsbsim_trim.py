@@ -181,8 +181,11 @@ def trim_jsbsim_on_ground(aircraft, ground_alt_m, mass_kg=None):
         struts = m.struts_m()
         rpm = m.rpm()
         thrust = m.thrust_n()[0]
-    finally:
+    finally:                            # the shared model back to the air trim's set-up
         f['atmosphere/turb-type'] = saved_turb
+        m.set_terrain(0.0)
+        m.set_gear_down(False)
+        m.set_ground_controls(0.0, 0.0, 0.0, 0.0)
     x = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, phi, th, 0.0, 0.0, 0.0, 0.0, 0.0])
     return TrimPoint(tas_mps=0.0, alt_m=h, mass_kg=m.mass_kg, gamma_rad=0.0, alpha=0.0, theta=th,
                      elevator=0.0, aileron=0.0, rudder=0.0, throttle=0.0, command=cmd, x=x,
