@@ -259,14 +259,24 @@ class JSBSimModel:
         return (f['fcs/flap-pos-norm'], f[GROUND_PROPS['brake_left']],
                 f[GROUND_PROPS['brake_right']], steer)
 
+    def gear_down(self):
+        """The landing gear is down (always for fixed gear). JSBSim does not evaluate a
+        retracted unit: its WOW and compression keep the values of its last contact."""
+        return not self.info['retract'] or self.f['gear/gear-pos-norm'] >= 1.0
+
+    def wow(self):
+        """Weight on the wheels (any gear unit in contact, ``gear/wow``; gear down)."""
+        return self.gear_down() and bool(self.f['gear/wow'])
+
     def struts_m(self):
-        """(nose, left main, right main) strut compressions [m] (0 off the ground); None
-        without such gear."""
+        """(nose, left main, right main) strut compressions [m] (0 off the ground or with the
+        gear up); None without such gear."""
         if self.gear is None:
             return None
         f = self.f
+        down = self.gear_down()
         return tuple(f[f'gear/unit[{self.gear[k]}]/compression-ft'] * FT
-                     if f[f'gear/unit[{self.gear[k]}]/WOW'] else 0.0
+                     if down and f[f'gear/unit[{self.gear[k]}]/WOW'] else 0.0
                      for k in ('nose', 'left', 'right'))
 
     def set_terrain(self, elevation_m):

@@ -228,7 +228,7 @@ class JSBSimPlant:
         self._k += 1
         self._sample_wind(self.m.f['velocities/vt-fps'] * FT)
         self._apply()                                   # outputs at t_k+1 consistent
-        if not self.m.f['gear/wow']:
+        if not self.m.wow():
             # Not with weight on wheels: a zero-length run between two steps breaks JSBSim's
             # gear friction (its Lagrange multipliers): the brakes would not decelerate. On the
             # ground the outputs' forces are those of the last run (one step old).
@@ -283,8 +283,8 @@ class JSBSimPlant:
 
     @property
     def weight_on_wheels(self):
-        """Any gear unit in contact (JSBSim's ``gear/wow``)."""
-        return bool(self.m.f['gear/wow'])
+        """Any gear unit in contact (JSBSim's ``gear/wow``, gear down)."""
+        return self.m.wow()
 
     @property
     def jsbsim_surfaces(self):

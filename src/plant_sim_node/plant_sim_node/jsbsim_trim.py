@@ -15,7 +15,7 @@ from autoflight_common import frames
 from autoflight_common.params import finite_float
 from autoflight_common.state import ActuatorCommand
 
-from .jsbsim_adapter import FT, LBF, shared_model
+from .jsbsim_adapter import FT, LBF, JSBSimModel, shared_model
 from .trim import TrimPoint
 
 RESIDUAL_TOL = 1e-6
@@ -115,6 +115,7 @@ GROUND_SETTLE_MAX_S = 30.0
 GROUND_SETTLE_MIN_S = 3.0
 GROUND_REST_MPS = 1e-4
 GROUND_REST_RADPS = 1e-4
+GROUND_SETTLE_DT_S = 0.01
 #: the blade angle [deg] the c310's constant-speed propellers are started at on the ground (the
 #: fine-pitch stop, propC10v minpitch): JSBSim's steady-state start with the governor on at
 #: rest drives the blades to the coarse stop and stalls the engines
@@ -137,8 +138,12 @@ def trim_jsbsim_on_ground(aircraft, ground_alt_m, mass_kg=None):
     (nose, left, right compressions), ``settle_s`` and the aircraft name. ``residual`` is the
     largest |acceleration| left at the end. Raises ValueError if the model has no nose gear and
     two mains, or does not come to rest."""
-    m = shared_model(aircraft, mass_kg)
     hg = _num('ground_alt_m', ground_alt_m)
+    # a model of its own, fresh each call: the settling burns fuel and warms the engines, which
+    # would leave the shared air-trim model (and the next ground trim) changed
+    m = JSBSimModel(aircraft, dt=GROUND_SETTLE_DT_S)
+    if mass_kg is not None:
+        m.set_mass(mass_kg)
     if m.gear is None:
         raise ValueError(f'trim_jsbsim_on_ground: {aircraft} has no nose gear and two mains')
     f = m.f
@@ -181,11 +186,8 @@ def trim_jsbsim_on_ground(aircraft, ground_alt_m, mass_kg=None):
         struts = m.struts_m()
         rpm = m.rpm()
         thrust = m.thrust_n()[0]
-    finally:                            # the shared model back to the air trim's set-up
+    finally:
         f['atmosphere/turb-type'] = saved_turb
-        m.set_terrain(0.0)
-        m.set_gear_down(False)
-        m.set_ground_controls(0.0, 0.0, 0.0, 0.0)
     x = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, phi, th, 0.0, 0.0, 0.0, 0.0, 0.0])
     return TrimPoint(tas_mps=0.0, alt_m=h, mass_kg=m.mass_kg, gamma_rad=0.0, alpha=0.0, theta=th,
                      elevator=0.0, aileron=0.0, rudder=0.0, throttle=0.0, command=cmd, x=x,
