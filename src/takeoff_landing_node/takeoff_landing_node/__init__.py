@@ -1,0 +1,1 @@
+"""Automatic takeoff and landing (ROS-free core; node module node.py)."""

@@ -1,0 +1,187 @@
+"""The takeoff and landing phase machine (ROS-free core of takeoff_landing_node).
+
+Deterministic: :meth:`PhaseMachine.update` takes one stamp's :class:`PhaseInputs` and returns
+the phase; every transition is kept in ``transitions`` as (t_s, from, to, reason).
+
+    takeoff_roll --CAS >= Vr--> rotate --no weight on any wheel for liftoff_confirm_s-->
+    climb_out --height >= handover--> route
+    route --on final (past the FAF, near the centre line, heading within capture_heading)-->
+    approach --wheel height <= flare height--> flare --main-wheel contact--> rollout
+    --ground speed < stop_speed--> stopped
+    approach (below DH) --|dy|, |dz| or CAS out of the window for confirm_s--> go_around
+    approach / flare --command_go_around()--> go_around --height >= handover--> route
+
+``route`` is not this module's phase: the route's trajectory (traj_gen) is flown.  Weight on
+wheels comes from the strut compressions of /plant/actuators (> 0: weight on that wheel);
+``struts`` None (a plant without landing gear) is never on the ground.
+"""
+import dataclasses
+import math
+
+from autoflight_common.units import KT_TO_MPS
+
+PHASES = ('takeoff_roll', 'rotate', 'climb_out', 'route', 'approach', 'flare', 'rollout',
+          'stopped', 'go_around')
+(TAKEOFF_ROLL, ROTATE, CLIMB_OUT, ROUTE, APPROACH, FLARE, ROLLOUT, STOPPED,
+ GO_AROUND) = PHASES
+#: phases in which the aircraft is on its wheels (the ground law steers and brakes)
+GROUND_PHASES = (TAKEOFF_ROLL, ROTATE, ROLLOUT, STOPPED)
+#: phases whose trajectory is this module's (all but route)
+OWN_PHASES = tuple(p for p in PHASES if p != ROUTE)
+
+
+@dataclasses.dataclass
+class MonitorConfig:
+    """The automatic go-around's window below the decision height (docs/takeoff_landing.md):
+    a trip lasting ``confirm_s`` commands the go-around (above DH it is ignored)."""
+    max_dy_m: float = 10.0
+    max_dz_m: float = 8.0
+    cas_below_kt: float = 5.0        # CAS < V_app - cas_below_kt trips
+    cas_above_kt: float = 15.0       # CAS > V_app + cas_above_kt trips
+    confirm_s: float = 0.5
+    liftoff_confirm_s: float = 0.2   # no weight on any wheel this long: airborne
+    stop_speed_mps: float = 0.5
+    capture_cross_m: float = 150.0   # on final: |y| below this
+    capture_heading_deg: float = 30.0
+    capture_before_faf_m: float = 200.0  # on final: x >= -(FAF + this), and x < 0
+
+
+@dataclasses.dataclass
+class PhaseInputs:
+    """One stamp's inputs: time, CAS [m/s], wheel height above the runway [m], runway-frame
+    position (x along, y cross) [m], heading error to the runway heading [rad], ground speed
+    [m/s], the deviations dy, dz of the current trajectory [m] and the struts (nose, left,
+    right) [m] or None."""
+    t_s: float
+    cas_mps: float
+    height_m: float
+    x_m: float = 0.0
+    y_m: float = 0.0
+    track_err_rad: float = 0.0
+    ground_speed_mps: float = 0.0
+    dy_m: float = 0.0
+    dz_m: float = 0.0
+    struts: tuple = None
+
+    @property
+    def any_wheel(self):
+        return self.struts is not None and any(s > 0.0 for s in self.struts)
+
+    @property
+    def main_wheels(self):
+        return self.struts is not None and (self.struts[1] > 0.0 or self.struts[2] > 0.0)
+
+
+class PhaseMachine:
+    """``takeoff`` / ``landing``: the parsed blocks (runway.TakeoffConfig / LandingConfig, or
+    None); ``initial`` the first phase (default: takeoff_roll with a takeoff block, else
+    route)."""
+
+    def __init__(self, takeoff=None, landing=None, monitor=None, initial=None):
+        self.takeoff = takeoff
+        self.landing = landing
+        self.mon = monitor or MonitorConfig()
+        self.phase = initial or (TAKEOFF_ROLL if takeoff is not None else ROUTE)
+        if self.phase not in PHASES:
+            raise ValueError(f'unknown phase {self.phase!r} (one of {", ".join(PHASES)})')
+        self.transitions = []
+        self._trip_since = None
+        self._air_since = None
+        self._ga_request = False
+        self.trip_reason = ''
+        self.t_s = None
+
+    @property
+    def index(self):
+        return PHASES.index(self.phase)
+
+    def command_go_around(self):
+        """Command a go-around (taken at the next update in approach or flare); False when the
+        phase does not allow one (on the ground, or not landing)."""
+        if self.phase in (APPROACH, FLARE):
+            self._ga_request = True
+            return True
+        return False
+
+    def command_approach(self):
+        """Take the final approach from the route now (without the capture conditions)."""
+        if self.phase == ROUTE and self.landing is not None:
+            self._go(APPROACH, 'commanded')
+            return True
+        return False
+
+    def _go(self, to, reason):
+        self.transitions.append((self.t_s, self.phase, to, reason))
+        self.phase = to
+        self._trip_since = None
+        self._air_since = None
+
+    def _monitor(self, u):
+        """The reason of a go-around window trip, or ''."""
+        m, ld = self.mon, self.landing
+        v_app = ld.approach_airspeed_kt * KT_TO_MPS
+        if abs(u.dy_m) > m.max_dy_m:
+            return f'|dy| {abs(u.dy_m):.1f} m > {m.max_dy_m:g} m'
+        if abs(u.dz_m) > m.max_dz_m:
+            return f'|dz| {abs(u.dz_m):.1f} m > {m.max_dz_m:g} m'
+        if u.cas_mps < v_app - m.cas_below_kt * KT_TO_MPS:
+            return f'CAS {u.cas_mps / KT_TO_MPS:.1f} kt < V_app - {m.cas_below_kt:g} kt'
+        if u.cas_mps > v_app + m.cas_above_kt * KT_TO_MPS:
+            return f'CAS {u.cas_mps / KT_TO_MPS:.1f} kt > V_app + {m.cas_above_kt:g} kt'
+        return ''
+
+    def _handover(self):
+        cfg = self.takeoff if self.takeoff is not None else self.landing
+        return cfg.handover_height_m if cfg is not None else math.inf
+
+    def update(self, u: PhaseInputs):
+        self.t_s = u.t_s
+        m, p = self.mon, self.phase
+        if p == TAKEOFF_ROLL:
+            if u.cas_mps >= self.takeoff.rotation_airspeed_kt * KT_TO_MPS:
+                self._go(ROTATE, 'CAS >= Vr')
+        elif p == ROTATE:
+            if not u.any_wheel:
+                if self._air_since is None:
+                    self._air_since = u.t_s
+                if u.t_s - self._air_since >= m.liftoff_confirm_s - 1e-9:
+                    self._go(CLIMB_OUT, 'lift-off')
+            else:
+                self._air_since = None
+        elif p in (CLIMB_OUT, GO_AROUND):
+            if u.height_m >= self._handover():
+                self._go(ROUTE, 'handover height')
+        elif p == ROUTE:
+            ld = self.landing
+            if ld is not None and -(ld.final_approach_fix_m + m.capture_before_faf_m) <= u.x_m \
+                    < 0.0 and abs(u.y_m) <= m.capture_cross_m and \
+                    abs(u.track_err_rad) <= math.radians(m.capture_heading_deg):
+                self._go(APPROACH, 'on final')
+        elif p == APPROACH:
+            if self._ga_request:
+                self._ga_request = False
+                self._go(GO_AROUND, 'commanded')
+            elif u.height_m <= self.landing.flare_height_m:
+                self._go(FLARE, 'flare height')
+            elif u.height_m < self.landing.decision_height_m:
+                why = self._monitor(u)
+                if why:
+                    if self._trip_since is None:
+                        self._trip_since = u.t_s
+                    if u.t_s - self._trip_since >= m.confirm_s - 1e-9:
+                        self.trip_reason = why
+                        self._go(GO_AROUND, f'below DH: {why}')
+                else:
+                    self._trip_since = None
+            else:
+                self._trip_since = None
+        elif p == FLARE:
+            if self._ga_request:
+                self._ga_request = False
+                self._go(GO_AROUND, 'commanded')
+            elif u.main_wheels:
+                self._go(ROLLOUT, 'main-wheel contact')
+        elif p == ROLLOUT:
+            if u.ground_speed_mps < m.stop_speed_mps:
+                self._go(STOPPED, f'ground speed < {m.stop_speed_mps:g} m/s')
+        return self.phase

@@ -1,0 +1,281 @@
+"""The automatic takeoff and landing's per-step logic, ROS-free: shared by takeoff_landing_node
+and the headless loop (once the integrator adds ``NODES['takeoff_landing_node']``).
+
+``TakeoffLandingStep(params)`` reads the plan's ``takeoff:`` and ``landing:`` blocks
+(runway.parse_blocks) from the same plan file traj_gen_node flies (parameter ``plan_file``) or
+from the YAML text ``plan_yaml``; ``on_msgs(stamp_ns, msgs)`` takes 'odom', 'imu', 'air', 'act'
+(the plant's /plant/actuators: the strut compressions) and the optional 'mode' and returns
+
+* ``('traj', bytes)``: a JointState in exactly traj_gen's /traj_gen/trajectory wire form
+  (codec.trajectory_to_cdr's names) plus ``phase`` (index into phases.PHASES); ``active`` is 1
+  when this module's trajectory is the one to fly (every phase but route), 0 otherwise;
+* ``('ground_cmd', bytes)``: a JointState of ACTUATOR_NAMES + GROUND_ACTUATOR_NAMES, NaN where
+  the inner loop's own value is kept (ground.GroundLaw), stamped with the inputs' stamp.
+
+``command_go_around()`` commands a go-around (approach or flare); ``phase``, ``transitions``.
+``SCHEMA`` declares the node's parameters (autoflight_common.schema).
+"""
+import math
+
+import numpy as np
+import yaml
+
+from autoflight_common import codec, wire
+from autoflight_common.frames import wrap_pi
+from autoflight_common.modes import NEEDS_TRAJECTORY
+from autoflight_common.params import ConfigError, dataclass_from
+from autoflight_common.schema import LOCKSTEP, STATE, Param, Schema, from_dataclass, modes_param
+from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
+
+from .ground import GROUND_CMD_NAMES, GroundGains, GroundInputs, GroundLaw
+from .phases import (APPROACH, CLIMB_OUT, FLARE, GO_AROUND, OWN_PHASES, PHASES, ROLLOUT, ROTATE,
+                     ROUTE, STOPPED, TAKEOFF_ROLL, MonitorConfig, PhaseInputs, PhaseMachine)
+from .profile import Flat, LandingProfile, SlopeBlend, TrajectoryOnProfile
+from .runway import DEFAULT_CG_HEIGHT_M, BlockError, climb_gradient_rad, density_ratio, Aircraft, \
+    parse_blocks
+
+NAN = float('nan')
+#: the names of the 'traj' output: traj_gen's trajectory wire names, then the phase index
+TRAJ_OUT_NAMES = wire.TRAJ_NAMES + wire.TRAJ_OPTIONAL + ('phase',)
+
+_RO = {'read_only': True}
+
+SCHEMA = Schema('takeoff_landing_node', LOCKSTEP + STATE + [
+    modes_param('follow the auto-flight modes: in a mode that does not fly a trajectory '
+                '(not waypoint_nav, loiter_hold, dead_reckoning) both outputs are inactive'),
+    Param('plan_file', '', '', 'the flight plan YAML with the takeoff: and landing: blocks (the '
+          'file traj_gen_node flies); plan_yaml instead when given', type='str', **_RO),
+    Param('plan_yaml', '', '', 'the plan as YAML text (its origin:, takeoff:, landing:); '
+          'replaces plan_file when not empty', type='str', **_RO),
+    Param('initial_phase', '', '', 'first phase ("": takeoff_roll with a takeoff block, else '
+          'route)', choices=('',) + PHASES, **_RO),
+    Param('cg_height_m', DEFAULT_CG_HEIGHT_M, 'm', 'height of the reference point (CG) above '
+          'the runway with the aircraft on its wheels (estimate)', min=0.0, max=5.0, **_RO),
+    Param('accel_filter_s', 0.2, 's', 'time constant of the filtered along-track acceleration '
+          'of the brake law', min=0.0, **_RO),
+] + from_dataclass('ground', GroundGains, **{f: dict(_RO) for f in GroundGains.__dataclass_fields__})
+  + from_dataclass('go_around', MonitorConfig,
+                   **{f: dict(_RO) for f in MonitorConfig.__dataclass_fields__}))
+
+
+def load_plan(params):
+    """The plan mapping of the parameters (plan_yaml, else plan_file); ConfigError."""
+    text = params.get('plan_yaml') or ''
+    src = '<plan_yaml>'
+    if not text:
+        path = params.get('plan_file') or ''
+        if not path:
+            raise ConfigError('takeoff_landing_node: give plan_file (the plan YAML) or plan_yaml')
+        try:
+            with open(path, encoding='utf-8') as f:
+                text = f.read()
+        except OSError as e:
+            raise ConfigError(f'plan_file {path}: {e}') from None
+        src = path
+    try:
+        plan = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ConfigError(f'{src}: not valid YAML: {" ".join(str(e).split())}') from None
+    if not isinstance(plan, dict):
+        raise ConfigError(f'{src}: the plan must be a mapping')
+    return plan, src
+
+
+class TakeoffLandingStep:
+    def __init__(self, params, log_error=None, log_info=None):
+        self.log_error = log_error or (lambda msg: None)
+        self.log_info = log_info or (lambda msg: None)
+        self.mode_cmd = None
+        plan, src = load_plan(params)
+        try:
+            self.takeoff, self.landing = parse_blocks(plan, plan.get('origin'))
+        except BlockError as e:
+            raise ConfigError(f'{src}:\n' + '\n'.join(e.problems)) from None
+        if self.takeoff is None and self.landing is None:
+            self.log_info(f'{src}: no takeoff: or landing: block (the module stays inactive)')
+        self.ground_gains = dataclass_from(GroundGains, params.get('ground'), 'ground')
+        self.monitor = dataclass_from(MonitorConfig, params.get('go_around'), 'go_around')
+        self.cg = float(params.get('cg_height_m', SCHEMA.default('cg_height_m')))
+        self.accel_tau = float(params.get('accel_filter_s', SCHEMA.default('accel_filter_s')))
+        self.modes = bool(params.get('modes', SCHEMA.default('modes')))
+        init = params.get('initial_phase') or None
+        self.machine = PhaseMachine(self.takeoff, self.landing, self.monitor, init)
+        ld, to = self.landing, self.takeoff
+        self.law = GroundLaw(self.ground_gains,
+                             takeoff_flaps=to.flaps if to else 0.0,
+                             landing_flaps=ld.flaps if ld else 1.0,
+                             go_around_flaps=ld.go_around_flaps if ld else 0.5,
+                             retard_height_m=ld.retard_height_m if ld else 5.0)
+        self.ac = Aircraft()
+        self._traj = {}
+        self._profile_phase = None
+        self._last = None          # (stamp_ns, vel_ned, along speed, filtered accel)
+        self.active = False
+
+    # ------------------------------------------------------------------ geometry per phase
+    @property
+    def phase(self):
+        return self.machine.phase
+
+    @property
+    def transitions(self):
+        return self.machine.transitions
+
+    def command_go_around(self):
+        return self.machine.command_go_around()
+
+    def runway_for(self, phase):
+        if phase in (TAKEOFF_ROLL, ROTATE, CLIMB_OUT) or self.landing is None:
+            return self.takeoff.runway
+        return self.landing.runway
+
+    def _tracker(self, rwy):
+        key = id(rwy)
+        if key not in self._traj:
+            self._traj[key] = TrajectoryOnProfile(rwy)
+        return self._traj[key]
+
+    def _climb_slope(self, cfg, rwy):
+        if getattr(cfg, 'climb_gamma_deg', None):
+            return math.tan(cfg.climb_gamma_deg * DEG_TO_RAD)
+        g = 0.7 * climb_gradient_rad(self.ac, cfg.climb_airspeed_kt * KT_TO_MPS,
+                                     rwy.elevation_m)
+        return math.tan(max(g, 1.0 * DEG_TO_RAD))
+
+    def _set_profile(self, phase, tr, pos_ned):
+        """The vertical profile of a phase just entered (anchored where the aircraft is)."""
+        rwy = tr.line.runway
+        h_ground = rwy.elevation_m + self.cg
+        prev = tr.prof
+        S = tr.line.seg.project((float(pos_ned[0]), float(pos_ned[1]))) if tr.s is None else tr.s
+        if phase in (TAKEOFF_ROLL, ROLLOUT, STOPPED):
+            prof = Flat(h_ground)
+        elif phase == ROTATE or (phase == CLIMB_OUT and not isinstance(prev, SlopeBlend)):
+            to = self.takeoff
+            v = to.rotation_airspeed_kt * KT_TO_MPS / math.sqrt(density_ratio(rwy.elevation_m))
+            prof = SlopeBlend.for_rate(S, h_ground, 0.0, self._climb_slope(to, rwy), v,
+                                       to.gamma_dot_dps * DEG_TO_RAD)
+        elif phase in (APPROACH, FLARE):
+            prof = prev if isinstance(prev, LandingProfile) else LandingProfile(self.landing,
+                                                                                  self.cg)
+        elif phase == GO_AROUND:
+            ld = self.landing
+            if prev is None:
+                prev = LandingProfile(ld, self.cg)
+            h0, m0 = prev.eval(S)[:2]
+            v = ld.climb_airspeed_kt * KT_TO_MPS / math.sqrt(density_ratio(rwy.elevation_m))
+            prof = SlopeBlend.for_rate(S, h0, m0, self._climb_slope(ld, rwy), v,
+                                       (self.takeoff.gamma_dot_dps if self.takeoff else 3.0)
+                                       * DEG_TO_RAD)
+        elif prev is not None:                          # climb_out: the rotation's blend goes on;                          # route: the last curve's values
+            prof = prev
+        else:
+            prof = Flat(h_ground) if phase != ROUTE or self.landing is None else \
+                LandingProfile(self.landing, self.cg)
+        tr.set_profile(prof)
+        self._profile_phase = phase
+
+    def _desired_accel(self, phase):
+        if phase in (TAKEOFF_ROLL, ROTATE) and self.takeoff is not None:
+            to = self.takeoff
+            v = to.rotation_airspeed_kt * KT_TO_MPS / math.sqrt(density_ratio(
+                to.runway.elevation_m))
+            return v * v / (2.0 * to.ground_roll_m)
+        if phase == ROLLOUT:
+            return -self.ground_gains.decel_mps2
+        return 0.0
+
+    def _airspeed_cmd(self, phase):
+        if phase in (TAKEOFF_ROLL, ROTATE, CLIMB_OUT) and self.takeoff is not None:
+            return self.takeoff.climb_airspeed_kt * KT_TO_MPS
+        if phase == GO_AROUND:
+            return self.landing.climb_airspeed_kt * KT_TO_MPS
+        if phase in (APPROACH, FLARE):
+            return self.landing.approach_airspeed_kt * KT_TO_MPS
+        return NAN
+
+    def _trajectory(self, t_s, phase, state, acc):
+        rwy = self.runway_for(phase)
+        tr = self._tracker(rwy)
+        if self._profile_phase != phase or tr.prof is None:
+            self._set_profile(phase, tr, state.pos_ned)
+        return tr.assemble(t_s, state.pos_ned, state.vel_ned, acc, segment=PHASES.index(phase),
+                           v_dot_desired=self._desired_accel(phase)) + (rwy,)
+
+    # ------------------------------------------------------------------ one stamp
+    def step(self, stamp_ns, state, air, wind_ned, struts, mode_cmd=None):
+        """(TrajectoryData, footpoint speed, active, airspeed_cmd_mps, ground command dict)."""
+        t = stamp_ns * 1e-9
+        vn, ve, vd = (float(c) for c in state.vel_ned[:3])
+        dt = 0.0
+        acc = (0.0, 0.0, 0.0)
+        if self._last is not None and stamp_ns > self._last[0]:
+            dt = (stamp_ns - self._last[0]) * 1e-9
+            v0 = self._last[1]
+            acc = ((vn - v0[0]) / dt, (ve - v0[1]) / dt, (vd - v0[2]) / dt)
+        if self.takeoff is None and self.landing is None:
+            td = self._idle_traj(t)
+            return td, NAN, False, NAN, dict.fromkeys(GROUND_CMD_NAMES, NAN)
+        p0 = self.machine.phase
+        td, fs, rwy = self._trajectory(t, p0, state, acc)
+        x, y, h = rwy.to_runway(*(float(c) for c in state.pos_ned[:3]))
+        xd, yd, _ = rwy.velocity_to_runway(vn, ve, vd)
+        gs = math.hypot(vn, ve)
+        chi = math.atan2(ve, vn) if gs > 1.0 else state.psi
+        u = PhaseInputs(t, float(air.cas_mps), h - self.cg, x, y, wrap_pi(chi - rwy.heading_rad),
+                        gs, td.dy, td.dz, struts)
+        p1 = self.machine.update(u)
+        if p1 != p0:
+            td, fs, rwy = self._trajectory(t, p1, state, acc)
+        # along-track acceleration for the brakes (first-order filtered)
+        a_f = 0.0
+        if self._last is not None and dt > 0.0:
+            a_raw = (xd - self._last[2]) / dt
+            k = dt / (self.accel_tau + dt)
+            a_f = self._last[3] + k * (a_raw - self._last[3])
+        self._last = (stamp_ns, (vn, ve, vd), xd, a_f)
+        wy = -float(wind_ned[0]) * math.sin(rwy.heading_rad) + \
+            float(wind_ned[1]) * math.cos(rwy.heading_rad)
+        gi = GroundInputs(dy=td.dy, dy_dot=td.dy_dot, heading_err=wrap_pi(state.psi -
+                                                                          rwy.heading_rad),
+                          crosswind=wy, ground_speed=xd, accel=a_f, theta=state.theta,
+                          q=float(state.omega_b[1]), height_m=h - self.cg)
+        cmd = self.law.command(p1, gi, dt)
+        active = p1 in OWN_PHASES
+        if mode_cmd is not None and self.modes and mode_cmd.mode not in NEEDS_TRAJECTORY:
+            active = False
+        if not active:
+            cmd = dict.fromkeys(GROUND_CMD_NAMES, NAN)
+        self.active = active
+        return td, fs, active, self._airspeed_cmd(p1), cmd
+
+    @staticmethod
+    def _idle_traj(t):
+        from autoflight_common.state import TrajectoryData
+        return TrajectoryData(t, *([0.0] * len(TrajectoryData.FIELDS)),
+                              ref_pos_ned=np.zeros(3), segment=PHASES.index(ROUTE),
+                              segment_kind='other')
+
+    def on_msgs(self, stamp_ns, m):
+        """One stamp from the serialized inputs: [('traj', bytes), ('ground_cmd', bytes)]."""
+        air, wind = codec.cdr_to_air_data(m['air'])
+        if 'mode' in m:
+            try:
+                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
+            except ValueError as e:
+                self.log_error(f'{e}; keeping the last mode command')
+        state = codec.cdr_to_state(m['odom'], m['imu']) if 'imu' in m else \
+            codec.cdr_to_odom_state(m['odom'])
+        struts = None
+        if 'act' in m:
+            try:
+                struts = wire.wire_to_struts(codec.cdr_to_named(m['act'])[1])
+            except ValueError as e:
+                self.log_error(f'{e}; no weight-on-wheels this stamp')
+        td, fs, active, v_cmd, cmd = self.step(stamp_ns, state, air, wind, struts, self.mode_cmd)
+        names, vals = wire.trajectory_to_wire(td, fs, active, v_cmd)
+        traj = codec.named_to_cdr(stamp_ns, codec.TRAJECTORY_FRAME, names + ('phase',),
+                                  vals + [float(self.machine.index)])
+        ground = codec.named_to_cdr(stamp_ns, codec.BODY_FRAME, GROUND_CMD_NAMES,
+                                    [cmd[n] for n in GROUND_CMD_NAMES])
+        return [('traj', traj), ('ground_cmd', ground)]
