@@ -1,0 +1,98 @@
+import math
+import os
+import sys
+
+import pytest
+
+from autoflight_common.geodesy import LocalFrame
+from takeoff_landing_node.runway import (DEFAULT_TCH_M, BlockError, Runway, parse_blocks,
+                                         takeoff_ground_roll_m, Aircraft)
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tola_testutil import PLAN, RUNWAY, plan  # noqa: E402
+
+
+def test_defaults():
+    to, ld = parse_blocks(PLAN)
+    assert to.rotation_airspeed_kt == 70.0 and to.handover_height_m == 120.0
+    assert ld.glide_path_deg == 3.0 and ld.threshold_crossing_height_m == DEFAULT_TCH_M
+    assert ld.aim_point_m == pytest.approx(DEFAULT_TCH_M / math.tan(math.radians(3.0)))
+    assert ld.decision_height_m == 60.0 and ld.final_approach_fix_m == 6000.0
+    assert ld.flaps == 1.0 and to.flaps == 0.0
+    assert 0.0 < to.ground_roll_m < 600.0
+    assert ld.touchdown_m > ld.aim_point_m and ld.landing_distance_m < RUNWAY['length_m']
+
+
+def test_no_blocks():
+    assert parse_blocks({'origin': PLAN['origin']}) == (None, None)
+
+
+def test_every_problem_at_once():
+    short = dict(RUNWAY, length_m=600.0)
+    bad = plan(landing={'runway': short, 'glide_path_deg': 7.0, 'flare': {'height_m': 100.0},
+                        'decision_height_m': 5.0, 'colour': 'red'},
+               takeoff={'runway': dict(RUNWAY, length_m=200.0, heading_deg=400.0, width_m=-1),
+                        'flaps': 'HALF', 'climb_airspeed_kt': 'fast'})
+    with pytest.raises(BlockError) as ei:
+        parse_blocks(bad)
+    probs = ei.value.problems
+    assert isinstance(ei.value, ValueError)
+    text = '\n'.join(probs)
+    for field in ('landing.glide_path_deg: 7 is outside 2-6', 'landing.flare.height_m',
+                  'landing.decision_height_m', 'landing.colour: unknown key',
+                  'takeoff.runway.heading_deg: 400 deg is outside 0-360',
+                  'takeoff.runway.width_m', 'takeoff.flaps', 'takeoff.climb_airspeed_kt'):
+        assert field in text, field
+    assert all('\n' not in p for p in probs)
+
+
+def test_runway_too_short():
+    with pytest.raises(BlockError) as ei:
+        parse_blocks(plan(landing={'runway': dict(RUNWAY, length_m=600.0)},
+                          takeoff={'runway': dict(RUNWAY, length_m=250.0)}))
+    p = ei.value.problems
+    assert any(x.startswith('landing.runway.length_m: 600 m is shorter than the computed '
+                            'landing distance') for x in p), p
+    assert any(x.startswith('takeoff.runway.length_m: 250 m is shorter than the computed '
+                            'takeoff ground roll') for x in p), p
+
+
+def test_ground_roll_grows_with_elevation():
+    ac = Aircraft()
+    assert takeoff_ground_roll_m(ac, 36.0, 2000.0) > takeoff_ground_roll_m(ac, 36.0, 0.0)
+
+
+def test_lat_lon_needs_origin_and_matches_ned():
+    fr = LocalFrame(47.0, 15.4, 0.0)
+    lat, lon = fr.horizontal_to_geodetic(100.0, -50.0)
+    rwy = dict(RUNWAY)
+    del rwy['north_m'], rwy['east_m']
+    rwy.update(lat_deg=lat, lon_deg=lon)
+    to, _ = parse_blocks(plan(takeoff={'runway': rwy}, landing=None))
+    assert to.runway.north_m == pytest.approx(100.0, abs=1e-3)
+    assert to.runway.east_m == pytest.approx(-50.0, abs=1e-3)
+    with pytest.raises(BlockError, match='need a plan origin'):
+        parse_blocks({'takeoff': {'runway': rwy}})
+
+
+def test_frame_round_trip_ned():
+    r = Runway(100.0, -50.0, 200.0, 60.0, 1500.0, 30.0)
+    for x, y, h in ((0, 0, 0), (500.0, 12.0, 30.0), (-3000.0, -40.0, 157.0)):
+        n, e, d = r.to_ned(x, y, h)
+        assert r.to_runway(n, e, d) == pytest.approx((x, y, h), abs=1e-9)
+    # along the heading 60 deg: x grows to the north-east, y to the south-east
+    n, e, d = r.to_ned(100.0, 0.0, 0.0)
+    assert n - 100.0 == pytest.approx(50.0) and e + 50.0 == pytest.approx(100 * math.sin(
+        math.radians(60.0)))
+    x, y, _ = r.to_runway(100.0 + math.cos(math.radians(150.0)),
+                          -50.0 + math.sin(math.radians(150.0)), -200.0)
+    assert y == pytest.approx(1.0) and x == pytest.approx(0.0, abs=1e-12)   # right of it
+    assert d == -200.0
+
+
+def test_frame_round_trip_geodetic():
+    fr = LocalFrame(47.0, 15.4, 0.0)
+    r = Runway(100.0, -50.0, 200.0, 60.0, 1500.0, 30.0)
+    for x, y, h in ((0.0, 0.0, 0.0), (1200.0, -15.0, 50.0), (-6000.0, 30.0, 315.0)):
+        lat, lon, alt = r.to_geodetic(x, y, h, fr)
+        assert r.from_geodetic(lat, lon, alt, fr) == pytest.approx((x, y, h), abs=1e-4)
