@@ -10,7 +10,7 @@ from takeoff_landing_node.phases import (APPROACH, CLIMB_OUT, FLARE, GO_AROUND, 
 from takeoff_landing_node.runway import parse_blocks
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tola_testutil import PLAN  # noqa: E402
+from tola_testutil import PLAN
 
 TO, LD = parse_blocks(PLAN)
 ON = (0.05, 0.1, 0.1)

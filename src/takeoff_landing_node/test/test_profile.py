@@ -15,7 +15,7 @@ from takeoff_landing_node.profile import LandingProfile, SlopeBlend, TrajectoryO
 from takeoff_landing_node.runway import parse_blocks
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tola_testutil import PLAN  # noqa: E402
+from tola_testutil import PLAN
 
 TO, LD = parse_blocks(PLAN)
 RWY = LD.runway

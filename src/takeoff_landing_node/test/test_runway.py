@@ -9,7 +9,7 @@ from takeoff_landing_node.runway import (DEFAULT_TCH_M, BlockError, Runway, pars
                                          takeoff_ground_roll_m, Aircraft)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tola_testutil import PLAN, RUNWAY, plan  # noqa: E402
+from tola_testutil import PLAN, RUNWAY, plan
 
 
 def test_defaults():

@@ -17,7 +17,7 @@ from takeoff_landing_node.phases import PHASES
 from takeoff_landing_node.step import SCHEMA, TRAJ_OUT_NAMES, TakeoffLandingStep
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tola_testutil import PLAN, plan  # noqa: E402
+from tola_testutil import PLAN, plan
 
 RWY = PLAN['takeoff']['runway']
 HDG = math.radians(RWY['heading_deg'])
