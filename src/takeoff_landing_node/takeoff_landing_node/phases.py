@@ -131,7 +131,7 @@ class PhaseMachine:
         return ''
 
     def _handover(self):
-        cfg = self.takeoff if self.takeoff is not None else self.landing
+        cfg = self.landing if (self.phase == GO_AROUND or self.takeoff is None) else self.takeoff
         return cfg.handover_height_m if cfg is not None else math.inf
 
     def update(self, u: PhaseInputs):

@@ -86,6 +86,13 @@ class LandingProfile:
         self.zc = -landing.touchdown_sink_mps * self.tau
         self.A = landing.flare_height_m - self.zc
 
+    def final_approach_fix(self):
+        """(north, east, altitude MSL) of the FAF: on the glide path final_approach_fix_m before
+        the threshold, reference point (the route's last waypoint for the circuit)."""
+        x = -self.cfg.final_approach_fix_m
+        n, e, d = self.cfg.runway.to_ned(x, 0.0, self.eval(x)[0] - self.cfg.runway.elevation_m)
+        return n, e, -d
+
     def wheel_height(self, S):
         return self.eval(S)[0] - self.h_ground
 

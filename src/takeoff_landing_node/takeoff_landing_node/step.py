@@ -40,6 +40,50 @@ TRAJ_OUT_NAMES = wire.TRAJ_NAMES + wire.TRAJ_OPTIONAL + ('phase',)
 
 _RO = {'read_only': True}
 
+#: GroundGains' fields as parameters: (unit, description)
+_GROUND = {
+    'k_y': ('rad/m', 'steering per m of centre-line deviation dy'),
+    'k_yd': ('rad s/m', 'steering per m/s of dy_dot'),
+    'k_psi': ('rad/rad', 'steering per rad of heading error psi - psi_R'),
+    'nose_wheel_max_deg': ('deg', 'nose-wheel steering limit'),
+    'k_rudder': ('', 'rudder per rad of steering'),
+    'k_crosswind': ('rad s/m', 'right rudder per m/s of crosswind from the left (weathercock)'),
+    'rudder_max_deg': ('deg', 'rudder limit on the ground'),
+    'k_aileron': ('rad s/m', 'aileron into the wind per m/s of crosswind'),
+    'aileron_max_deg': ('deg', 'aileron limit on the ground'),
+    'decel_mps2': ('m/s^2', 'target deceleration of the rollout (brake PI)'),
+    'k_brake_p': ('s^2/m', 'brake per m/s^2 of deceleration error'),
+    'k_brake_i': ('s/m', 'brake per m/s of integrated deceleration error'),
+    'takeoff_power': ('', 'throttle lever of takeoff_roll, rotate, climb_out, go_around'),
+    'idle': ('', 'throttle lever from the retard height to stopped'),
+    'elevator_roll_deg': ('deg', 'elevator of the takeoff roll (negative: nose-up relief)'),
+    'rotation_pitch_deg': ('deg', 'pitch attitude target of the rotation'),
+    'k_theta': ('rad/rad', 'elevator per rad of pitch error in the rotation'),
+    'k_q': ('rad s/rad', 'elevator per rad/s of pitch rate in the rotation'),
+    'elevator_max_deg': ('deg', 'elevator limit of the rotation law'),
+    'elevator_rollout_deg': ('deg', 'elevator of the rollout and when stopped'),
+}
+#: MonitorConfig's fields as parameters: (unit, description)
+_MONITOR = {
+    'max_dy_m': ('m', 'go-around below DH when |dy| exceeds this'),
+    'max_dz_m': ('m', 'go-around below DH when |dz| exceeds this'),
+    'cas_below_kt': ('kt', 'go-around below DH when CAS < V_app - this'),
+    'cas_above_kt': ('kt', 'go-around below DH when CAS > V_app + this'),
+    'confirm_s': ('s', 'a window trip must last this long'),
+    'liftoff_confirm_s': ('s', 'no weight on any wheel this long: lift-off'),
+    'stop_speed_mps': ('m/s', 'rollout -> stopped below this ground speed'),
+    'capture_cross_m': ('m', 'route -> approach: |cross-track| below this'),
+    'capture_heading_deg': ('deg', 'route -> approach: |track - runway heading| below this'),
+    'capture_before_faf_m': ('m', 'route -> approach: from this far before the FAF on'),
+}
+
+
+def _fields(prefix, cls, table):
+    return from_dataclass(prefix, cls, units={k: v[0] for k, v in table.items()},
+                          descriptions={k: v[1] for k, v in table.items()},
+                          **{k: dict(_RO, min=0.0) if not k.startswith('elevator_')
+                             else dict(_RO) for k in table})
+
 SCHEMA = Schema('takeoff_landing_node', LOCKSTEP + STATE + [
     modes_param('follow the auto-flight modes: in a mode that does not fly a trajectory '
                 '(not waypoint_nav, loiter_hold, dead_reckoning) both outputs are inactive'),
@@ -53,9 +97,7 @@ SCHEMA = Schema('takeoff_landing_node', LOCKSTEP + STATE + [
           'the runway with the aircraft on its wheels (estimate)', min=0.0, max=5.0, **_RO),
     Param('accel_filter_s', 0.2, 's', 'time constant of the filtered along-track acceleration '
           'of the brake law', min=0.0, **_RO),
-] + from_dataclass('ground', GroundGains, **{f: dict(_RO) for f in GroundGains.__dataclass_fields__})
-  + from_dataclass('go_around', MonitorConfig,
-                   **{f: dict(_RO) for f in MonitorConfig.__dataclass_fields__}))
+] + _fields('ground', GroundGains, _GROUND) + _fields('go_around', MonitorConfig, _MONITOR))
 
 
 def load_plan(params):
@@ -123,6 +165,12 @@ class TakeoffLandingStep:
 
     def command_go_around(self):
         return self.machine.command_go_around()
+
+    def final_approach_fix(self):
+        """(north, east, altitude MSL) of the final-approach fix (None without a landing)."""
+        if self.landing is None:
+            return None
+        return LandingProfile(self.landing, self.cg).final_approach_fix()
 
     def runway_for(self, phase):
         if phase in (TAKEOFF_ROLL, ROTATE, CLIMB_OUT) or self.landing is None:

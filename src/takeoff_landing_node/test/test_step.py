@@ -144,3 +144,12 @@ def test_plan_file(tmp_path):
     p.write_text(yaml.safe_dump(PLAN))
     step = TakeoffLandingStep({'plan_file': str(p)})
     assert step.phase == 'takeoff_roll' and step.landing is not None
+
+
+def test_final_approach_fix_on_the_glide_path():
+    step = TakeoffLandingStep(params())
+    n, e, alt = step.final_approach_fix()
+    x, y, h = step.landing.runway.to_runway(n, e, -alt)
+    assert x == pytest.approx(-6000.0) and y == pytest.approx(0.0, abs=1e-9)
+    aim = 15.24 / math.tan(math.radians(3.0))
+    assert h == pytest.approx((aim + 6000.0) * math.tan(math.radians(3.0)) + 1.0)
