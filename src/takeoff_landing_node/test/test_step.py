@@ -153,3 +153,80 @@ def test_final_approach_fix_on_the_glide_path():
     assert x == pytest.approx(-6000.0) and y == pytest.approx(0.0, abs=1e-9)
     aim = 15.24 / math.tan(math.radians(3.0))
     assert h == pytest.approx((aim + 6000.0) * math.tan(math.radians(3.0)) + 1.0)
+
+
+def _fly(step, k0, n, x, h, V, struts_of, gamma_of=lambda x: 0.0, accel=0.0, dt_ns=20_000_000):
+    """Fly n stamps along the centre line on the module's own reference (a kinematic aircraft
+    at the footpoint's height); returns the decoded outputs and the end state."""
+    outs = []
+    for k in range(k0, k0 + n):
+        g = gamma_of(x)
+        out = step.on_msgs(k * dt_ns, msgs(k * dt_ns, x, 0.0, h, V, V, struts_of(h), gamma=g))
+        td, ex, phase, cmd = decode(out, k * dt_ns)
+        outs.append((x, h, td, ex, phase, cmd))
+        ref_h = -td.ref_pos_ned[2] - RWY['elevation_m']
+        dt = dt_ns * 1e-9
+        x += V * math.cos(td.gamma_T) * dt
+        h = ref_h + V * math.sin(td.gamma_T) * dt
+        V = max(0.0, V + accel * dt)
+    return outs, x, h, V
+
+
+def test_landing_kinematic_run_to_a_stop():
+    """Approach on the glide path -> flare at the flare height -> rollout at main-wheel contact
+    (struts when the wheels reach the runway) -> stopped; gamma_T continuous into the flare."""
+    step = TakeoffLandingStep(params(initial_phase='approach'))
+    v = step.landing.approach_tas_mps
+    gp = math.radians(3.0)
+    aim = step.landing.aim_point_m
+    x = -600.0
+    h = (aim - x) * math.tan(gp) + 1.0
+
+    def struts(h):
+        return (0.0, 0.02, 0.02) if h - 1.0 <= 1e-3 else (0.0, 0.0, 0.0)
+
+    outs, x, h, V = _fly(step, 0, 1400, x, h, v, struts)
+    phases = [o[4] for o in outs]
+    assert phases[0] == 'approach'
+    i_f = phases.index('flare')
+    i_r = phases.index('rollout')
+    assert i_f < i_r
+    assert outs[i_f][1] - 1.0 == pytest.approx(step.landing.flare_height_m, abs=0.2)
+    gam = [o[2].gamma_T for o in outs[:i_r]]
+    assert max(abs(b - a) for a, b in zip(gam, gam[1:])) < math.radians(0.2)   # no step
+    assert all(abs(o[2].dz) < 0.05 and abs(o[2].dy) < 1e-6 for o in outs[:i_r])
+    # the flare's sink rate at touchdown
+    assert -math.sin(outs[i_r - 1][2].gamma_T) * v == pytest.approx(
+        step.landing.touchdown_sink_mps, abs=0.05)
+    # in the air: throttle idle below the retard height, flaps LDG; on the ground also brakes
+    assert outs[i_f][5]['throttle_left'] == 0.0 and math.isnan(outs[i_f][5]['brake_left'])
+    ro = outs[i_r][5]
+    assert ro['throttle_left'] == 0.0 and 0.0 <= ro['brake_left'] <= 1.0
+    assert outs[i_r][2].V_K_F_dot == pytest.approx(-2.5)
+    # decelerate at 2.5 m/s^2 on the runway to a stop
+    outs, *_ = _fly(step, 1400, 1000, x, h, V, struts, accel=-2.5)
+    phases = [o[4] for o in outs]
+    assert phases[-1] == 'stopped' and outs[-1][5]['brake_left'] == 1.0
+    assert [t[2] for t in step.transitions] == ['flare', 'rollout', 'stopped']
+
+
+def test_takeoff_kinematic_run_to_handover():
+    step = TakeoffLandingStep(params())
+    ON, OFF = (0.05, 0.1, 0.1), (0.0, 0.0, 0.0)
+
+    def struts(h):
+        return ON if h - 1.0 <= 0.05 else OFF
+
+    outs, x, h, V = _fly(step, 0, 700, 0.0, 1.0, 0.0, struts, accel=3.0)
+    phases = [o[4] for o in outs]
+    assert phases[0] == 'takeoff_roll' and 'rotate' in phases
+    assert phases[-1] == 'climb_out'
+    # the vy is reached... keep the speed and climb to the handover height
+    outs2, *_ = _fly(step, 700, 3000, x, h, 42.0, struts)
+    phases = [o[4] for o in outs + outs2]
+    assert phases[-1] == 'route'
+    assert [t[2] for t in step.transitions] == ['rotate', 'climb_out', 'route']
+    gam = [o[2].gamma_T for o in outs + outs2 if o[4] != 'route']
+    assert max(abs(b - a) for a, b in zip(gam, gam[1:])) < math.radians(0.2)  # smooth rotation
+    assert max(gam) == pytest.approx(math.radians(step.takeoff.climb_gamma_deg), rel=1e-3)
+    assert outs2[-1][3]['active'] is False
