@@ -115,12 +115,23 @@ class Aircraft:
     oswald: float = 0.8                    # estimate
     mu_roll: float = 0.04                  # rolling friction on a paved runway (estimate)
     cl_ground: float = 0.4                 # lift coefficient in the ground roll (estimate)
+    cl_max: float = 1.656                  # clean (docs/plant.md)
     cl_max_ldg: float = 2.0                # flaps LDG (estimate: clean 1.656 + flaps)
 
     def thrust_n(self, tas, sigma):
         """Both engines' thrust at a TAS: eta P / V capped at the static thrust, scaled with
         the density ratio (conservative for the turbocharged AE300: estimate)."""
         return sigma * min(self.static_thrust_n, self.prop_eta * self.power_w / max(tas, 1.0))
+
+
+def stall_cas_mps(ac, cl_max):
+    """1-g stall CAS [m/s] at the mass: sqrt(2 W / (rho0 S CL_max))."""
+    return math.sqrt(2.0 * ac.mass_kg * G / (isa.density(0.0) * ac.wing_area_m2 * cl_max))
+
+
+#: V_R >= VR_STALL_FACTOR V_S1 (clean), V_app >= VAPP_STALL_FACTOR V_S0 (flaps LDG)
+VR_STALL_FACTOR = 1.05
+VAPP_STALL_FACTOR = 1.3
 
 
 def density_ratio(elevation_m):
@@ -351,6 +362,10 @@ class _Parser:
         if vy is not None and vr is not None and vy < vr:
             self.report(pre + 'climb_airspeed_kt', f'{vy:g} kt is below the rotation airspeed '
                                                    f'{vr:g} kt')
+        vs1 = stall_cas_mps(ac, ac.cl_max) / KT_TO_MPS
+        if vr is not None and vr < VR_STALL_FACTOR * vs1:
+            self.report(pre + 'rotation_airspeed_kt', f'{vr:g} kt is below {VR_STALL_FACTOR:g} x '
+                                                      f'the estimated stall speed {vs1:.1f} kt')
         if rwy is None:
             return None
         roll = takeoff_ground_roll_m(ac, vr * KT_TO_MPS, rwy.elevation_m)
@@ -415,6 +430,11 @@ class _Parser:
         vy = self.number(obj, 'climb_airspeed_kt', pre, 40.0, 180.0, DEFAULT_CLIMB_KT, unit=' kt')
         ho = self.number(obj, 'handover_height_m', pre, 15.0, 3000.0, DEFAULT_HANDOVER_M,
                          unit=' m')
+        vs0 = stall_cas_mps(ac, ac.cl_max_ldg) / KT_TO_MPS
+        if vapp is not None and vapp < VAPP_STALL_FACTOR * vs0:
+            self.report(pre + 'approach_airspeed_kt', f'{vapp:g} kt is below {VAPP_STALL_FACTOR:g}'
+                                                      f' x the estimated stall speed {vs0:.1f} kt '
+                                                      '(flaps LDG)')
         tg = math.tan(gp * DEG_TO_RAD)
         if aim is None:
             aim = tch / tg

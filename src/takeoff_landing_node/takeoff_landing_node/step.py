@@ -77,6 +77,22 @@ _MONITOR = {
     'capture_before_faf_m': ('m', 'route -> approach: from this far before the FAF on'),
 }
 
+#: Aircraft's fields (the performance estimates of the plan check): (unit, description)
+_AIRCRAFT = {
+    'mass_kg': ('kg', 'mass of the estimates (default: DA42 MTOW 1785 kg)'),
+    'wing_area_m2': ('m^2', 'wing area (DA42 AFM 1.4: 16.29)'),
+    'aspect_ratio': ('', 'aspect ratio (11.06)'),
+    'power_w': ('W', 'both engines\' power (the plant: 2 x 123.4 kW)'),
+    'prop_eta': ('', 'propeller efficiency (the plant: 0.8)'),
+    'static_thrust_n': ('N', 'both engines\' static thrust (the plant: 2 x 3.29 kN)'),
+    'cd0': ('', 'zero-lift drag, gear down (estimate)'),
+    'oswald': ('', 'Oswald factor (estimate)'),
+    'mu_roll': ('', 'rolling friction coefficient (estimate)'),
+    'cl_ground': ('', 'lift coefficient in the ground roll (estimate)'),
+    'cl_max': ('', 'CL_max clean (the plant: 1.656)'),
+    'cl_max_ldg': ('', 'CL_max flaps LDG (estimate)'),
+}
+
 
 def _fields(prefix, cls, table):
     return from_dataclass(prefix, cls, units={k: v[0] for k, v in table.items()},
@@ -97,7 +113,8 @@ SCHEMA = Schema('takeoff_landing_node', LOCKSTEP + STATE + [
           'the runway with the aircraft on its wheels (estimate)', min=0.0, max=5.0, **_RO),
     Param('accel_filter_s', 0.2, 's', 'time constant of the filtered along-track acceleration '
           'of the brake law', min=0.0, **_RO),
-] + _fields('ground', GroundGains, _GROUND) + _fields('go_around', MonitorConfig, _MONITOR))
+] + _fields('ground', GroundGains, _GROUND) + _fields('go_around', MonitorConfig, _MONITOR)
+  + _fields('aircraft', Aircraft, _AIRCRAFT))
 
 
 def load_plan(params):
@@ -129,8 +146,9 @@ class TakeoffLandingStep:
         self.log_info = log_info or (lambda msg: None)
         self.mode_cmd = None
         plan, src = load_plan(params)
+        self.ac = dataclass_from(Aircraft, params.get('aircraft'), 'aircraft')
         try:
-            self.takeoff, self.landing = parse_blocks(plan, plan.get('origin'))
+            self.takeoff, self.landing = parse_blocks(plan, plan.get('origin'), self.ac)
         except BlockError as e:
             raise ConfigError(f'{src}:\n' + '\n'.join(e.problems)) from None
         if self.takeoff is None and self.landing is None:
@@ -148,7 +166,6 @@ class TakeoffLandingStep:
                              landing_flaps=ld.flaps if ld else 1.0,
                              go_around_flaps=ld.go_around_flaps if ld else 0.5,
                              retard_height_m=ld.retard_height_m if ld else 5.0)
-        self.ac = Aircraft()
         self._traj = {}
         self._profile_phase = None
         self._last = None          # (stamp_ns, vel_ned, along speed, filtered accel)

@@ -96,3 +96,19 @@ def test_frame_round_trip_geodetic():
     for x, y, h in ((0.0, 0.0, 0.0), (1200.0, -15.0, 50.0), (-6000.0, 30.0, 315.0)):
         lat, lon, alt = r.to_geodetic(x, y, h, fr)
         assert r.from_geodetic(lat, lon, alt, fr) == pytest.approx((x, y, h), abs=1e-4)
+
+
+def test_speeds_against_the_stall_and_aircraft_parameters():
+    with pytest.raises(BlockError) as ei:
+        parse_blocks(plan(takeoff={'runway': dict(RUNWAY), 'rotation_airspeed_kt': 55},
+                          landing={'runway': dict(RUNWAY), 'approach_airspeed_kt': 60}))
+    p = ei.value.problems
+    assert any(x.startswith('takeoff.rotation_airspeed_kt: 55 kt is below 1.05 x the '
+                            'estimated stall speed') for x in p), p
+    assert any(x.startswith('landing.approach_airspeed_kt: 60 kt is below 1.3 x') for x in p), p
+    # a heavier, weaker aircraft needs more runway
+    heavy = Aircraft(mass_kg=2500.0, static_thrust_n=4000.0, power_w=150e3)
+    assert takeoff_ground_roll_m(heavy, 36.0, 0.0) > takeoff_ground_roll_m(Aircraft(), 36.0, 0.0)
+    with pytest.raises(BlockError, match='takeoff ground roll'):
+        parse_blocks(plan(takeoff={'runway': dict(RUNWAY, length_m=600.0)}, landing=None),
+                     aircraft=heavy)

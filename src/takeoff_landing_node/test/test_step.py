@@ -63,7 +63,7 @@ def params(**kw):
 def test_schema_declares_the_parameters():
     names = {p.name for p in SCHEMA.params}
     for n in ('plan_file', 'plan_yaml', 'initial_phase', 'outer_rate_hz', 'modes',
-              'ground.k_y', 'go_around.max_dy_m', 'cg_height_m'):
+              'ground.k_y', 'go_around.max_dy_m', 'cg_height_m', 'aircraft.mass_kg'):
         assert n in names, n
 
 
