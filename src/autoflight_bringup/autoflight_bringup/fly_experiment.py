@@ -87,7 +87,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     #: a plan with a takeoff or a landing: takeoff_landing_node flies them
     takeoff_landing = getattr(plan, 'takeoff', None) is not None or \
         getattr(plan, 'landing', None) is not None
-    fly_nodes = registry.lockstep_order(NODES + list(registry.SENSING_NODES)) if sensing else NODES
+    fly_nodes = registry.lockstep_order(
+        NODES + (list(registry.SENSING_NODES) if sensing else [])
+        + (list(registry.TAKEOFF_LANDING_NODES) if takeoff_landing else []))
     ns, faults = check_graph_options(namespace, inject, nodes, clock, fly_nodes)
     link = _mavlink_overrides(mavlink, nodes, plan, plan_path, files) if mavlink is not None else None
     t_max = float(max_sim_s) if max_sim_s else estimate_duration_s(plan)

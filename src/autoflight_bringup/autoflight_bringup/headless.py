@@ -26,7 +26,7 @@ from autoflight_common.lockstep import outer_period_ns
 from autoflight_common.params import load_params_files
 from autoflight_common.schema import check_files
 from autoflight_common.registry import (FLY_NODES, NODES, SENSING_NODES, STEP_NODES,
-                                        input_period_ns, lockstep_order)
+                                        TAKEOFF_LANDING_NODES, input_period_ns, lockstep_order)
 
 from .errors import GraphError
 
@@ -60,7 +60,10 @@ class HeadlessGraph:
 
     def __init__(self, node_names, params_files, log_stream=None, log_topics=None):
         names = set(node_names)
-        core = names - set(SENSING_NODES)
+        core = names - set(SENSING_NODES) - set(TAKEOFF_LANDING_NODES)
+        if names & set(TAKEOFF_LANDING_NODES) and core != set(FLY_NODES):
+            raise ValueError(f'--nodes none runs {TAKEOFF_LANDING_NODES} with the fly nodes '
+                             f'{FLY_NODES}, got {sorted(names)}')
         if core == set(FLY_NODES):
             self.kind = 'fly'
         elif core == set(STEP_NODES):

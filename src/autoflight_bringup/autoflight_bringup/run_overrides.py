@@ -108,11 +108,39 @@ def fly_overrides(plan, plan_path, node_names, controller, wind_kt, wind_from_de
     if plan.origin is not None:
         overrides['plant_sim_node']['origin'] = {'lat_deg': plan.origin.lat_deg,
                                                  'lon_deg': plan.origin.lon_deg}
+    for node, p in takeoff_landing_overrides(plan, plan_path, node_names).items():
+        overrides[node] = merge_nested(overrides.get(node, {}), flatten(p))
     for node, p in sensing_overrides(plan, node_names, sensors, sensor_seed).items():
         overrides[node] = merge_nested(overrides.get(node, {}), flatten(p))
     for node, p in (extra_overrides or {}).items():     # merged per dotted name
         overrides[node] = merge_nested(overrides.get(node, {}), flatten(p))
     return overrides
+
+
+def takeoff_landing_overrides(plan, plan_path, node_names):
+    """{node: {parameter: value}} of a plan with a ``takeoff:`` or ``landing:`` block
+    (takeoff_landing_node in ``node_names``): the module's plan, its consumers' inputs of it
+    (``takeoff_landing``, registry Input.takeoff_landing), the runway's elevation as the plant's
+    ground, and with a takeoff the start at rest on the runway, engaged in takeoff_roll."""
+    to, ld = getattr(plan, 'takeoff', None), getattr(plan, 'landing', None)
+    if to is None and ld is None:
+        return {}
+    from autoflight_common.registry import NODES
+    out = {'takeoff_landing_node': {'plan_file': os.path.abspath(plan_path)}}
+    for n in node_names:
+        if any(i.takeoff_landing for i in NODES[n].inputs):
+            out.setdefault(n, {})['takeoff_landing'] = True
+    rwy = (to or ld).runway
+    plant = {'ground': {'alt_m': float(rwy.elevation_m)}}
+    if to is not None:
+        r = to.runway
+        n, e, _ = r.to_ned(float(to.start_along_m), 0.0, 0.0)
+        plant['initial'] = {'on_ground': True, 'north_m': float(n), 'east_m': float(e),
+                            'heading_deg': float(r.heading_deg), 'align_course_with_gust': False}
+        out['system_automation_node'] = dict(out.get('system_automation_node', {}),
+                                             engage='takeoff_roll')
+    out['plant_sim_node'] = plant
+    return out
 
 
 def sensing_overrides(plan, node_names, sensors, sensor_seed):

@@ -232,6 +232,15 @@ NODES = {
         outputs=(Output('traj', 'traj'), Output('path', 'path'), Output('status', 'status'),
                  Output('plan_ack', 'plan_ack')),
         outer=True, requests=(Request('plan_request', 'plan_request'),)),
+    # the automatic takeoff and landing module (a plan with takeoff: or landing:): the second
+    # trajectory source of the same trajectory controller (paper Fig. 1), and the ground-roll
+    # law's command over the inner loop's on the runway (docs/takeoff_landing.md)
+    'takeoff_landing_node': NodeSpec(
+        'takeoff_landing_node', 'takeoff_landing_node.node', 'TakeoffLandingNode',
+        'takeoff_landing_node.step:TakeoffLandingStep',
+        inputs=_PLANT_STATE + (Input('act', 'act'),
+                               Input('mode', 'mode_cmd', optional=True, modes=True)),
+        outputs=(Output('traj', 'tl_traj'), Output('ground_cmd', 'tl_cmd')), outer=True),
     'traj_ctrl_node': NodeSpec(
         'traj_ctrl_node', 'traj_ctrl_node.node', 'TrajCtrlNode', 'traj_ctrl_node.step:TrajCtrlStep',
         inputs=_PLANT_STATE + (Input('traj', 'traj'),
@@ -283,6 +292,9 @@ NODES = {
 #: the nodes `--sensors nominal|degraded` adds to a node set (the controllers then take
 #: ``state_source: navigation``)
 SENSING_NODES = ('sensors_node', 'navigation_node')
+#: the node a plan with a takeoff or a landing adds (its consumers then take
+#: ``takeoff_landing: true``)
+TAKEOFF_LANDING_NODES = ('takeoff_landing_node',)
 
 #: the node sets `autoflight fly` and `autoflight step` run
 FLY_NODES = ('plant_sim_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',

@@ -20,8 +20,8 @@ import math
 
 from autoflight_common.units import KT_TO_MPS
 
-PHASES = ('takeoff_roll', 'rotate', 'climb_out', 'route', 'approach', 'flare', 'rollout',
-          'stopped', 'go_around')
+from autoflight_common.modes import TAKEOFF_LANDING_PHASES as PHASES  # (the one vocabulary)
+
 (TAKEOFF_ROLL, ROTATE, CLIMB_OUT, ROUTE, APPROACH, FLARE, ROLLOUT, STOPPED,
  GO_AROUND) = PHASES
 #: phases in which the aircraft is on its wheels (the ground law steers and brakes)

@@ -22,7 +22,7 @@ import yaml
 
 from autoflight_common import codec, wire
 from autoflight_common.frames import wrap_pi
-from autoflight_common.modes import NEEDS_TRAJECTORY
+from autoflight_common.modes import GO_AROUND as GO_AROUND_MODE, TAKEOFF_LANDING_MODES
 from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, STATE, Param, Schema, from_dataclass, modes_param
 from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
@@ -306,9 +306,13 @@ class TakeoffLandingStep:
                           crosswind=wy, ground_speed=xd, accel=a_f, theta=state.theta,
                           q=float(state.omega_b[1]), height_m=h - self.cg)
         cmd = self.law.command(p1, gi, dt)
-        active = p1 in OWN_PHASES
-        if mode_cmd is not None and self.modes and mode_cmd.mode not in NEEDS_TRAJECTORY:
-            active = False
+        # with the modes: active in the takeoff and landing modes (system automation follows the
+        # phase one outer stamp later: the stamp the phase leaves for the route is still flown
+        # here, the stamp it captures the approach still by traj_gen); without: in its phases
+        if mode_cmd is not None and self.modes:
+            active = mode_cmd.mode in TAKEOFF_LANDING_MODES
+        else:
+            active = p1 in OWN_PHASES
         if not active:
             cmd = dict.fromkeys(GROUND_CMD_NAMES, NAN)
         self.active = active
@@ -337,10 +341,13 @@ class TakeoffLandingStep:
                 struts = wire.wire_to_struts(codec.cdr_to_named(m['act'])[1])
             except ValueError as e:
                 self.log_error(f'{e}; no weight-on-wheels this stamp')
-        td, fs, active, v_cmd, cmd = self.step(stamp_ns, state, air, wind, struts, self.mode_cmd)
-        names, vals = wire.trajectory_to_wire(td, fs, active, v_cmd)
-        traj = codec.named_to_cdr(stamp_ns, codec.TRAJECTORY_FRAME, names + ('phase',),
-                                  vals + [float(self.machine.index)])
+        mc = self.mode_cmd
+        if mc is not None and self.modes and mc.mode == GO_AROUND_MODE and \
+                self.machine.phase in (APPROACH, FLARE):
+            self.command_go_around()               # the operator's (system automation's)
+        td, fs, active, v_cmd, cmd = self.step(stamp_ns, state, air, wind, struts, mc)
+        traj = codec.named_to_cdr(stamp_ns, codec.TRAJECTORY_FRAME, *wire.trajectory_to_wire(
+            td, fs, active, v_cmd, phase=float(self.machine.index)))
         ground = codec.named_to_cdr(stamp_ns, codec.BODY_FRAME, GROUND_CMD_NAMES,
                                     [cmd[n] for n in GROUND_CMD_NAMES])
         return [('traj', traj), ('ground_cmd', ground)]

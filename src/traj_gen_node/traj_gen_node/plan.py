@@ -49,7 +49,7 @@ DIRECTIONS = ('left', 'right')
 EVENT_MODES = ('heading_hold', 'altitude_hold', 'flight_level_change', 'waypoint_nav',
                'loiter_hold', 'standby')
 
-_TOP_KEYS = ('name', 'airspeed_kt', 'origin', 'start', 'waypoints', 'events')
+_TOP_KEYS = ('name', 'airspeed_kt', 'origin', 'start', 'waypoints', 'events', 'takeoff', 'landing')
 _ORIGIN_KEYS = ('lat_deg', 'lon_deg', 'alt_m')
 _START_KEYS = ('north_m', 'east_m', 'lat_deg', 'lon_deg', 'alt_m', 'heading_deg')
 _WAYPOINT_KEYS = ('north_m', 'east_m', 'lat_deg', 'lon_deg', 'alt_m', 'type', 'radius_m',
@@ -208,6 +208,12 @@ class FlightPlan:
     waypoints: list
     events: list = field(default_factory=list)
     source: str = '<string>'
+    #: the takeoff and landing blocks (takeoff_landing_node.runway.TakeoffConfig /
+    #: LandingConfig, docs/takeoff_landing.md), None without; a landing's final approach (its
+    #: FAF and a point on the glide path) is appended to ``waypoints`` (``approach_waypoints``)
+    takeoff: object = None
+    landing: object = None
+    approach_waypoints: int = 0
 
     @property
     def airspeed_mps(self):
@@ -521,10 +527,37 @@ class _Parser:
         waypoints = self.soft(self.parse_waypoints, obj.get('waypoints'), 'waypoints' in obj)
         start = self.soft(self.parse_start, obj.get('start'), waypoints)
         events = self.soft(self.parse_events, obj.get('events'))
+        takeoff = landing = None
+        if obj.get('takeoff') is not None or obj.get('landing') is not None:
+            takeoff, landing = self.soft(self.parse_blocks, obj, or_else=(None, None))
         if self.problems:
             raise _Skipped
+        n_app = 0
+        if landing is not None:
+            from takeoff_landing_node.profile import LandingProfile
+            pts = LandingProfile(landing).route_points()
+            waypoints = list(waypoints) + [
+                Waypoint(n, e, a, type='fly_by' if i == 0 else 'fly_over', index=len(waypoints) + i)
+                for i, (n, e, a) in enumerate(pts)]
+            n_app = len(pts)
         return FlightPlan(name=name, airspeed_kt=airspeed, origin=self.origin, start=start,
-                          waypoints=waypoints, events=events, source=self.source)
+                          waypoints=waypoints, events=events, source=self.source,
+                          takeoff=takeoff, landing=landing, approach_waypoints=n_app)
+
+    def parse_blocks(self, obj):
+        """The takeoff: and landing: blocks (takeoff_landing_node.runway.parse_blocks: the
+        runway, the profile and what the aircraft can do on it), every problem reported."""
+        from takeoff_landing_node.runway import BlockError, parse_blocks
+        origin = None
+        if self.origin is not None:
+            origin = {'lat_deg': self.origin.lat_deg, 'lon_deg': self.origin.lon_deg}
+        try:
+            return parse_blocks(obj, origin)
+        except BlockError as e:
+            for line in e.problems:
+                fld, _, problem = line.partition(': ')
+                self.report(fld, problem or fld)
+            raise _Skipped from None
 
     def parse_origin(self, obj):
         if obj is None:
