@@ -36,7 +36,12 @@ FLY_COLUMNS = ['t_s', 'north_m', 'east_m', 'alt_m', 'ref_north_m', 'ref_east_m',
                'dev_lat_true_m', 'dev_vert_true_m', 'nav_north_err_m', 'nav_east_err_m',
                'nav_alt_err_m', 'nav_pos_err_m', 'nav_vel_err_mps', 'nav_att_err_deg',
                'wind_est_n_mps', 'wind_est_e_mps', 'wind_est_err_mps', 'airspeed_est_kt',
-               'gnss_ok', 'dead_reckoning', 'airspeed_source']
+               'gnss_ok', 'dead_reckoning', 'airspeed_source',
+               # takeoff and landing: the vertical speed, the ground channels and the strut
+               # compressions of the landing gear (NaN from a plant without gear: > 0 weight on
+               # that wheel), the module's phase (index in modes.TAKEOFF_LANDING_PHASES)
+               'vs_mps', 'flaps', 'brake_left', 'brake_right', 'nose_wheel_deg', 'strut_nose_m',
+               'strut_left_m', 'strut_right_m']
 
 _NAN3 = (math.nan, math.nan, math.nan)
 #: timeseries `cmd_source` of the command transformation's source (wire.CMD_SOURCES)
@@ -69,6 +74,7 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         from autoflight_common.state import TrajectoryData
         td = TrajectoryData.nan(stamp_ns * 1e-9)
     V, chi, gamma = frames.kinematic_angles(s.vel_ned)
+    st = d.get('struts') or _NAN3
     nav = nav_columns(d, td, s, w) if d.get('nav') is not None else _NO_NAV(td)
     return {
         't_s': stamp_ns * 1e-9, 'north_m': s.pos_ned[0], 'east_m': s.pos_ned[1], 'alt_m': s.alt_m,
@@ -91,6 +97,9 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
         'aileron_deg': act.aileron * RAD_TO_DEG, 'rudder_deg': act.rudder * RAD_TO_DEG,
         'wind_n_mps': w[0], 'wind_e_mps': w[1], 'traj_active': int(bool(active)),
         'cmd_source': source,
+        'vs_mps': -float(s.vel_ned[2]), 'flaps': act.flaps, 'brake_left': act.brake_left,
+        'brake_right': act.brake_right, 'nose_wheel_deg': act.nose_wheel * RAD_TO_DEG,
+        'strut_nose_m': st[0], 'strut_left_m': st[1], 'strut_right_m': st[2],
         'throttle_cmd': d['thr'][0] if d.get('thr') is not None else math.nan,
         'airspeed_cmd_kt': d['thr'][1] * MPS_TO_KT if d.get('thr') is not None else math.nan,
         **nav,
@@ -190,7 +199,10 @@ class FlightLog:
     FULL = ('t_s', 'dev_lat_m', 'dev_vert_m', 'segment', 'segment_kind', 'phi_deg', 'nz',
             'airspeed_kt', 'chi_ref_deg', 'traj_active', 'mode', 'dev_lat_true_m',
             'dev_vert_true_m', 'nav_pos_err_m', 'nav_alt_err_m', 'nav_vel_err_mps',
-            'nav_att_err_deg', 'wind_est_err_mps', 'gnss_ok', 'dead_reckoning')
+            'nav_att_err_deg', 'wind_est_err_mps', 'gnss_ok', 'dead_reckoning',
+            # the takeoff and landing metrics (landing_metrics.py)
+            'north_m', 'east_m', 'alt_m', 'vs_mps', 'theta_deg', 'psi_deg', 'groundspeed_kt',
+            'strut_nose_m', 'strut_left_m', 'strut_right_m')
 
     def __init__(self, log_rate_hz=20.0, on_row=None, t_max=math.inf, outer_period_ns=0,
                  rate_hz=None, limits=FailureLimits()):

@@ -139,6 +139,11 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'adapt': bool(adapt), 'plan_warnings': list(plan_warnings),
         'sensors': sensors, **({'sensor_seed': int(sensor_seed)} if sensing else {}),
     }
+    if takeoff_landing:                         # the runways of the takeoff and landing metrics
+        from .landing_metrics import runway_dict
+        info['runways'] = {k: runway_dict(b.runway) for k, b in (('takeoff', plan.takeoff),
+                                                                  ('landing', plan.landing))
+                           if b is not None}
     for w in plan_warnings if on_warning is not None else ():
         on_warning(w)
     kills = [(f.target, f.t_s, None if math.isinf(f.duration_s) else f.t_end_s)

@@ -10,7 +10,7 @@ import os
 from autoflight_common import codec
 from autoflight_common.lockstep import period_ns
 
-from . import metrics, outputs
+from . import landing_metrics, metrics, outputs
 from .flight_log import FLY_COLUMNS, FailureLimits, FlightLog
 from .fly_plots import plot_fly
 from .fly_samples import (LATCHED, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, RUN_INFO_TOPIC,
@@ -32,6 +32,7 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
     res['failure'] = error or log.failure
     full = log.full
     res.update(metrics.flight_metrics(full) if full['t_s'] else {})
+    res.update(landing_metrics.flight_takeoff_landing(full, res.get('runways')))
     nav = metrics.navigation_metrics(full) if full['t_s'] else None
     if nav is not None:                         # flown on the navigation solution (--sensors)
         res['navigation'] = nav

@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-from autoflight_common import codec, registry
+from autoflight_common import codec, registry, wire
 from autoflight_common.ros.messages import topic_type
 
 #: the logged topics: sample key -> registry topic key
@@ -62,8 +62,9 @@ def fly_sample(m, last=None, held=()):
     this stamp (an outer loop's between its stamps): their values are the last ones too."""
     last = last or {}
     air, wind = codec.cdr_to_air_data(m['air'])
+    act = codec.cdr_to_named(m['act'])[1]
     d = {'state': codec.cdr_to_state(m['odom'], m['imu']), 'air': air, 'wind_ned': wind,
-         'act': codec.cdr_to_actuators(m['act'])}
+         'act': wire.wire_to_actuators(act), 'struts': wire.wire_to_struts(act)}
     traj = None                      # the trajectory counts as flown when this stamp says so
     if 'traj' in m:
         try:

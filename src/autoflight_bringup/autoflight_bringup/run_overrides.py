@@ -131,7 +131,8 @@ def takeoff_landing_overrides(plan, plan_path, node_names):
         if any(i.takeoff_landing for i in NODES[n].inputs):
             out.setdefault(n, {})['takeoff_landing'] = True
     rwy = (to or ld).runway
-    plant = {'ground': {'alt_m': float(rwy.elevation_m)}}
+    from plant_sim_node.step import SCHEMA as PLANT
+    plant = {'ground': {'alt_m': float(rwy.elevation_m)}} if PLANT.find('ground.alt_m') is not None else {}
     if to is not None:
         r = to.runway
         n, e, _ = r.to_ned(float(to.start_along_m), 0.0, 0.0)
