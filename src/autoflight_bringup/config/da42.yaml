@@ -74,6 +74,30 @@ plant_sim_node:
       rudder_max_deg: 25.0
       throttle_rate_max_ps: 0.5
       throttle_lever_gain_ps: 20.0
+      # --- flaps (DA42 AFM: UP 0 / APP 20 / LDG 42 deg; increments at LDG estimated, docs/plant.md)
+      flap_app_deg: 20.0
+      flap_ldg_deg: 42.0
+      flap_travel_s: 8.0          # UP -> LDG (estimated: "several seconds")
+      flap_gain_ps: 10.0
+      dCL_flap: 0.50              # sized for the AFM stall speeds (docs/plant.md "Ground contact")
+      dCD_flap: 0.060
+      dCm_flap: -0.06
+      dalpha_stall_flap_deg: -2.0
+      # --- landing gear (DA42 NG AFM 1.4: track 2.95 m, wheelbase 1.735 m; CG position estimated)
+      gear_nose_x_m: 1.530        # nose share of the weight 0.205 / 1.735 = 11.8 %
+      gear_main_x_m: -0.205
+      gear_main_y_m: 1.475
+      gear_z_m: 1.05              # extended contact points below the CG (estimated)
+      gear_freq_hz: 2.0           # static compression g / (2 pi f)^2 = 6.2 cm
+      gear_damping_ratio: 0.6
+      tyre_mu_roll: 0.025
+      tyre_mu_brake: 0.45
+      tyre_mu_side: 0.7
+      tyre_v_ref_mps: 0.1
+      tyre_v_side_ref_mps: 0.2
+      nose_wheel_max_deg: 30.0    # DA42: nose-wheel steering +-30 deg
+      nose_wheel_rate_dps: 40.0
+      nose_wheel_gain_ps: 10.0
     initial:                      # where the plant starts, trimmed straight and level
       airspeed_kt: 90.0           # calibrated airspeed
       alt_m: 1000.0

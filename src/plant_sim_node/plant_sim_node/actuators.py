@@ -35,6 +35,13 @@ class ServoBank:
         self.limits = p.surface_limits_rad()
         self.lever_gain = p.throttle_lever_gain_ps
         self.lever_rate_max = p.throttle_rate_max_ps
+        # flaps: position as the fraction of the LDG deflection, detents UP 0, APP, LDG 1
+        self.flap_app = p.flap_app_deg / p.flap_ldg_deg
+        self.flap_gain = p.flap_gain_ps
+        self.flap_rate_max = 1.0 / p.flap_travel_s
+        self.nw_max = p.nose_wheel_max_deg * 3.141592653589793 / 180.0
+        self.nw_gain = p.nose_wheel_gain_ps
+        self.nw_rate_max = p.nose_wheel_rate_dps * 3.141592653589793 / 180.0
         # the stops as plain floats, for the three-surfaces-at-once forms below
         (self._e_lo, self._e_hi), (self._a_lo, self._a_hi), (self._r_lo, self._r_hi) = (
             (float(lo), float(hi)) for lo, hi in self.limits)
@@ -104,3 +111,20 @@ class ServoBank:
         r = g * ((0.0 if c < 0.0 else (1.0 if c > 1.0 else c)) - x[20])
         r_d = -lrm if r < -lrm else (lrm if r > lrm else r)
         return e_dd, a_dd, r_dd, l_d, r_d
+
+    def flap_detent(self, lever):
+        """The flap fraction (0 UP, APP, 1 LDG) the lever 0..1 selects: the nearest detent of
+        UP 0, APP 0.5, LDG 1 on the lever."""
+        return 0.0 if lever < 0.25 else (self.flap_app if lever < 0.75 else 1.0)
+
+    def ground_rates(self, flap, nose_wheel, flap_lever, nose_wheel_cmd):
+        """(flap fraction rate [1/s], nose-wheel rate [rad/s]): rate-limited first-order
+        tracking of the lever's detent and of the clamped steering command."""
+        c = flap_lever
+        r = self.flap_gain * ((0.0 if c < 0.25 else (self.flap_app if c < 0.75 else 1.0)) - flap)
+        rm = self.flap_rate_max
+        f_d = -rm if r < -rm else (rm if r > rm else r)
+        c, lim = nose_wheel_cmd, self.nw_max
+        r = self.nw_gain * ((-lim if c < -lim else (lim if c > lim else c)) - nose_wheel)
+        rm = self.nw_rate_max
+        return f_d, (-rm if r < -rm else (rm if r > rm else r))

@@ -55,43 +55,55 @@ class AeroModel:
             p.Cm0, p.Cm_alpha, p.Cm_q, p.Cm_alphadot, p.Cm_de)
         self.Cnb, self.Cnp, self.CnpCL, self.Cnr, self.Cnda, self.Cndr = (
             p.Cn_beta, p.Cn_p, p.Cn_p_CL, p.Cn_r, p.Cn_da, p.Cn_dr)
+        # flap increments at LDG (flap fraction 1), linear in the flap fraction
+        self.dCLf, self.dCDf, self.dCmf = p.dCL_flap, p.dCD_flap, p.dCm_flap
+        self.da0f = math.radians(p.dalpha_stall_flap_deg)
 
-    def stall_sigma(self, alpha):
+    def stall_sigma(self, alpha, flap=0.0):
         """Blending weight: 0 in attached flow, 1 fully stalled."""
-        M, a0 = self.M, self.a0
+        M, a0 = self.M, self.a0 + self.da0f * flap
         e1 = math.exp(min(-M * (alpha - a0), _EXP_MAX))
         e2 = math.exp(min(M * (alpha + a0), _EXP_MAX))
         return (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
 
-    def lift_static(self, alpha):
-        """(CL_st, sigma) at angle of attack alpha [rad]."""
-        s = self.stall_sigma(alpha)
-        return (1.0 - s) * (self.CL0 + self.CLa * alpha) + s * self.CLps * math.sin(2.0 * alpha), s
+    def lift_static(self, alpha, flap=0.0):
+        """(CL_st, sigma) at angle of attack alpha [rad] and flap fraction ``flap`` (0 UP,
+        1 LDG)."""
+        s = self.stall_sigma(alpha, flap)
+        CL0 = self.CL0 + self.dCLf * flap if flap else self.CL0
+        return (1.0 - s) * (CL0 + self.CLa * alpha) + s * self.CLps * math.sin(2.0 * alpha), s
 
-    def cl_max(self):
+    def cl_max(self, flap=0.0):
         """(CL_st,max, alpha at CL_st,max) of the static lift curve (golden-section search)."""
         lo, hi = 0.0, self.a0 + 10.0 / self.M
         g = 0.5 * (math.sqrt(5.0) - 1.0)
         x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-        f1, f2 = self.lift_static(x1)[0], self.lift_static(x2)[0]
+        f1, f2 = self.lift_static(x1, flap)[0], self.lift_static(x2, flap)[0]
         for _ in range(80):
             if f1 < f2:
                 lo, x1, f1 = x1, x2, f2
                 x2 = lo + g * (hi - lo)
-                f2 = self.lift_static(x2)[0]
+                f2 = self.lift_static(x2, flap)[0]
             else:
                 hi, x2, f2 = x2, x1, f1
                 x1 = hi - g * (hi - lo)
-                f1 = self.lift_static(x1)[0]
+                f1 = self.lift_static(x1, flap)[0]
         a = 0.5 * (lo + hi)
-        return self.lift_static(a)[0], a
+        return self.lift_static(a, flap)[0], a
 
-    def coefficients(self, alpha, beta, V, p, q, r, de, da, dr):
+    def coefficients(self, alpha, beta, V, p, q, r, de, da, dr, flap=0.0):
         """(CL, CD, CY, Cl, Cm, Cn) without the alphadot terms; Cl, Cn in body axes.
 
         alpha, beta [rad], V airspeed [m/s] (> 0), p, q, r air-relative body rates [rad/s],
-        de, da, dr surface positions [rad].
+        de, da, dr surface positions [rad], ``flap`` the flap fraction (0 UP .. 1 LDG; 0 adds
+        no arithmetic).
         """
+        CL0, CD0, Cm0, a0 = self.CL0, self.CD0, self.Cm0, self.a0
+        if flap != 0.0:
+            CL0 += self.dCLf * flap
+            CD0 += self.dCDf * flap
+            Cm0 += self.dCmf * flap
+            a0 += self.da0f * flap
         inv2V = 0.5 / V
         ca, sa = math.cos(alpha), math.sin(alpha)
         b = self.b
@@ -99,20 +111,20 @@ class AeroModel:
         qh = q * self.c * inv2V
         rh = (r * ca - p * sa) * b * inv2V        # stability-axis yaw rate
         # CL_st, sigma: lift_static / stall_sigma written out (this runs four times a step)
-        M, a0 = self.M, self.a0
+        M = self.M
         e1 = -M * (alpha - a0)
         e1 = math.exp(_EXP_MAX if e1 > _EXP_MAX else e1)
         e2 = M * (alpha + a0)
         e2 = math.exp(_EXP_MAX if e2 > _EXP_MAX else e2)
         s = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
-        CLst = (1.0 - s) * (self.CL0 + self.CLa * alpha) + s * self.CLps * math.sin(2.0 * alpha)
+        CLst = (1.0 - s) * (CL0 + self.CLa * alpha) + s * self.CLps * math.sin(2.0 * alpha)
         CL = CLst + self.CLq * qh + self.CLde * de
-        CD = (self.CD0 + self.k * CL * CL + self.CDb2 * beta * beta + self.CDde2 * de * de
+        CD = (CD0 + self.k * CL * CL + self.CDb2 * beta * beta + self.CDde2 * de * de
               + s * self.CDps * sa * sa)
         CY = self.CYb * beta + self.CYp * ph + self.CYr * rh + self.CYdr * dr
         Cl = (self.Clb * beta + self.Clp * ph + (self.Clr + self.ClrCL * CL) * rh
               + self.Clda * da + self.Cldr * dr)
-        Cm = self.Cm0 + self.Cma * alpha + self.Cmq * qh + self.Cmde * de
+        Cm = Cm0 + self.Cma * alpha + self.Cmq * qh + self.Cmde * de
         Cn = (self.Cnb * beta + (self.Cnp + self.CnpCL * CL) * ph + self.Cnr * rh
               + self.Cnda * da + self.Cndr * dr)
         # stability -> body axes (rotation by alpha about y)

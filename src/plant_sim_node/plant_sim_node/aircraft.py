@@ -81,6 +81,30 @@ _SPEC = {
     'rudder_max_deg': ('rudder limit (symmetric)', 'pos'),
     'throttle_rate_max_ps': ('throttle lever rate limit [1/s]', 'pos'),
     'throttle_lever_gain_ps': ('throttle lever tracking gain [1/s]', 'pos'),
+    # flaps (DA42 AFM: UP 0, APP 20, LDG 42 deg; increments at LDG, linear in the deflection)
+    'flap_app_deg': ('flap deflection of the APP detent', 'pos'),
+    'flap_ldg_deg': ('flap deflection of the LDG detent', 'pos'),
+    'flap_travel_s': ('flap travel time UP -> LDG (rate limit)', 'pos'),
+    'flap_gain_ps': ('flap position tracking gain [1/s]', 'pos'),
+    'dCL_flap': ('lift increment at LDG flaps (alpha unchanged)', 'any'),
+    'dCD_flap': ('drag increment at LDG flaps', 'nonneg'),
+    'dCm_flap': ('pitching-moment increment at LDG flaps', 'any'),
+    'dalpha_stall_flap_deg': ('shift of the stall sigmoid centre at LDG flaps', 'any'),
+    # landing gear (DA42 NG AFM 1.4: track 2.95 m, wheelbase 1.735 m; the rest estimated)
+    'gear_nose_x_m': ('nose-wheel contact point ahead of the CG (body x)', 'pos'),
+    'gear_main_x_m': ('main-wheel contact points, body x from the CG (negative: aft)', 'any'),
+    'gear_main_y_m': ('main-wheel contact points, |body y| (half the track)', 'pos'),
+    'gear_z_m': ('contact points of the extended struts below the CG (body z)', 'pos'),
+    'gear_freq_hz': ('strut natural frequency on its static load at mass_max_kg [Hz]', 'pos'),
+    'gear_damping_ratio': ('strut damping ratio', 'pos'),
+    'tyre_mu_roll': ('rolling-resistance coefficient', 'nonneg'),
+    'tyre_mu_brake': ('braking friction coefficient at full brake (mains)', 'nonneg'),
+    'tyre_mu_side': ('lateral friction coefficient (saturated)', 'nonneg'),
+    'tyre_v_ref_mps': ('longitudinal slip velocity of the tanh saturation', 'pos'),
+    'tyre_v_side_ref_mps': ('lateral slip velocity of the tanh saturation', 'pos'),
+    'nose_wheel_max_deg': ('nose-wheel steering limit (symmetric)', 'pos'),
+    'nose_wheel_rate_dps': ('nose-wheel steering rate limit [deg/s]', 'pos'),
+    'nose_wheel_gain_ps': ('nose-wheel tracking gain [1/s]', 'pos'),
 }
 
 
@@ -147,6 +171,28 @@ class AircraftParams:
     rudder_max_deg: float
     throttle_rate_max_ps: float
     throttle_lever_gain_ps: float
+    flap_app_deg: float
+    flap_ldg_deg: float
+    flap_travel_s: float
+    flap_gain_ps: float
+    dCL_flap: float
+    dCD_flap: float
+    dCm_flap: float
+    dalpha_stall_flap_deg: float
+    gear_nose_x_m: float
+    gear_main_x_m: float
+    gear_main_y_m: float
+    gear_z_m: float
+    gear_freq_hz: float
+    gear_damping_ratio: float
+    tyre_mu_roll: float
+    tyre_mu_brake: float
+    tyre_mu_side: float
+    tyre_v_ref_mps: float
+    tyre_v_side_ref_mps: float
+    nose_wheel_max_deg: float
+    nose_wheel_rate_dps: float
+    nose_wheel_gain_ps: float
 
     # ---- derived quantities ----
     @property

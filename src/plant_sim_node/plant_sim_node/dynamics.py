@@ -19,7 +19,11 @@ the step (zero-order hold).  Actuators and engines are continuous states of the 
 
 State vector ``x`` (see ``STATE_NAMES``): position NED [m], body velocity u, v, w [m/s],
 quaternion (w, x, y, z), body rates p, q, r [rad/s], elevator, aileron, rudder positions [rad]
-and rates [rad/s], throttle lever positions (left, right) [-], engine power states [-].
+and rates [rad/s], throttle lever positions (left, right) [-], engine power states [-], flap
+position (fraction of the LDG deflection) [-], nose-wheel steering angle [rad].
+
+Ground contact (docs/plant.md, section "Ground contact"): ``gear.LandingGear`` adds its loads
+when the CG is within reach of the ground plane (one comparison in the air: no arithmetic).
 """
 import math
 
@@ -30,6 +34,7 @@ from autoflight_common.state import ActuatorCommand, AircraftState, AirData
 
 from .actuators import ServoBank, clamp
 from .aero import AeroModel
+from .gear import LandingGear
 from .propulsion import Propulsion
 
 G = 9.80665                  # constant gravity [m/s^2]
@@ -38,15 +43,25 @@ K_QUAT = 1.0                 # quaternion norm restoring gain [1/s]
 
 STATE_NAMES = ('north', 'east', 'down', 'u', 'v', 'w', 'q0', 'q1', 'q2', 'q3', 'p', 'q', 'r',
                'elevator', 'elevator_rate', 'aileron', 'aileron_rate', 'rudder', 'rudder_rate',
-               'lever_left', 'lever_right', 'power_left', 'power_right')
+               'lever_left', 'lever_right', 'power_left', 'power_right', 'flap', 'nose_wheel')
 N_STATES = len(STATE_NAMES)
-assert N_STATES == 23      # _stage and _rk4_combine are written out for 23 entries
+assert N_STATES == 25      # _stage and _rk4_combine are written out for 25 entries
 IDX = {n: i for i, n in enumerate(STATE_NAMES)}
 #: indices of the x_dot entries that depend on the command (PlantModel.command_rates)
 U_IDX = (IDX['elevator_rate'], IDX['aileron_rate'], IDX['rudder_rate'], IDX['lever_left'],
-         IDX['lever_right'])
+         IDX['lever_right'], IDX['flap'], IDX['nose_wheel'])
+#: the command tuple u: the five flight channels, then the ground channels
+U_NAMES = ('elevator', 'aileron', 'rudder', 'throttle_left', 'throttle_right',
+           'flaps', 'brake_left', 'brake_right', 'nose_wheel')
 
 _ZERO3 = (0.0, 0.0, 0.0)
+
+
+def command_tuple(cmd):
+    """The command tuple u (``U_NAMES``) of an ActuatorCommand."""
+    return (float(cmd.elevator), float(cmd.aileron), float(cmd.rudder),
+            float(cmd.throttle_left), float(cmd.throttle_right), float(cmd.flaps),
+            float(cmd.brake_left), float(cmd.brake_right), float(cmd.nose_wheel))
 
 
 def _float3(v):
@@ -58,28 +73,28 @@ def _stage(x, h, k):
     """x + h k for the N_STATES entries (an RK4 stage's argument), written out: three per step,
     where a comprehension over zip costs twice as much."""
     (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14, x15, x16, x17, x18, x19, x20,
-     x21, x22) = x
+     x21, x22, x23, x24) = x
     (k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15, k16, k17, k18, k19, k20,
-     k21, k22) = k
+     k21, k22, k23, k24) = k
     return [
         x0 + h * k0, x1 + h * k1, x2 + h * k2, x3 + h * k3, x4 + h * k4, x5 + h * k5, x6 + h * k6,
         x7 + h * k7, x8 + h * k8, x9 + h * k9, x10 + h * k10, x11 + h * k11, x12 + h * k12,
         x13 + h * k13, x14 + h * k14, x15 + h * k15, x16 + h * k16, x17 + h * k17, x18 + h * k18,
-        x19 + h * k19, x20 + h * k20, x21 + h * k21, x22 + h * k22]
+        x19 + h * k19, x20 + h * k20, x21 + h * k21, x22 + h * k22, x23 + h * k23, x24 + h * k24]
 
 
 def _rk4_combine(x, h6, k1, k2, k3, k4):
     """x + h/6 (k1 + 2 (k2 + k3) + k4) (``h6`` = h/6) for the N_STATES entries, written out."""
     (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14, x15, x16, x17, x18, x19, x20,
-     x21, x22) = x
+     x21, x22, x23, x24) = x
     (a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13, a14, a15, a16, a17, a18, a19, a20,
-     a21, a22) = k1
+     a21, a22, a23, a24) = k1
     (b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11, b12, b13, b14, b15, b16, b17, b18, b19, b20,
-     b21, b22) = k2
+     b21, b22, b23, b24) = k2
     (c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15, c16, c17, c18, c19, c20,
-     c21, c22) = k3
+     c21, c22, c23, c24) = k3
     (d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11, d12, d13, d14, d15, d16, d17, d18, d19, d20,
-     d21, d22) = k4
+     d21, d22, d23, d24) = k4
     return [
         x0 + h6 * (a0 + 2.0 * (b0 + c0) + d0), x1 + h6 * (a1 + 2.0 * (b1 + c1) + d1),
         x2 + h6 * (a2 + 2.0 * (b2 + c2) + d2), x3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
@@ -92,18 +107,28 @@ def _rk4_combine(x, h6, k1, k2, k3, k4):
         x16 + h6 * (a16 + 2.0 * (b16 + c16) + d16), x17 + h6 * (a17 + 2.0 * (b17 + c17) + d17),
         x18 + h6 * (a18 + 2.0 * (b18 + c18) + d18), x19 + h6 * (a19 + 2.0 * (b19 + c19) + d19),
         x20 + h6 * (a20 + 2.0 * (b20 + c20) + d20), x21 + h6 * (a21 + 2.0 * (b21 + c21) + d21),
-        x22 + h6 * (a22 + 2.0 * (b22 + c22) + d22)]
+        x22 + h6 * (a22 + 2.0 * (b22 + c22) + d22), x23 + h6 * (a23 + 2.0 * (b23 + c23) + d23),
+        x24 + h6 * (a24 + 2.0 * (b24 + c24) + d24)]
 
 
 class PlantModel:
     """The ODE right-hand side ``x_dot = f(x, u, wind)`` in plain floats."""
 
-    def __init__(self, params, mass_kg=None):
+    def __init__(self, params, mass_kg=None, ground_alt_m=0.0):
         self.params = params
         self.aero = AeroModel(params)
         self.prop = Propulsion(params)
         self.servo = ServoBank(params)
+        self.set_ground_alt(ground_alt_m)
         self.set_mass(params.mass_kg if mass_kg is None else mass_kg)
+
+    def set_ground_alt(self, ground_alt_m):
+        """The ground plane's elevation (MSL) [m]: NED down = -ground_alt_m."""
+        g = float(ground_alt_m)
+        if not math.isfinite(g):
+            raise ValueError(f'ground_alt_m must be finite, got {ground_alt_m!r}')
+        self.gear = LandingGear(self.params, g)
+        self.pd_contact = self.gear.pd_contact
 
     def set_mass(self, mass_kg):
         """Set the mass; inertias scale with it (radii of gyration held constant)."""
@@ -129,18 +154,26 @@ class PlantModel:
 
     def command_rates(self, x, u):
         """The entries of ``x_dot`` that depend on the command ``u``: (elevator, aileron,
-        rudder accelerations, left, right lever rates), at indices ``U_IDX`` of the state.
-        Everything else in ``x_dot`` is a function of ``x`` and the wind alone."""
-        return self.servo.command_rates(x, u)
+        rudder accelerations, left, right lever rates, flap rate, nose-wheel rate), at indices
+        ``U_IDX`` of the state.  Everything else in ``x_dot`` is a function of ``x``, the wind
+        and (on the ground) the brakes of ``u``: Plant.step re-evaluates f then."""
+        e_dd, a_dd, r_dd, l_d, r_d = self.servo.command_rates(x, u)
+        if len(u) > 5:
+            f_d, n_d = self.servo.ground_rates(x[23], x[24], u[5], u[8])
+        else:
+            f_d, n_d = self.servo.ground_rates(x[23], x[24], 0.0, 0.0)
+        return e_dd, a_dd, r_dd, l_d, r_d, f_d, n_d
 
     def deriv(self, x, u, wind_ned=_ZERO3, gust_b=_ZERO3, gust_pqr=_ZERO3, aux=False):
         """State derivative (list) for state ``x`` and command ``u`` =
-        (elevator, aileron, rudder, throttle_left, throttle_right).  With ``aux=True`` returns
-        ``(x_dot, info)`` where info holds the air data, forces and thrusts.
+        (elevator, aileron, rudder, throttle_left, throttle_right[, flaps, brake_left,
+        brake_right, nose_wheel]) (``U_NAMES``; the ground channels 0 when absent).  With
+        ``aux=True`` returns ``(x_dot, info)`` where info holds the air data, forces and
+        thrusts (and ``struts``: the strut compressions [m]).
 
         Plain floats throughout (RK4 evaluates this four times per step)."""
         (pn, pe, pd, ub, vb, wb, q0, q1, q2, q3, P, Q, R,
-         de, ded, da, dad, dr, drd, lvl, lvr, pwl, pwr) = x
+         de, ded, da, dad, dr, drd, lvl, lvr, pwl, pwr, flp, nw) = x
         (t00, t01, t02), (t10, t11, t12), (t20, t21, t22) = \
             frames.T_BO_from_quat_f((q0, q1, q2, q3))
         wn, we, wd = wind_ned
@@ -165,7 +198,8 @@ class PlantModel:
             beta = math.asin(va / Va)
             gp, gq, gr = gust_pqr
             CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
-                alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e)
+                alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e,
+                (0.0 if flp < 0.0 else (1.0 if flp > 1.0 else flp)))
             qbar = 0.5 * rho * Va * Va
             qS = qbar * aero.S
             ca, sa = math.cos(alpha), math.sin(alpha)
@@ -187,6 +221,22 @@ class PlantModel:
         vdot = P * wb - R * ub + Ya / m + G * t12
         wdot = Q * ub - P * vb + Za / m + G * t22
 
+        # landing gear: only when a wheel can reach the ground (in the air: this comparison)
+        gear = None
+        if pd > self.pd_contact:
+            if len(u) > 5:
+                gear = self.gear.loads(pd, ub, vb, wb, P, Q, R,
+                                       ((t00, t01, t02), (t10, t11, t12), (t20, t21, t22)),
+                                       nw, u[6], u[7])
+            else:
+                gear = self.gear.loads(pd, ub, vb, wb, P, Q, R,
+                                       ((t00, t01, t02), (t10, t11, t12), (t20, t21, t22)),
+                                       nw, 0.0, 0.0)
+            if gear is not None:
+                udot += gear[0] / m
+                vdot += gear[1] / m
+                wdot += gear[2] / m
+
         # alphadot terms, closed form (see module docstring)
         alphadot = 0.0
         if Va > V_AERO_MIN and Vxz2 > 1e-6:
@@ -202,6 +252,11 @@ class PlantModel:
             Za -= dL * ca
             X += dL * sa
             Ma += qS * aero.c * aero.Cmad * aero.c * 0.5 / Va * alphadot
+
+        if gear is not None:
+            La += gear[3]
+            Ma += gear[4]
+            N += gear[5]
 
         # rotational dynamics (Stevens & Lewis eq. 1.7-20)
         pdot = (self.c1 * R + self.c2 * P) * Q + self.c3 * La + self.c4 * N
@@ -221,13 +276,26 @@ class PlantModel:
         q3d = 0.5 * (q0 * R + q1 * Q - q2 * P) + kq * q3
 
         e_dd, a_dd, r_dd, l_d, r_d = self.servo.command_rates(x, u)
+        if len(u) > 5:
+            f_d, n_d = self.servo.ground_rates(flp, nw, u[5], u[8])
+        else:
+            f_d, n_d = self.servo.ground_rates(flp, nw, 0.0, 0.0)
         pl_d, pr_d = prop.power_state_rates(pwl, pwr, lvl, lvr)
         xd = [ndot, edot, ddot, udot, vdot, wdot, q0d, q1d, q2d, q3d, pdot, qdot, rdot,
-              ded, e_dd, dad, a_dd, drd, r_dd, l_d, r_d, pl_d, pr_d]
+              ded, e_dd, dad, a_dd, drd, r_dd, l_d, r_d, pl_d, pr_d, f_d, n_d]
         if not aux:
             return xd
+        if gear is None:
+            f_b = (X / m, Ya / m, Za / m)
+            struts = _ZERO3
+            forces_gear = moments_gear = _ZERO3
+        else:
+            f_b = ((X + gear[0]) / m, (Ya + gear[1]) / m, (Za + gear[2]) / m)
+            struts = gear[6]
+            forces_gear, moments_gear = gear[0:3], gear[3:6]
         info = {
-            'f_b': (X / m, Ya / m, Za / m), 'tas_mps': Va, 'alpha': alpha, 'beta': beta,
+            'f_b': f_b, 'struts': struts, 'forces_gear_b': forces_gear,
+            'moments_gear_b': moments_gear, 'tas_mps': Va, 'alpha': alpha, 'beta': beta,
             'alphadot': alphadot, 'qbar': qbar, 'rho': rho, 'p_static': p_st, 'T_K': Tk,
             'a_sound': a_snd, 'thrust': (TL, TR), 'v_air_b': (ua, va, wa),
             'forces_aero_b': (Xa, Ya, Za), 'moments_b': (La, Ma, N),
@@ -254,19 +322,19 @@ class Plant:
     It is sampled once per step, at the start time of the step, and held over the step.
     """
 
-    def __init__(self, params, dt=0.01, wind=None):
+    def __init__(self, params, dt=0.01, wind=None, ground_alt_m=0.0):
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f'dt must be a positive finite number, got {dt!r}')
         self.params = params
         self.dt = dt
         self.wind = wind
-        self.model = PlantModel(params)
+        self.model = PlantModel(params, ground_alt_m=ground_alt_m)
         self._x = [0.0] * N_STATES
         self._x[IDX['down']] = -1000.0
         self._x[IDX['q0']] = 1.0
         self._k = 0
-        self._cmd = (0.0, 0.0, 0.0, 0.0, 0.0)
+        self._cmd = (0.0,) * len(U_NAMES)
         self._ws = (_ZERO3, _ZERO3, _ZERO3)
         self._info = None   # deriv's aux info at (x, last command, wind sample), or None
         self._xd = None     # ... and its x_dot (k1 of the next step but for the command)
@@ -279,6 +347,10 @@ class Plant:
     @property
     def mass_kg(self):
         return self.model.m
+
+    @property
+    def ground_alt_m(self):
+        return self.model.gear.ground_alt_m
 
     def _sample_wind(self, tas_mps):
         if self.wind is None:
@@ -305,7 +377,7 @@ class Plant:
         x[6:10] = [float(v) for v in frames.quat_from_euler(psi_t + psi, theta, phi)]
         self._x = x
         self._k = 0
-        self._cmd = tuple(float(v) for v in tp.command.values())
+        self._cmd = command_tuple(tp.command)
         if self.wind is not None and hasattr(self.wind, 'reset'):
             self.wind.reset()
         self._sample_wind(tp.tas_mps)
@@ -321,10 +393,11 @@ class Plant:
                 d = frames.wrap_pi(math.atan2(g1[1], g1[0]) - target)
                 ps, th, ph = frames.euler_from_quat(x[6:10])
                 x[6:10] = [float(v) for v in frames.quat_from_euler(ps - d, th, ph)]
-        T = frames.T_BO_from_quat(x[6:10])
-        w_b = T @ np.asarray(wind_ned, dtype=float)
-        for i in range(3):
-            x[3 + i] += float(w_b[i]) + gust_b[i]
+        if not tp.extra.get('on_ground', False):     # on the gear the start is at rest
+            T = frames.T_BO_from_quat(x[6:10])
+            w_b = T @ np.asarray(wind_ned, dtype=float)
+            for i in range(3):
+                x[3 + i] += float(w_b[i]) + gust_b[i]
         self._info = self._xd = None
 
     def set_state(self, x):
@@ -338,10 +411,10 @@ class Plant:
     # ---------------------------------------------------------------- stepping
     def step(self, cmd):
         """Advance one step dt holding ``cmd`` (ActuatorCommand) and the current wind sample."""
-        u = (float(cmd.elevator), float(cmd.aileron), float(cmd.rudder),
-             float(cmd.throttle_left), float(cmd.throttle_right))
+        u = command_tuple(cmd)
         isf = math.isfinite
-        if not (isf(u[0]) and isf(u[1]) and isf(u[2]) and isf(u[3]) and isf(u[4])):
+        if not (isf(u[0]) and isf(u[1]) and isf(u[2]) and isf(u[3]) and isf(u[4]) and isf(u[5])
+                and isf(u[6]) and isf(u[7]) and isf(u[8])):
             raise ValueError(f'actuator command must be finite, got {u}')
         model = self.model
         f = model.deriv
@@ -349,11 +422,12 @@ class Plant:
         h = self.dt
         h2 = 0.5 * h
         x = self._x
-        if self._xd is not None:
+        if self._xd is not None and (x[2] <= model.pd_contact or u[6:8] == self._cmd[6:8]):
             # the outputs of this step evaluated f at (x, last command, this wind sample):
-            # k1 differs from that x_dot only in the command's entries
+            # k1 differs from that x_dot only in the command's entries (and, on the ground,
+            # in the brakes': then f is evaluated again)
             k1 = self._xd
-            k1[14], k1[16], k1[18], k1[19], k1[20] = model.command_rates(x, u)
+            k1[14], k1[16], k1[18], k1[19], k1[20], k1[23], k1[24] = model.command_rates(x, u)
         else:
             k1 = f(x, u, wn, gb, gr)
         k2 = f(_stage(x, h2, k1), u, wn, gb, gr)
@@ -410,12 +484,32 @@ class Plant:
 
     @property
     def actuators(self):
-        """Actual surface positions (at the stops at most) and throttle lever positions."""
+        """Actual surface positions (at the stops at most), throttle lever positions, and the
+        ground channels: flap position as the lever of its detents (0 UP .. 1 LDG, the fraction
+        of the LDG deflection), the brakes as commanded, the nose-wheel angle [rad]."""
         x = self._x
         de, da, dr = self.model.servo.positions(x[13], x[15], x[17])
+        u = self._cmd
         return ActuatorCommand(elevator=de, aileron=da, rudder=dr,
                                throttle_left=clamp(x[19], 0.0, 1.0),
-                               throttle_right=clamp(x[20], 0.0, 1.0))
+                               throttle_right=clamp(x[20], 0.0, 1.0),
+                               flaps=clamp(x[23], 0.0, 1.0), brake_left=clamp(u[6], 0.0, 1.0),
+                               brake_right=clamp(u[7], 0.0, 1.0), nose_wheel=x[24])
+
+    @property
+    def flap_deg(self):
+        """Flap deflection [deg]."""
+        return clamp(self._x[23], 0.0, 1.0) * self.params.flap_ldg_deg
+
+    @property
+    def struts_m(self):
+        """(nose, left, right) strut compressions [m], 0 when the wheel is not in contact."""
+        return self._aux()['struts']
+
+    @property
+    def on_ground(self):
+        """A wheel touches the ground."""
+        return any(d > 0.0 for d in self.struts_m)
 
     @property
     def engine_power_state(self):

@@ -130,3 +130,54 @@ def trim_level(params, tas_mps, alt_m, mass_kg=None, gamma_rad=0.0):
                      cas_mps=isa.cas_from_tas(V, h),
                      extra={'CL_max': CLmax, 'alpha_CL_max': a_clmax, 'nfev': sol.nfev})
 
+
+
+def trim_on_ground(params, ground_alt_m, mass_kg=None):
+    """Static equilibrium at rest on the landing gear on the ground plane at ``ground_alt_m``
+    (MSL), heading 0, engines idle, flaps UP, brakes set.
+
+    Unknowns: the CG's down position and the pitch attitude (the strut compressions follow);
+    residual: w_dot and q_dot of the full plant derivative (zero speed: no aerodynamics; the
+    normal loads are vertical, so u_dot = 0 at any pitch), ``scipy.optimize.least_squares``.
+    ``extra`` holds ``on_ground`` (True: Plant.reset adds no wind to the velocity),
+    ``ground_alt_m``, ``struts`` (nose, left, right compressions [m]) and ``loads`` (normal
+    loads [N])."""
+    g_alt = finite_float(ground_alt_m, 'trim_on_ground: ground_alt_m', ValueError)
+    m = params.mass_kg if mass_kg is None else finite_float(mass_kg, 'trim_on_ground: mass_kg',
+                                                           ValueError)
+    if m <= 0.0:
+        raise ValueError(f'trim_on_ground: mass_kg must be > 0, got {m}')
+    model = PlantModel(params, m, ground_alt_m=g_alt)
+    gear = model.gear
+    u0 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0)
+
+    def state(z):
+        h, th = z
+        x = [0.0] * N_STATES
+        x[IDX['down']] = -g_alt - h
+        x[6:10] = [float(v) for v in frames.quat_from_euler(0.0, th, 0.0)]
+        return x
+
+    def resid(z):
+        xd = model.deriv(state(z), u0)
+        return [xd[5], xd[11]]
+
+    h0 = params.gear_z_m - G / (2.0 * math.pi * params.gear_freq_hz) ** 2
+    sol = least_squares(resid, [h0, 0.0], xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=500)
+    x = state(sol.x)
+    xd, info = model.deriv(x, u0, aux=True)
+    res = max(abs(xd[i]) for i in (3, 4, 5, 10, 11, 12))
+    struts = tuple(float(v) for v in info['struts'])
+    if res > RESIDUAL_TOL or not all(d > 0.0 for d in struts):
+        raise ValueError(f'trim_on_ground: no static equilibrium on the gear (residual {res:.2e}, '
+                         f'struts {struts})')
+    loads = tuple(k * d for k, d in zip(gear.k, struts))
+    theta = float(sol.x[1])
+    cmd = ActuatorCommand(brake_left=1.0, brake_right=1.0)
+    return TrimPoint(tas_mps=0.0, alt_m=-x[IDX['down']], mass_kg=m, gamma_rad=0.0, alpha=0.0,
+                     theta=theta, elevator=0.0, aileron=0.0, rudder=0.0, throttle=0.0,
+                     command=cmd, x=np.array(x), residual=res, CL=0.0, thrust_n=0.0,
+                     cas_mps=0.0,
+                     extra={'on_ground': True, 'ground_alt_m': g_alt, 'struts': struts,
+                            'loads': loads, 'nose_share': loads[0] / sum(loads),
+                            'nfev': sol.nfev})
