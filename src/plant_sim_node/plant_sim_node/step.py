@@ -19,7 +19,7 @@ from autoflight_common.units import DEG_TO_RAD, KT_TO_MPS
 from .aircraft import _SPEC as AIRCRAFT_SPEC, AircraftParams
 from .dynamics import Plant
 from .jsbsim_adapter import _DEFAULTS as JSBSIM_DEFAULTS, AIRCRAFT as JSBSIM_AIRCRAFT, TURBULENCE_SOURCES
-from .trim import trim_level
+from .trim import trim_level, trim_on_ground
 from .wind import TURBULENCE_LEVELS, WindModel
 
 
@@ -99,6 +99,11 @@ SCHEMA = Schema('plant_sim_node', [dataclasses.replace(p, read_only=True) for p 
           min=0.0),
     Param('backend', 'native', '', 'the plant: native (the 6-DOF model of aircraft.*) or jsbsim '
           '(the JSBSim aircraft of jsbsim.*)', choices=BACKENDS),
+    Param('initial.on_ground', False, '', 'start at rest on the landing gear on the ground plane '
+          '(ground.alt_m) at initial.north_m/east_m, heading initial.heading_deg, engines idle, '
+          'brakes set (initial.alt_m and initial.airspeed_kt are not used)'),
+    Param('ground.alt_m', 0.0, 'm', 'the runway/ground elevation (MSL): the flat ground plane the '
+          'landing gear touches (NED down = -ground.alt_m)'),
     Param('initial.airspeed_kt', 90.0, 'kt', 'calibrated airspeed of the trimmed, straight and '
           'level start', min=0.0),
     Param('initial.alt_m', 1000.0, 'm', 'altitude (MSL) of the start'),
@@ -162,10 +167,16 @@ class PlantSimStep:
         self.backend = str(get(p, 'backend', D('backend')))
         if self.backend not in BACKENDS:
             raise ConfigError(f'parameter backend must be one of {BACKENDS}, got {self.backend!r}')
+        on_ground = get(p, 'initial.on_ground', D('initial.on_ground'))
+        if not isinstance(on_ground, bool):
+            raise ConfigError(f'parameter initial.on_ground must be true or false, got {on_ground!r}')
+        self.on_ground = on_ground
+        ground_alt = num(p, 'ground.alt_m', D('ground.alt_m'))
+        self.ground_alt = ground_alt
         cas = num(p, 'initial.airspeed_kt', D('initial.airspeed_kt')) * KT_TO_MPS
         alt = num(p, 'initial.alt_m', D('initial.alt_m'))
         self.alt = alt
-        self.tas = tas = isa.tas_from_cas(cas, alt)
+        self.tas = tas = 0.0 if on_ground else isa.tas_from_cas(cas, alt)
         turb = str(get(p, 'wind.turbulence', D('wind.turbulence')))
         if self.backend == 'native':
             aircraft = get(p, 'aircraft', required=True)
@@ -185,16 +196,33 @@ class PlantSimStep:
                          turbulence=turb, seed=int(num(p, 'wind.seed', D('wind.seed'))), dt=self.dt,
                          wingspan_m=span_m, ground_alt_m=num(p, 'wind.ground_alt_m', D('wind.ground_alt_m')))
         if self.backend == 'native':
-            self.plant = Plant(params, dt=self.dt, wind=wind)
-            self.trim = trim_level(params, tas, alt, mass_kg=mass)
+            self.plant = Plant(params, dt=self.dt, wind=wind, ground_alt_m=ground_alt)
+            try:
+                if on_ground:
+                    self.trim = trim_on_ground(params, ground_alt, mass_kg=mass)
+                else:
+                    self.trim = trim_level(params, tas, alt, mass_kg=mass)
+            except ValueError as e:
+                raise ConfigError(str(e)) from None
         else:
             self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js)
-            self.trim = trim_jsbsim(name, tas, alt, mass_kg=mass)
+            if on_ground:
+                from . import jsbsim_trim
+                trim_g = getattr(jsbsim_trim, 'trim_jsbsim_on_ground', None)
+                if trim_g is None or not hasattr(JSBSimPlant, 'struts_m'):
+                    raise ConfigError('initial.on_ground with backend jsbsim needs '
+                                      'plant_sim_node.jsbsim_trim.trim_jsbsim_on_ground and '
+                                      'JSBSimPlant.struts_m (not in this build)')
+                self.trim = trim_g(name, ground_alt, mass_kg=mass)
+            else:
+                self.trim = trim_jsbsim(name, tas, alt, mass_kg=mass)
+        if on_ground:
+            self.alt = alt = float(-self.trim.x[2])
         kw = {}
         align = get(p, 'initial.align_course_with_gust', D('initial.align_course_with_gust'))
         if not isinstance(align, bool):
             raise ConfigError(f'parameter initial.align_course_with_gust must be true or false, got {align!r}')
-        if align and self.backend == 'native':
+        if align and self.backend == 'native' and not on_ground:
             kw['align_course_with_gust'] = True
         self.plant.reset(self.trim, pos_ned=(num(p, 'initial.north_m', D('initial.north_m')),
                                              num(p, 'initial.east_m', D('initial.east_m')), -alt),
@@ -214,6 +242,10 @@ class PlantSimStep:
 
     def trim_summary(self):
         t = self.trim
+        if self.on_ground:
+            return (f'at rest on the gear, ground {self.ground_alt:.1f} m MSL: pitch '
+                    f'{t.theta / DEG_TO_RAD:.2f} deg, CG {self.alt - self.ground_alt:.3f} m above '
+                    'the ground, brakes set')
         return (f'trimmed at {self.tas:.2f} m/s TAS, {self.alt:.0f} m: '
                 f'alpha {t.alpha / DEG_TO_RAD:.2f} deg, elevator {t.elevator / DEG_TO_RAD:.2f} deg, '
                 f'throttle {t.throttle:.3f}')
@@ -230,7 +262,7 @@ class PlantSimStep:
         state, air, wind_ned, act = self.outputs()
         od, imu = codec.state_to_cdr(state, ns)
         return [('odom', od), ('imu', imu), ('air', codec.air_data_to_cdr(air, ns, wind_ned)),
-                ('act', codec.actuators_to_cdr(act, ns))]
+                ('act', codec.actuators_to_cdr(act, ns, getattr(self.plant, 'struts_m', None)))]
 
     def step_msg(self, cmd):
         """Integrate one step with the serialized /actuator_cmd ``cmd`` (None or unreadable:
