@@ -79,7 +79,7 @@ plant_sim_node:
       flap_ldg_deg: 42.0
       flap_travel_s: 8.0          # UP -> LDG (estimated: "several seconds")
       flap_gain_ps: 10.0
-      dCL_flap: 0.50              # sized for the AFM stall speeds (docs/plant.md "Ground contact")
+      dCL_flap: 0.525             # sized for the AFM stall speeds (docs/plant.md "Ground contact")
       dCD_flap: 0.060
       dCm_flap: -0.06
       dalpha_stall_flap_deg: -2.0
