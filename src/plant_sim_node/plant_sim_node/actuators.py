@@ -18,6 +18,11 @@ Throttle lever: d lever/dt = clamp(K (clamp(cmd, 0, 1) - lever), -rate_max, rate
 """
 
 
+_GROUND_DEFAULTS = {'flap_app_deg': 20.0, 'flap_ldg_deg': 42.0, 'flap_gain_ps': 10.0,
+                    'flap_travel_s': 8.0, 'nose_wheel_max_deg': 30.0, 'nose_wheel_gain_ps': 10.0,
+                    'nose_wheel_rate_dps': 40.0}
+
+
 def clamp(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
@@ -35,13 +40,16 @@ class ServoBank:
         self.limits = p.surface_limits_rad()
         self.lever_gain = p.throttle_lever_gain_ps
         self.lever_rate_max = p.throttle_rate_max_ps
-        # flaps: position as the fraction of the LDG deflection, detents UP 0, APP, LDG 1
-        self.flap_app = p.flap_app_deg / p.flap_ldg_deg
-        self.flap_gain = p.flap_gain_ps
-        self.flap_rate_max = 1.0 / p.flap_travel_s
-        self.nw_max = p.nose_wheel_max_deg * 3.141592653589793 / 180.0
-        self.nw_gain = p.nose_wheel_gain_ps
-        self.nw_rate_max = p.nose_wheel_rate_dps * 3.141592653589793 / 180.0
+        # flaps: position as the fraction of the LDG deflection, detents UP 0, APP, LDG 1;
+        # nose-wheel steering (parameters without them, e.g. the JSBSim plant's servo set:
+        # the DA42's numbers)
+        g = {n: getattr(p, n, v) for n, v in _GROUND_DEFAULTS.items()}
+        self.flap_app = g['flap_app_deg'] / g['flap_ldg_deg']
+        self.flap_gain = g['flap_gain_ps']
+        self.flap_rate_max = 1.0 / g['flap_travel_s']
+        self.nw_max = g['nose_wheel_max_deg'] * 3.141592653589793 / 180.0
+        self.nw_gain = g['nose_wheel_gain_ps']
+        self.nw_rate_max = g['nose_wheel_rate_dps'] * 3.141592653589793 / 180.0
         # the stops as plain floats, for the three-surfaces-at-once forms below
         (self._e_lo, self._e_hi), (self._a_lo, self._a_hi), (self._r_lo, self._r_hi) = (
             (float(lo), float(hi)) for lo, hi in self.limits)
