@@ -244,6 +244,12 @@ class AircraftParams:
         if vals['mass_kg'] > vals['mass_max_kg']:
             raise ValueError(f'aircraft parameter mass_kg ({vals["mass_kg"]}) exceeds '
                              f'mass_max_kg ({vals["mass_max_kg"]})')
+        if not vals['flap_app_deg'] < vals['flap_ldg_deg']:
+            raise ValueError(f'aircraft parameter flap_app_deg ({vals["flap_app_deg"]}) must be '
+                             f'below flap_ldg_deg ({vals["flap_ldg_deg"]})')
+        if not vals['gear_main_x_m'] < vals['gear_nose_x_m']:
+            raise ValueError(f'aircraft parameter gear_main_x_m ({vals["gear_main_x_m"]}) must be '
+                             f'behind gear_nose_x_m ({vals["gear_nose_x_m"]})')
         if vals['Ixx_kgm2'] * vals['Izz_kgm2'] <= vals['Ixz_kgm2'] ** 2:
             raise ValueError('aircraft parameter Ixz_kgm2 too large: Ixx*Izz - Ixz^2 must be > 0')
         return cls(**vals)

@@ -485,15 +485,18 @@ class Plant:
     @property
     def actuators(self):
         """Actual surface positions (at the stops at most), throttle lever positions, and the
-        ground channels: flap position as the lever of its detents (0 UP .. 1 LDG, the fraction
-        of the LDG deflection), the brakes as commanded, the nose-wheel angle [rad]."""
+        ground channels: the flap position on the lever's scale (0 UP, 0.5 APP, 1 LDG at the
+        detents, linear in the deflection between them), the brakes as commanded, the
+        nose-wheel angle [rad]."""
         x = self._x
         de, da, dr = self.model.servo.positions(x[13], x[15], x[17])
         u = self._cmd
+        f, a = clamp(x[23], 0.0, 1.0), self.model.servo.flap_app
+        flaps = 0.5 * f / a if f <= a else 0.5 + 0.5 * (f - a) / (1.0 - a)
         return ActuatorCommand(elevator=de, aileron=da, rudder=dr,
                                throttle_left=clamp(x[19], 0.0, 1.0),
                                throttle_right=clamp(x[20], 0.0, 1.0),
-                               flaps=clamp(x[23], 0.0, 1.0), brake_left=clamp(u[6], 0.0, 1.0),
+                               flaps=flaps, brake_left=clamp(u[6], 0.0, 1.0),
                                brake_right=clamp(u[7], 0.0, 1.0), nose_wheel=x[24])
 
     @property

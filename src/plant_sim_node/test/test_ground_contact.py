@@ -225,6 +225,7 @@ def test_flap_actuator_detents_and_travel_time():
     base = ActuatorCommand(throttle_left=0.5, throttle_right=0.5)
     pl.run(ActuatorCommand(**{**base.__dict__, 'flaps': 0.5}), 30.0)
     assert pl.flap_deg == pytest.approx(P.flap_app_deg, abs=1e-3)
+    assert pl.actuators.flaps == pytest.approx(0.5, abs=1e-4)
     pl.run(ActuatorCommand(**{**base.__dict__, 'flaps': 1.0}), 1.0)
     rate = (pl.flap_deg - P.flap_app_deg) / 1.0
     assert rate == pytest.approx(P.flap_ldg_deg / P.flap_travel_s, rel=1e-6)
@@ -292,3 +293,13 @@ def test_plant_sim_step_starts_on_the_ground():
     for _ in range(200):
         s.step(None)
     assert np.max(np.abs(s.plant.state.pos_ned - st.pos_ned)) < 0.01
+
+
+def test_gear_and_flap_parameters_validated():
+    d = P.to_dict()
+    for k, v in (('flap_app_deg', 45.0), ('gear_main_x_m', 2.0), ('tyre_mu_roll', -0.1),
+                 ('gear_freq_hz', 0.0)):
+        with pytest.raises(ValueError, match=k):
+            type(P).from_dict({**d, k: v})
+    with pytest.raises(ValueError, match='ground_alt_m'):
+        Plant(P, ground_alt_m=float('nan'))
