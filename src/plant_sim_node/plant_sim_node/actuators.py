@@ -15,6 +15,11 @@ The position that acts on the aircraft is clamp(d, lo, hi) (the second-order ove
 ~5 % of a step never drives the surface past its stop).
 
 Throttle lever: d lever/dt = clamp(K (clamp(cmd, 0, 1) - lever), -rate_max, rate_max).
+
+Flaps (docs/plant.md, "Ground contact"): the position is the fraction of the LDG deflection;
+the lever 0..1 selects the nearest detent UP (0), APP (0.5), LDG (1) on the lever, and
+d flap/dt = clamp(K_f (detent - flap), -1/travel, 1/travel).  Nose wheel: the same form with
+the steering command clamped to +-nose_wheel_max_deg and the rate to nose_wheel_rate_dps.
 """
 
 
