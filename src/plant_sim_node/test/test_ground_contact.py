@@ -140,6 +140,21 @@ def test_full_braking_from_60kt_stops_plausibly():
     assert 95.0 < d < 190.0
     assert abs(pl.x[1]) < 0.05 and abs(pl.state.euler[0]) < 1e-3
     assert pl.on_ground and pl.struts_m[0] > tp_nose_static()
+    # stopped: the aircraft rocks on its struts (the nose strut's rebound, decaying), the braked
+    # main wheels stay where they stopped (no creep, no chatter)
+    r_main = np.array([P.gear_main_x_m, 0.0, P.gear_z_m])
+
+    def mains_ned():
+        s = pl.state
+        return s.pos_ned + frames.T_BO_from_quat(s.quat).T @ r_main
+
+    m0 = mains_ned()
+    amp = []
+    for _ in range(500):
+        pl.step(BRAKES)
+        amp.append(abs(pl.state.omega_b[1]))
+    assert np.max(np.abs(mains_ned()[0:2] - m0[0:2])) < 0.01
+    assert max(amp[-100:]) < 0.1 * max(amp[:100])
 
 
 def tp_nose_static():
