@@ -106,7 +106,7 @@ def fly_row(stamp_ns, d, mode='waypoint_nav'):
     }
 
 
-_NAV_COLUMNS = FLY_COLUMNS[FLY_COLUMNS.index('nav_north_err_m'):]
+_NAV_COLUMNS = FLY_COLUMNS[FLY_COLUMNS.index('nav_north_err_m'):FLY_COLUMNS.index('airspeed_source') + 1]
 
 
 def _NO_NAV(td):

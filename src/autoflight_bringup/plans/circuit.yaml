@@ -11,7 +11,7 @@ origin: {lat_deg: 48.25, lon_deg: 11.65, alt_m: 500}
 takeoff:
   runway: &rwy08 {north_m: 0, east_m: 0, elevation_m: 500, heading_deg: 80, length_m: 1500, width_m: 30}
   handover_height_m: 120
-  flaps: UP
+  flaps: APP                    # the DA42's take-off flap setting (T/O = APP)
 landing:
   runway: *rwy08
   glide_path_deg: 3

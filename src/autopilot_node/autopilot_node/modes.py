@@ -287,6 +287,9 @@ class EnergyProtectionConfig:
     v_s_kt: float = 63.6               # stall speed (CAS, clean, MTOW), V_lo = 1.3 V_S
     v_no_kt: float = 155.0             # V_NO (CAS)
     v_lo_factor: float = 1.3
+    #: the low-speed limit in the takeoff and landing phases (flaps out, at the speeds of the
+    #: takeoff and the approach): 1.1 V_S of the take-off flaps (APP, 60.6 KCAS: docs/plant.md)
+    v_lo_takeoff_landing_kt: float = 66.7
     k_e: float = 0.2                   # [1/s] allowed approach rate of V to a limit per margin (5 s)
     gamma_abs_max_deg: float = 15.0
     estimator: str = 'measured'        # 'measured' | 'model'
@@ -355,7 +358,8 @@ class EnergyProtection:
             / max(V, c.prop_v_static_mps)
         return (T - D) / c.mass_kg
 
-    def limits(self, cas, V_tas, throttle, f_x_K=None, dt=0.0, gamma_K=0.0, rho=1.225):
+    def limits(self, cas, V_tas, throttle, f_x_K=None, dt=0.0, gamma_K=0.0, rho=1.225,
+               takeoff_landing=False):
         """(gamma_min, gamma_max) [rad] for calibrated airspeed ``cas`` [m/s], true speed
         ``V_tas``, the present lever ``throttle`` and the measured along-path specific
         force ``f_x_K`` (measured estimator; None: the model is used) ."""
@@ -385,7 +389,8 @@ class EnergyProtection:
             self.cas_filt += (1.0 - math.exp(-dt / c.cas_filter_tau_s)) * (cas - self.cas_filt)
         cas = self.cas_filt
         tpc = V / cas if cas > 1.0 else 1.0          # margins in true speed
-        m_lo = (cas - c.v_lo_mps) * tpc
+        v_lo = c.v_lo_takeoff_landing_kt * KT_TO_MPS if takeoff_landing else c.v_lo_mps
+        m_lo = (cas - v_lo) * tpc
         m_hi = (c.v_hi_mps - cas) * tpc
         s_max = (f_max + c.k_e * m_lo) / c.g
         s_min = (f_min - c.k_e * m_hi) / c.g

@@ -22,7 +22,7 @@ import math
 
 from autoflight_common import codec, frames
 from autoflight_common.lockstep import outer_rate_hz
-from autoflight_common.modes import ModeCommand, uses_modes
+from autoflight_common.modes import TAKEOFF_LANDING_MODES, ModeCommand, uses_modes
 from autoflight_common.params import ConfigError, dataclass_from
 from autoflight_common.schema import LOCKSTEP, STATE, NO_DEFAULT, Param, Schema, from_dataclass, modes_param
 from autoflight_common.units import KT_TO_MPS
@@ -75,6 +75,8 @@ _ENERGY_PROTECTION = {
                {'min': 0.0}),
     'v_no_kt': ('kt', 'V_NO (CAS), the high-speed limit', {'min': 0.0}),
     'v_lo_factor': ('', 'the low-speed limit as a multiple of v_s_kt', {'min': 0.0}),
+    'v_lo_takeoff_landing_kt': ('kt', 'the low-speed limit (CAS) in the takeoff and landing '
+                                'modes (flaps out)', {'min': 0.0}),
     'k_e': ('1/s', 'allowed approach rate of the speed to a limit per margin', {'min': 0.0}),
     'gamma_abs_max_deg': ('deg', 'largest |gamma| the protection permits', {'min': 0.0,
                                                                            'max': 60.0}),
@@ -240,7 +242,8 @@ class AutopilotStep:
             V, chi, gam = frames.kinematic_angles(state.vel_ned)
             f_x = float(specific_force_K(state)[0])
             gl = self.energy.limits(air.cas_mps, air.tas_mps, th if th is not None else 0.5,
-                                    f_x_K=f_x, dt=self.dt, gamma_K=gam, rho=air.density_kgpm3)
+                                    f_x_K=f_x, dt=self.dt, gamma_K=gam, rho=air.density_kgpm3,
+                                    takeoff_landing=mc.mode in TAKEOFF_LANDING_MODES)
             fy = 0.0
             if lat == 'heading_hold' and mc.heading_rad is not None:
                 fy = self.heading_hold.fy_g(mc.heading_rad, chi, gam, V, psi=state.psi)

@@ -50,9 +50,9 @@ class GroundGains:
     takeoff_power: float = 1.0
     idle: float = 0.0
     elevator_roll_deg: float = -2.0      # takeoff roll: slight nose-up relief of the nose wheel
-    rotation_pitch_deg: float = 8.0      # rotate: pitch attitude target
-    k_theta: float = 1.0                 # elevator per rad of pitch error (rotate)
-    k_q: float = 0.3                     # elevator per rad/s of pitch rate (rotate)
+    rotation_pitch_deg: float = 10.0     # rotate: pitch attitude target
+    k_theta: float = 3.0                 # elevator per rad of pitch error (rotate)
+    k_q: float = 0.5                     # elevator per rad/s of pitch rate (rotate)
     elevator_max_deg: float = 15.0
     elevator_rollout_deg: float = 0.0
 

@@ -44,6 +44,9 @@ class MonitorConfig:
     capture_cross_m: float = 150.0   # on final: |y| below this
     capture_heading_deg: float = 30.0
     capture_before_faf_m: float = 200.0  # on final: x >= -(FAF + this), and x < 0
+    #: the rotation starts this long before the CAS, at its present rate, reaches Vr (the
+    #: rotation's own time to lift-off): the aircraft lifts off at about Vr
+    rotation_lead_s: float = 1.5
 
 
 @dataclasses.dataclass
@@ -88,6 +91,8 @@ class PhaseMachine:
         self._trip_since = None
         self._air_since = None
         self._ga_request = False
+        self._cas_last = None           # (t, CAS) of the last stamp of the takeoff roll
+        self._cas_rate = 0.0            # its rate, low-passed (1 s)
         self.trip_reason = ''
         self.t_s = None
 
@@ -138,8 +143,14 @@ class PhaseMachine:
         self.t_s = u.t_s
         m, p = self.mon, self.phase
         if p == TAKEOFF_ROLL:
-            if u.cas_mps >= self.takeoff.rotation_airspeed_kt * KT_TO_MPS:
-                self._go(ROTATE, 'CAS >= Vr')
+            if self._cas_last is not None and u.t_s > self._cas_last[0]:
+                dt = u.t_s - self._cas_last[0]
+                raw = (u.cas_mps - self._cas_last[1]) / dt
+                self._cas_rate += dt / (1.0 + dt) * (raw - self._cas_rate)
+            self._cas_last = (u.t_s, u.cas_mps)
+            if u.cas_mps + max(self._cas_rate, 0.0) * m.rotation_lead_s >= \
+                    self.takeoff.rotation_airspeed_kt * KT_TO_MPS:
+                self._go(ROTATE, 'CAS >= Vr (less the rotation lead)')
         elif p == ROTATE:
             if not u.any_wheel:
                 if self._air_since is None:

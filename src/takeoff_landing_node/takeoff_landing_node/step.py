@@ -213,12 +213,14 @@ class TakeoffLandingStep:
         h_ground = rwy.elevation_m + self.cg
         prev = tr.prof
         S = tr.line.seg.project((float(pos_ned[0]), float(pos_ned[1]))) if tr.s is None else tr.s
-        if phase in (TAKEOFF_ROLL, ROLLOUT, STOPPED):
-            prof = Flat(h_ground)
-        elif phase == ROTATE or (phase == CLIMB_OUT and not isinstance(prev, SlopeBlend)):
+        if phase in (TAKEOFF_ROLL, ROTATE, ROLLOUT, STOPPED):
+            prof = Flat(h_ground)               # (the rotation: on the runway until lift-off)
+        elif phase == CLIMB_OUT and not isinstance(prev, SlopeBlend):
+            # from the lift-off, where the aircraft is: gamma blended up to the climb gradient
             to = self.takeoff
             v = to.rotation_airspeed_kt * KT_TO_MPS / math.sqrt(density_ratio(rwy.elevation_m))
-            prof = SlopeBlend.for_rate(S, h_ground, 0.0, self._climb_slope(to, rwy), v,
+            prof = SlopeBlend.for_rate(S, max(h_ground, -float(pos_ned[2])), 0.0,
+                                       self._climb_slope(to, rwy), v,
                                        to.gamma_dot_dps * DEG_TO_RAD)
         elif phase in (APPROACH, FLARE):
             prof = prev if isinstance(prev, LandingProfile) else LandingProfile(self.landing,
