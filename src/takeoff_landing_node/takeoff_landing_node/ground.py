@@ -55,6 +55,10 @@ class GroundGains:
     k_q: float = 0.5                     # elevator per rad/s of pitch rate (rotate)
     elevator_max_deg: float = 15.0
     elevator_rollout_deg: float = 0.0
+    #: the decrab of the flare: rudder per rad of heading error and per rad/s of yaw rate (the
+    #: trajectory controller banks into the wind to hold the centre line: a wing-low touchdown)
+    k_decrab: float = 2.0
+    k_decrab_r: float = 1.0
 
 
 def _clip(v, lim):
@@ -76,6 +80,7 @@ class GroundInputs:
     theta: float = 0.0
     q: float = 0.0
     height_m: float = 0.0
+    r: float = 0.0
 
 
 class GroundLaw:
@@ -122,6 +127,9 @@ class GroundLaw:
             c['flaps'] = self.flaps['landing']
         elif phase == GO_AROUND:
             c['flaps'] = self.flaps['go_around']
+        if phase == FLARE:                       # decrab: the heading onto the runway's
+            c['rudder'] = _clip(g.k_decrab * u.heading_err + g.k_decrab_r * u.r,
+                                math.radians(g.rudder_max_deg))
         if phase not in GROUND_PHASES:
             self._brake_i = 0.0
             return c

@@ -41,8 +41,8 @@ class MonitorConfig:
     confirm_s: float = 0.5
     liftoff_confirm_s: float = 0.2   # no weight on any wheel this long: airborne
     stop_speed_mps: float = 0.5
-    capture_cross_m: float = 150.0   # on final: |y| below this
-    capture_heading_deg: float = 30.0
+    capture_cross_m: float = 20.0    # on final: |y| below this (established on the centre line)
+    capture_heading_deg: float = 10.0
     capture_before_faf_m: float = 200.0  # on final: x >= -(FAF + this), and x < 0
     #: the rotation starts this long before the CAS, at its present rate, reaches Vr (the
     #: rotation's own time to lift-off): the aircraft lifts off at about Vr

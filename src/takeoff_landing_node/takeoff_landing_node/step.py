@@ -62,6 +62,8 @@ _GROUND = {
     'k_q': ('rad s/rad', 'elevator per rad/s of pitch rate in the rotation'),
     'elevator_max_deg': ('deg', 'elevator limit of the rotation law'),
     'elevator_rollout_deg': ('deg', 'elevator of the rollout and when stopped'),
+    'k_decrab': ('rad/rad', 'flare: rudder per rad of heading error to the runway (decrab)'),
+    'k_decrab_r': ('rad s/rad', 'flare: rudder per rad/s of yaw rate'),
 }
 #: MonitorConfig's fields as parameters: (unit, description)
 _MONITOR = {
@@ -306,7 +308,8 @@ class TakeoffLandingStep:
         gi = GroundInputs(dy=td.dy, dy_dot=td.dy_dot, heading_err=wrap_pi(state.psi -
                                                                           rwy.heading_rad),
                           crosswind=wy, ground_speed=xd, accel=a_f, theta=state.theta,
-                          q=float(state.omega_b[1]), height_m=h - self.cg)
+                          q=float(state.omega_b[1]), height_m=h - self.cg,
+                          r=float(state.omega_b[2]))
         cmd = self.law.command(p1, gi, dt)
         # with the modes: active in the takeoff and landing modes (system automation follows the
         # phase one outer stamp later: the stamp the phase leaves for the route is still flown
