@@ -197,9 +197,13 @@ class PlantModel:
             alpha = math.atan2(wa, ua)
             beta = math.asin(va / Va)
             gp, gq, gr = gust_pqr
-            CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
-                alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e,
-                (0.0 if flp < 0.0 else (1.0 if flp > 1.0 else flp)))
+            if flp > 0.0:
+                CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
+                    alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e,
+                    1.0 if flp > 1.0 else flp)
+            else:
+                CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
+                    alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e)
             qbar = 0.5 * rho * Va * Va
             qS = qbar * aero.S
             ca, sa = math.cos(alpha), math.sin(alpha)
@@ -276,8 +280,14 @@ class PlantModel:
         q3d = 0.5 * (q0 * R + q1 * Q - q2 * P) + kq * q3
 
         e_dd, a_dd, r_dd, l_d, r_d = self.servo.command_rates(x, u)
+        # flap and nose-wheel rates (0 without a call when both rest at 0, commanded so)
         if len(u) > 5:
-            f_d, n_d = self.servo.ground_rates(flp, nw, u[5], u[8])
+            if flp == 0.0 and nw == 0.0 and u[5] < 0.25 and u[8] == 0.0:
+                f_d = n_d = 0.0
+            else:
+                f_d, n_d = self.servo.ground_rates(flp, nw, u[5], u[8])
+        elif flp == 0.0 and nw == 0.0:
+            f_d = n_d = 0.0
         else:
             f_d, n_d = self.servo.ground_rates(flp, nw, 0.0, 0.0)
         pl_d, pr_d = prop.power_state_rates(pwl, pwr, lvl, lvr)
