@@ -318,3 +318,18 @@ def test_gear_and_flap_parameters_validated():
             type(P).from_dict({**d, k: v})
     with pytest.raises(ValueError, match='ground_alt_m'):
         Plant(P, ground_alt_m=float('nan'))
+
+
+def test_differential_braking_yaws_toward_the_braked_wheel():
+    rates = {}
+    for name, bl, br in (('left', 1.0, 0.0), ('right', 0.0, 1.0), ('none', 0.0, 0.0)):
+        pl, _ = ground_plant()
+        x = list(pl.x)
+        x[IDX['u']] = 5.0
+        pl.set_state(x)
+        pl.run(ActuatorCommand(brake_left=bl, brake_right=br), 1.0)
+        rates[name] = pl.state.omega_b[2]
+        assert pl.actuators.brake_left == bl and pl.actuators.brake_right == br
+    assert rates['right'] > 0.02 and rates['left'] < -0.02
+    assert rates['right'] == pytest.approx(-rates['left'], rel=1e-6)
+    assert abs(rates['none']) < 1e-9
