@@ -90,6 +90,7 @@ plant_sim_node:
       gear_z_m: 1.05              # extended contact points below the CG (estimated)
       gear_freq_hz: 2.0           # static compression g / (2 pi f)^2 = 6.2 cm
       gear_damping_ratio: 0.6
+      gear_damping_ramp_m: 0.02  # damping fades in over the first 2 cm (continuous force at touchdown)
       tyre_mu_roll: 0.025
       tyre_mu_brake: 0.45
       tyre_mu_side: 0.7

@@ -97,6 +97,7 @@ _SPEC = {
     'gear_z_m': ('contact points of the extended struts below the CG (body z)', 'pos'),
     'gear_freq_hz': ('strut natural frequency on its static load at mass_max_kg [Hz]', 'pos'),
     'gear_damping_ratio': ('strut damping ratio', 'pos'),
+    'gear_damping_ramp_m': ('compression over which the strut damping fades in', 'pos'),
     'tyre_mu_roll': ('rolling-resistance coefficient', 'nonneg'),
     'tyre_mu_brake': ('braking friction coefficient at full brake (mains)', 'nonneg'),
     'tyre_mu_side': ('lateral friction coefficient (saturated)', 'nonneg'),
@@ -185,6 +186,7 @@ class AircraftParams:
     gear_z_m: float
     gear_freq_hz: float
     gear_damping_ratio: float
+    gear_damping_ramp_m: float
     tyre_mu_roll: float
     tyre_mu_brake: float
     tyre_mu_side: float

@@ -5,7 +5,10 @@ the contact point of the extended strut at r_i = (x_i, y_i, z_i) in body axes (f
 
     pen_i   = d_i - d_ground          d_i = pd + (T_OB r_i)_down, d_ground = -ground_alt_m
     delta_i = pen_i / cos(theta) cos(phi)            compression along body z (0 if pen_i <= 0)
-    F_i     = max(0, k_i delta_i + c_i delta_i_dot)  (no tension)
+    F_i     = max(0, k_i delta_i + c_i min(1, delta_i / delta_r) delta_i_dot)   (no tension)
+
+(the damping fades in over the first delta_r of compression: the normal force is continuous at
+touchdown, as the tyre's own compliance makes it).
 
 The strut force is the normal load N_i = F_i of the contact, vertical (NED up) on the runway
 plane, so that a pitched aircraft at rest gets no horizontal force.  In the runway plane, along
@@ -44,6 +47,8 @@ class LandingGear:
         self.k = tuple(s * m * w * w for s in self.static_shares)
         self.c = tuple(2.0 * p.gear_damping_ratio * math.sqrt(k * s * m)
                        for k, s in zip(self.k, self.static_shares))
+        self.ramp = p.gear_damping_ramp_m
+        self.inv_ramp = 1.0 / self.ramp
         self.mu_roll = p.tyre_mu_roll
         self.mu_brake = p.tyre_mu_brake
         self.mu_side = p.tyre_mu_side
@@ -84,7 +89,9 @@ class LandingGear:
             ve = t01 * vcx + t11 * vcy + t21 * vcz
             vd = t02 * vcx + t12 * vcy + t22 * vcz
             delta = pen * inv22
-            Fs = self.k[i] * delta + self.c[i] * vd * inv22
+            # damping faded in over the first ramp of compression: no force step at contact
+            Fs = self.k[i] * delta + self.c[i] * vd * inv22 * (
+                delta * self.inv_ramp if delta < self.ramp else 1.0)
             if Fs <= 0.0:
                 continue
             out[i] = delta

@@ -333,3 +333,37 @@ def test_differential_braking_yaws_toward_the_braked_wheel():
     assert rates['right'] > 0.02 and rates['left'] < -0.02
     assert rates['right'] == pytest.approx(-rates['left'], rel=1e-6)
     assert abs(rates['none']) < 1e-9
+
+
+def test_touchdown_at_65kt_1mps_sink_rolls_out_without_bounce():
+    """Flaps LDG, idle, 6 deg pitch, 1 m/s sink onto the mains; elevator holds the attitude for
+    2 s, then the nose comes down and the brakes go on at 3 s."""
+    pl, tp = ground_plant()
+    x = list(pl.x)
+    th, V, gam = math.radians(6.0), 34.0, math.radians(-1.7)
+    x[IDX['down']] = tp.x[IDX['down']] - 0.5
+    x[6:10] = [float(v) for v in frames.quat_from_euler(0.0, th, 0.0)]
+    x[IDX['u']], x[IDX['w']] = V * math.cos(th - gam), V * math.sin(th - gam)
+    x[IDX['flap']] = 1.0
+    pl.set_state(x)
+    t_td, nz_max, bounced = None, 0.0, False
+    for _ in range(3000):
+        s = pl.state
+        held = t_td is None or pl.t_s - t_td < 2.0
+        de = min(0.2, max(-0.27, 3.0 * (s.euler[1] - th) + 0.8 * s.omega_b[1])) if held else 0.0
+        br = 1.0 if t_td is not None and pl.t_s - t_td > 3.0 else 0.0
+        pl.step(ActuatorCommand(elevator=de, flaps=1.0, brake_left=br, brake_right=br))
+        st = pl.struts_m
+        if t_td is None and max(st) > 0.0:
+            t_td = pl.t_s
+            assert st[0] == 0.0                          # mains first
+        if t_td is not None:
+            bounced = bounced or (st[1] == 0.0 and st[2] == 0.0)
+            nz_max = max(nz_max, -pl.state.f_b[2] / G)
+            if pl.state.vel_ned[0] < 0.1:
+                break
+    print(f'touchdown: peak nz {nz_max:.2f}, stopped {pl.x[0]:.0f} m after {pl.t_s:.1f} s')
+    assert t_td is not None and not bounced
+    assert 1.2 < nz_max < 2.6
+    assert pl.state.vel_ned[0] < 0.1 and all(v > 0.0 for v in pl.struts_m)
+    assert abs(pl.x[1]) < 0.01
