@@ -123,7 +123,12 @@ class PlantModel:
         self.set_mass(params.mass_kg if mass_kg is None else mass_kg)
 
     def set_ground_alt(self, ground_alt_m):
-        """The ground plane's elevation (MSL) [m]: NED down = -ground_alt_m."""
+        """The ground plane's elevation (MSL) [m]: NED down = -ground_alt_m; None: no ground
+        (free flight at any altitude: the flight trim and linearisation use that)."""
+        if ground_alt_m is None:
+            self.gear = LandingGear(self.params, 0.0)
+            self.pd_contact = math.inf
+            return
         g = float(ground_alt_m)
         if not math.isfinite(g):
             raise ValueError(f'ground_alt_m must be finite, got {ground_alt_m!r}')

@@ -160,7 +160,7 @@ class LinearModel:
 def linearize(params, trim_point):
     """Central finite differences (``fd_jacobians``) of the rigid-body dynamics at ``trim_point``."""
     tp = trim_point
-    model = PlantModel(params, tp.mass_kg)
+    model = PlantModel(params, tp.mass_kg, ground_alt_m=None)     # free flight: no ground
     psi, theta, phi = frames.euler_from_quat(tp.x[6:10])
     z0 = np.array([tp.tas_mps, tp.alpha, 0.0, 0.0, 0.0, 0.0, phi, theta, psi,
                    tp.x[0], tp.x[1], -tp.x[2]])

@@ -72,7 +72,7 @@ def trim_level(params, tas_mps, alt_m, mass_kg=None, gamma_rad=0.0):
         raise ValueError(f'trim_level: mass_kg must be > 0, got {m}')
     if abs(gam) > math.radians(30.0):
         raise ValueError(f'trim_level: |gamma_rad| must be <= 30 deg, got {math.degrees(gam):.1f} deg')
-    model = PlantModel(params, m)
+    model = PlantModel(params, m, ground_alt_m=None)      # free flight: no ground plane
     aero, prop = model.aero, model.prop
     rho = isa.density(h)
     qS = 0.5 * rho * V * V * params.wing_area_m2

@@ -367,3 +367,13 @@ def test_touchdown_at_65kt_1mps_sink_rolls_out_without_bounce():
     assert 1.2 < nz_max < 2.6
     assert pl.state.vel_ned[0] < 0.1 and all(v > 0.0 for v in pl.struts_m)
     assert abs(pl.x[1]) < 0.01
+
+
+def test_flight_trim_and_linearisation_have_no_ground():
+    """trim_level at sea level (the CG at the ground plane's height) is a flight trim."""
+    from plant_sim_node.linearize import linearize
+    tp = trim_level(P, 50.0, 0.0)
+    assert tp.residual < 1e-6
+    linearize(P, tp).modes()
+    m = PlantModel(P, ground_alt_m=None)
+    assert m.pd_contact == math.inf
