@@ -123,7 +123,12 @@ class PlantModel:
         self.set_mass(params.mass_kg if mass_kg is None else mass_kg)
 
     def set_ground_alt(self, ground_alt_m):
-        """The ground plane's elevation (MSL) [m]: NED down = -ground_alt_m."""
+        """The ground plane's elevation (MSL) [m]: NED down = -ground_alt_m; None: no ground
+        (free flight at any altitude: the flight trim and linearisation use that)."""
+        if ground_alt_m is None:
+            self.gear = LandingGear(self.params, 0.0)
+            self.pd_contact = math.inf
+            return
         g = float(ground_alt_m)
         if not math.isfinite(g):
             raise ValueError(f'ground_alt_m must be finite, got {ground_alt_m!r}')
@@ -197,9 +202,13 @@ class PlantModel:
             alpha = math.atan2(wa, ua)
             beta = math.asin(va / Va)
             gp, gq, gr = gust_pqr
-            CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
-                alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e,
-                (0.0 if flp < 0.0 else (1.0 if flp > 1.0 else flp)))
+            if flp > 0.0:
+                CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
+                    alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e,
+                    1.0 if flp > 1.0 else flp)
+            else:
+                CL, CD, CY, Cl, Cm, Cn = aero.coefficients(
+                    alpha, beta, Va, P - gp, Q - gq, R - gr, de_e, da_e, dr_e)
             qbar = 0.5 * rho * Va * Va
             qS = qbar * aero.S
             ca, sa = math.cos(alpha), math.sin(alpha)
@@ -276,8 +285,14 @@ class PlantModel:
         q3d = 0.5 * (q0 * R + q1 * Q - q2 * P) + kq * q3
 
         e_dd, a_dd, r_dd, l_d, r_d = self.servo.command_rates(x, u)
+        # flap and nose-wheel rates (0 without a call when both rest at 0, commanded so)
         if len(u) > 5:
-            f_d, n_d = self.servo.ground_rates(flp, nw, u[5], u[8])
+            if flp == 0.0 and nw == 0.0 and u[5] < 0.25 and u[8] == 0.0:
+                f_d = n_d = 0.0
+            else:
+                f_d, n_d = self.servo.ground_rates(flp, nw, u[5], u[8])
+        elif flp == 0.0 and nw == 0.0:
+            f_d = n_d = 0.0
         else:
             f_d, n_d = self.servo.ground_rates(flp, nw, 0.0, 0.0)
         pl_d, pr_d = prop.power_state_rates(pwl, pwr, lvl, lvr)
