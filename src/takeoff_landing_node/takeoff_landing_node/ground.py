@@ -42,7 +42,11 @@ class GroundGains:
     k_rudder: float = 1.0        # rudder per steering rad
     k_crosswind: float = 0.03    # rad of rudder per m/s of crosswind (weathercock)
     rudder_max_deg: float = 25.0
-    k_aileron: float = 0.05      # rad of aileron per m/s of crosswind
+    k_aileron: float = 0.05      # rad of aileron per m/s of crosswind (at low speed; it fades
+    #: with the dynamic pressure: x (aileron_fade_mps / airspeed)^2 above that airspeed)
+    aileron_fade_mps: float = 12.0
+    k_phi: float = 1.0           # wings level on the wheels: aileron per rad of bank
+    k_p: float = 0.2             # ... and per rad/s of roll rate
     aileron_max_deg: float = 20.0
     decel_mps2: float = 2.5      # target deceleration of the rollout
     k_brake_p: float = 0.3       # brake per m/s^2 of deceleration error
@@ -59,6 +63,8 @@ class GroundGains:
     #: trajectory controller banks into the wind to hold the centre line: a wing-low touchdown)
     k_decrab: float = 2.0
     k_decrab_r: float = 1.0
+    decrab_height_m: float = 3.0         # the decrab from this wheel height on (the drift it
+                                         # causes has the last seconds only)
 
 
 def _clip(v, lim):
@@ -81,6 +87,9 @@ class GroundInputs:
     q: float = 0.0
     height_m: float = 0.0
     r: float = 0.0
+    phi: float = 0.0
+    p: float = 0.0
+    airspeed_mps: float = 0.0
 
 
 class GroundLaw:
@@ -99,7 +108,10 @@ class GroundLaw:
         nw = -_clip(steer, math.radians(g.nose_wheel_max_deg))
         rud = _clip(g.k_rudder * steer - g.k_crosswind * u.crosswind,
                     math.radians(g.rudder_max_deg))
-        ail = -_clip(g.k_aileron * u.crosswind, math.radians(g.aileron_max_deg))
+        # into the wind at low speed, fading with the dynamic pressure; wings level
+        fade = min(1.0, (g.aileron_fade_mps / max(u.airspeed_mps, 1e-3)) ** 2)
+        ail = _clip(-g.k_aileron * u.crosswind * fade - g.k_phi * u.phi - g.k_p * u.p,
+                    math.radians(g.aileron_max_deg))
         return nw, rud, ail
 
     def brake(self, u, dt):
@@ -127,7 +139,7 @@ class GroundLaw:
             c['flaps'] = self.flaps['landing']
         elif phase == GO_AROUND:
             c['flaps'] = self.flaps['go_around']
-        if phase == FLARE:                       # decrab: the heading onto the runway's
+        if phase == FLARE and u.height_m <= g.decrab_height_m:   # decrab: onto the runway's
             c['rudder'] = _clip(g.k_decrab * u.heading_err + g.k_decrab_r * u.r,
                                 math.radians(g.rudder_max_deg))
         if phase not in GROUND_PHASES:

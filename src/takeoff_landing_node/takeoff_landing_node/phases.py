@@ -44,9 +44,16 @@ class MonitorConfig:
     capture_cross_m: float = 20.0    # on final: |y| below this (established on the centre line)
     capture_heading_deg: float = 10.0
     capture_before_faf_m: float = 200.0  # on final: x >= -(FAF + this), and x < 0
+    capture_height_m: float = 40.0   # on final: within this of the glide path's height
+    cas_filter_s: float = 0.5        # the rotation's CAS low-passed (a gust does not rotate)
+    #: a wind beyond the aircraft's limits below the decision height trips the go-around too
+    #: (the stabilised-approach criteria: a typical light-aircraft tailwind limit of 10 kt; the
+    #: crosswind: estimate, of the order of the DA42's demonstrated 25 kt)
+    max_tailwind_kt: float = 10.0
+    max_crosswind_kt: float = 25.0
     #: the rotation starts this long before the CAS, at its present rate, reaches Vr (the
     #: rotation's own time to lift-off): the aircraft lifts off at about Vr
-    rotation_lead_s: float = 1.5
+    rotation_lead_s: float = 1.0
 
 
 @dataclasses.dataclass
@@ -65,6 +72,9 @@ class PhaseInputs:
     dy_m: float = 0.0
     dz_m: float = 0.0
     struts: tuple = None
+    #: the wind's components along the runway heading (> 0: a tailwind) and across it [m/s]
+    tailwind_mps: float = 0.0
+    crosswind_mps: float = 0.0
 
     @property
     def any_wheel(self):
@@ -133,6 +143,11 @@ class PhaseMachine:
             return f'CAS {u.cas_mps / KT_TO_MPS:.1f} kt < V_app - {m.cas_below_kt:g} kt'
         if u.cas_mps > v_app + m.cas_above_kt * KT_TO_MPS:
             return f'CAS {u.cas_mps / KT_TO_MPS:.1f} kt > V_app + {m.cas_above_kt:g} kt'
+        if u.tailwind_mps > m.max_tailwind_kt * KT_TO_MPS:
+            return f'tailwind {u.tailwind_mps / KT_TO_MPS:.1f} kt > {m.max_tailwind_kt:g} kt'
+        if abs(u.crosswind_mps) > m.max_crosswind_kt * KT_TO_MPS:
+            return (f'crosswind {abs(u.crosswind_mps) / KT_TO_MPS:.1f} kt > '
+                    f'{m.max_crosswind_kt:g} kt')
         return ''
 
     def _handover(self):
@@ -143,12 +158,18 @@ class PhaseMachine:
         self.t_s = u.t_s
         m, p = self.mon, self.phase
         if p == TAKEOFF_ROLL:
-            if self._cas_last is not None and u.t_s > self._cas_last[0]:
+            if self._cas_last is None:
+                cas = u.cas_mps
+            else:
                 dt = u.t_s - self._cas_last[0]
-                raw = (u.cas_mps - self._cas_last[1]) / dt
-                self._cas_rate += dt / (1.0 + dt) * (raw - self._cas_rate)
-            self._cas_last = (u.t_s, u.cas_mps)
-            if u.cas_mps + max(self._cas_rate, 0.0) * m.rotation_lead_s >= \
+                cas = self._cas_last[1]
+                if dt > 0.0:
+                    cas += dt / (m.cas_filter_s + dt) * (u.cas_mps - cas)
+                    self._cas_rate += dt / (1.0 + dt) * ((cas - self._cas_last[1]) / dt
+                                                         - self._cas_rate)
+            self._cas_last = (u.t_s, cas)
+            # (the low-pass lags the CAS by its rate x its time constant: led by both)
+            if cas + max(self._cas_rate, 0.0) * (m.rotation_lead_s + m.cas_filter_s) >= \
                     self.takeoff.rotation_airspeed_kt * KT_TO_MPS:
                 self._go(ROTATE, 'CAS >= Vr (less the rotation lead)')
         elif p == ROTATE:
@@ -164,9 +185,12 @@ class PhaseMachine:
                 self._go(ROUTE, 'handover height')
         elif p == ROUTE:
             ld = self.landing
+            h_gp = (ld.aim_point_m - u.x_m) * math.tan(math.radians(ld.glide_path_deg)) \
+                if ld is not None else 0.0
             if ld is not None and -(ld.final_approach_fix_m + m.capture_before_faf_m) <= u.x_m \
                     < 0.0 and abs(u.y_m) <= m.capture_cross_m and \
-                    abs(u.track_err_rad) <= math.radians(m.capture_heading_deg):
+                    abs(u.track_err_rad) <= math.radians(m.capture_heading_deg) and \
+                    abs(u.height_m - h_gp) <= m.capture_height_m:
                 self._go(APPROACH, 'on final')
         elif p == APPROACH:
             if self._ga_request:

@@ -49,7 +49,10 @@ _GROUND = {
     'k_rudder': ('', 'rudder per rad of steering'),
     'k_crosswind': ('rad s/m', 'right rudder per m/s of crosswind from the left (weathercock)'),
     'rudder_max_deg': ('deg', 'rudder limit on the ground'),
-    'k_aileron': ('rad s/m', 'aileron into the wind per m/s of crosswind'),
+    'k_aileron': ('rad s/m', 'aileron into the wind per m/s of crosswind (at low speed)'),
+    'aileron_fade_mps': ('m/s', 'the crosswind aileron fades as (this / airspeed)^2 above it'),
+    'k_phi': ('rad/rad', 'wings level on the wheels: aileron per rad of bank'),
+    'k_p': ('rad s/rad', 'wings level on the wheels: aileron per rad/s of roll rate'),
     'aileron_max_deg': ('deg', 'aileron limit on the ground'),
     'decel_mps2': ('m/s^2', 'target deceleration of the rollout (brake PI)'),
     'k_brake_p': ('s^2/m', 'brake per m/s^2 of deceleration error'),
@@ -64,6 +67,7 @@ _GROUND = {
     'elevator_rollout_deg': ('deg', 'elevator of the rollout and when stopped'),
     'k_decrab': ('rad/rad', 'flare: rudder per rad of heading error to the runway (decrab)'),
     'k_decrab_r': ('rad s/rad', 'flare: rudder per rad/s of yaw rate'),
+    'decrab_height_m': ('m', 'flare: the decrab from this wheel height above the runway on'),
 }
 #: MonitorConfig's fields as parameters: (unit, description)
 _MONITOR = {
@@ -77,6 +81,12 @@ _MONITOR = {
     'capture_cross_m': ('m', 'route -> approach: |cross-track| below this'),
     'capture_heading_deg': ('deg', 'route -> approach: |track - runway heading| below this'),
     'capture_before_faf_m': ('m', 'route -> approach: from this far before the FAF on'),
+    'capture_height_m': ('m', 'route -> approach: within this of the glide path\'s height'),
+    'cas_filter_s': ('s', 'time constant of the CAS the rotation is decided on'),
+    'max_tailwind_kt': ('kt', 'go-around below DH when the tailwind component exceeds this'),
+    'max_crosswind_kt': ('kt', 'go-around below DH when the crosswind component exceeds this'),
+    'rotation_lead_s': ('s', 'the rotation starts this long before the CAS reaches Vr (at its '
+                        'present rate): lift-off at about Vr'),
 }
 
 #: Aircraft's fields (the performance estimates of the plan check): (unit, description)
@@ -291,8 +301,11 @@ class TakeoffLandingStep:
         xd, yd, _ = rwy.velocity_to_runway(vn, ve, vd)
         gs = math.hypot(vn, ve)
         chi = math.atan2(ve, vn) if gs > 1.0 else state.psi
+        ch, sh = math.cos(rwy.heading_rad), math.sin(rwy.heading_rad)
+        wn, we = float(wind_ned[0]), float(wind_ned[1])
         u = PhaseInputs(t, float(air.cas_mps), h - self.cg, x, y, wrap_pi(chi - rwy.heading_rad),
-                        gs, td.dy, td.dz, struts)
+                        gs, td.dy, td.dz, struts, tailwind_mps=wn * ch + we * sh,
+                        crosswind_mps=-wn * sh + we * ch)
         p1 = self.machine.update(u)
         if p1 != p0:
             td, fs, rwy = self._trajectory(t, p1, state, acc)
@@ -309,7 +322,8 @@ class TakeoffLandingStep:
                                                                           rwy.heading_rad),
                           crosswind=wy, ground_speed=xd, accel=a_f, theta=state.theta,
                           q=float(state.omega_b[1]), height_m=h - self.cg,
-                          r=float(state.omega_b[2]))
+                          r=float(state.omega_b[2]), phi=float(state.phi),
+                          p=float(state.omega_b[0]), airspeed_mps=float(air.tas_mps))
         cmd = self.law.command(p1, gi, dt)
         # with the modes: active in the takeoff and landing modes (system automation follows the
         # phase one outer stamp later: the stamp the phase leaves for the route is still flown

@@ -44,7 +44,7 @@ def test_phase_overrides():
     air_only = {'throttle_left', 'throttle_right', 'flaps'}
     for phase, thr, flaps in ((CLIMB_OUT, 1.0, 0.0), (GO_AROUND, 1.0, 0.5),
                               (FLARE, 0.0, 1.0)):
-        c = law.command(phase, GroundInputs(dy=3.0, height_m=3.0), 0.01)
+        c = law.command(phase, GroundInputs(dy=3.0, height_m=3.5), 0.01)
         assert set(c) == set(GROUND_CMD_NAMES)
         assert {k for k, v in c.items() if not math.isnan(v)} == air_only, phase
         assert c['throttle_left'] == thr and c['flaps'] == flaps
@@ -76,3 +76,20 @@ def test_brakes_pi():
     assert 0.0 < b0 < b1 <= 1.0              # too little deceleration: more brake
     law2 = GroundLaw()
     assert law2.command(ROLLOUT, GroundInputs(accel=-4.0), 0.1)['brake_left'] == 0.0
+
+
+def test_decrab_in_the_last_metres_of_the_flare():
+    """Below decrab_height_m the flare's rudder yaws the nose onto the runway heading: nose
+    right of it (heading error > 0) -> rudder > 0 (trailing edge left, nose left)."""
+    law = GroundLaw()
+    assert math.isnan(law.command(FLARE, GroundInputs(heading_err=0.1, height_m=5.0), 0.01)['rudder'])
+    assert law.command(FLARE, GroundInputs(heading_err=0.1, height_m=2.0), 0.01)['rudder'] > 0.0
+    assert law.command(FLARE, GroundInputs(heading_err=-0.1, height_m=2.0), 0.01)['rudder'] < 0.0
+
+
+def test_crosswind_aileron_fades_with_speed_and_wings_are_held_level():
+    slow = GroundLaw().steering(GroundInputs(crosswind=5.0, airspeed_mps=5.0))[2]
+    fast = GroundLaw().steering(GroundInputs(crosswind=5.0, airspeed_mps=36.0))[2]
+    assert slow < fast < 0.0 and abs(fast) < 0.15 * abs(slow)
+    # right wing down (phi > 0) on the wheels: left aileron (< 0)
+    assert GroundLaw().steering(GroundInputs(phi=0.05, airspeed_mps=36.0))[2] < 0.0

@@ -79,20 +79,25 @@ def test_takeoff_round_trip():
     assert g['brake_left'] == 0.0 and g['nose_wheel'] < 0.0 and g['flaps'] == 0.0
     assert ex['airspeed_cmd_mps'] == pytest.approx(82 * KT_TO_MPS)
     vr = 70.0 * KT_TO_MPS
-    _, _, phase, _ = decode(step.on_msgs(dt, msgs(dt, 150.0, 0.0, 1.0, vr + 0.5, vr + 0.5, ON)),
-                            dt)
+    for k in range(1, 200):       # (the rotation is decided on the low-passed CAS)
+        _, _, phase, _ = decode(step.on_msgs(k * dt, msgs(k * dt, 150.0, 0.0, 1.0, vr + 0.5,
+                                                          vr + 0.5, ON)), k * dt)
+        if phase == 'rotate':
+            break
+    k0 = k
     assert phase == 'rotate'
     # lift-off (no weight on the wheels for 0.2 s), then in the air: throttle and flaps only
-    for k in range(2, 30):
+    for k in range(k0 + 1, k0 + 29):
         out = step.on_msgs(k * dt, msgs(k * dt, 150.0 + k, 0.0, 1.5, vr + 1, vr + 1,
                                         (0.0, 0.0, 0.0), gamma=0.02))
-    td, ex, phase, g = decode(out, 29 * dt)
+    td, ex, phase, g = decode(out, k * dt)
     assert phase == 'climb_out' and ex['active']
     assert {k for k, v in g.items() if not math.isnan(v)} == {'throttle_left',
                                                               'throttle_right', 'flaps'}
     assert td.gamma_T >= 0.0
-    out = step.on_msgs(30 * dt, msgs(30 * dt, 900.0, 0.0, 125.0, 42.0, 42.0, (0.0,) * 3))
-    td, ex, phase, g = decode(out, 30 * dt)
+    k += 1
+    out = step.on_msgs(k * dt, msgs(k * dt, 900.0, 0.0, 125.0, 42.0, 42.0, (0.0,) * 3))
+    td, ex, phase, g = decode(out, k * dt)
     assert phase == 'route' and not ex['active']
     assert all(math.isnan(v) for v in g.values())
 
@@ -161,7 +166,7 @@ def _fly(step, k0, n, x, h, V, struts_of, gamma_of=lambda x: 0.0, accel=0.0, dt_
     outs = []
     for k in range(k0, k0 + n):
         g = gamma_of(x)
-        out = step.on_msgs(k * dt_ns, msgs(k * dt_ns, x, 0.0, h, V, V, struts_of(h), gamma=g))
+        out = step.on_msgs(k * dt_ns, msgs(k * dt_ns, x, 0.0, h, V, V, struts_of(h, V), gamma=g))
         td, ex, phase, cmd = decode(out, k * dt_ns)
         outs.append((x, h, td, ex, phase, cmd))
         ref_h = -td.ref_pos_ned[2] - RWY['elevation_m']
@@ -182,7 +187,7 @@ def test_landing_kinematic_run_to_a_stop():
     x = -600.0
     h = (aim - x) * math.tan(gp) + 1.0
 
-    def struts(h):
+    def struts(h, V=None):
         return (0.0, 0.02, 0.02) if h - 1.0 <= 1e-3 else (0.0, 0.0, 0.0)
 
     outs, x, h, V = _fly(step, 0, 1400, x, h, v, struts)
@@ -213,9 +218,11 @@ def test_landing_kinematic_run_to_a_stop():
 def test_takeoff_kinematic_run_to_handover():
     step = TakeoffLandingStep(params())
     ON, OFF = (0.05, 0.1, 0.1), (0.0, 0.0, 0.0)
+    vr = 70.0 * KT_TO_MPS
 
-    def struts(h):
-        return ON if h - 1.0 <= 0.05 else OFF
+    def struts(h, V=0.0):
+        # the rotation keeps the runway's profile: the (kinematic) aircraft flies off at Vr
+        return ON if h - 1.0 <= 0.05 and V < vr else OFF
 
     outs, x, h, V = _fly(step, 0, 700, 0.0, 1.0, 0.0, struts, accel=3.0)
     phases = [o[4] for o in outs]
