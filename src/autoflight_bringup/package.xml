@@ -13,6 +13,7 @@
   <exec_depend>inner_loop_node</exec_depend>
   <exec_depend>plant_sim_node</exec_depend>
   <exec_depend>navigation_node</exec_depend>
+  <exec_depend>takeoff_landing_node</exec_depend>
   <exec_depend>sensors_node</exec_depend>
   <exec_depend>system_automation_node</exec_depend>
   <exec_depend>traj_ctrl_node</exec_depend>

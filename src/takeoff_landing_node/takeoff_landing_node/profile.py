@@ -27,7 +27,7 @@ from traj_gen_node.footpoint import FootpointTracker
 from traj_gen_node.geometry import Line
 from traj_gen_node.outputs import OutputAssembler
 
-from .runway import DEFAULT_CG_HEIGHT_M, flare_geometry
+from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M, flare_geometry
 
 DEG = math.pi / 180.0
 
@@ -92,18 +92,6 @@ class LandingProfile:
         x = -self.cfg.final_approach_fix_m
         n, e, d = self.cfg.runway.to_ned(x, 0.0, self.eval(x)[0] - self.cfg.runway.elevation_m)
         return n, e, -d
-
-    def route_points(self, final_m=1000.0):
-        """[(north, east, altitude MSL)] the route appends to a plan with a landing (traj_gen's
-        plan, docs/flight_plans.md): the FAF, and a point on the glide path ``final_m`` before
-        the threshold (at most half the FAF's distance), so the route's own continuous-
-        curvature turn joins the final and flies it down the glide path until the module
-        captures the approach."""
-        out = [self.final_approach_fix()]
-        x = -min(float(final_m), 0.5 * self.cfg.final_approach_fix_m)
-        n, e, d = self.cfg.runway.to_ned(x, 0.0, self.eval(x)[0] - self.cfg.runway.elevation_m)
-        out.append((n, e, -d))
-        return out
 
     def wheel_height(self, S):
         return self.eval(S)[0] - self.h_ground

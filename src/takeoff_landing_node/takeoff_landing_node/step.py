@@ -31,7 +31,7 @@ from .ground import GROUND_CMD_NAMES, GroundGains, GroundInputs, GroundLaw
 from .phases import (APPROACH, CLIMB_OUT, FLARE, GO_AROUND, OWN_PHASES, PHASES, ROLLOUT, ROTATE,
                      ROUTE, STOPPED, TAKEOFF_ROLL, MonitorConfig, PhaseInputs, PhaseMachine)
 from .profile import Flat, LandingProfile, SlopeBlend, TrajectoryOnProfile
-from .runway import DEFAULT_CG_HEIGHT_M, BlockError, climb_gradient_rad, density_ratio, Aircraft, \
+from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M, BlockError, climb_gradient_rad, density_ratio, Aircraft, \
     parse_blocks
 
 NAN = float('nan')

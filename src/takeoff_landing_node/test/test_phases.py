@@ -7,7 +7,7 @@ import pytest
 from autoflight_common.units import KT_TO_MPS
 from takeoff_landing_node.phases import (APPROACH, CLIMB_OUT, FLARE, GO_AROUND, ROLLOUT, ROTATE,
                                          ROUTE, STOPPED, TAKEOFF_ROLL, PhaseInputs, PhaseMachine)
-from takeoff_landing_node.runway import parse_blocks
+from traj_gen_node.runway import parse_blocks
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from tola_testutil import PLAN

@@ -12,7 +12,7 @@ from traj_gen_node.footpoint import FootpointTracker
 from traj_gen_node.geometry import Line, VerticalProfile
 from traj_gen_node.outputs import OutputAssembler
 from takeoff_landing_node.profile import LandingProfile, SlopeBlend, TrajectoryOnProfile
-from takeoff_landing_node.runway import parse_blocks
+from traj_gen_node.runway import parse_blocks
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from tola_testutil import PLAN

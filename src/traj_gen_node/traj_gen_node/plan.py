@@ -208,7 +208,7 @@ class FlightPlan:
     waypoints: list
     events: list = field(default_factory=list)
     source: str = '<string>'
-    #: the takeoff and landing blocks (takeoff_landing_node.runway.TakeoffConfig /
+    #: the takeoff and landing blocks (traj_gen_node.runway.TakeoffConfig /
     #: LandingConfig, docs/takeoff_landing.md), None without; a landing's final approach (its
     #: FAF and a point on the glide path) is appended to ``waypoints`` (``approach_waypoints``)
     takeoff: object = None
@@ -534,8 +534,8 @@ class _Parser:
             raise _Skipped
         n_app = 0
         if landing is not None:
-            from takeoff_landing_node.profile import LandingProfile
-            pts = LandingProfile(landing).route_points()
+            from .runway import approach_route_points
+            pts = approach_route_points(landing)
             waypoints = list(waypoints) + [
                 Waypoint(n, e, a, type='fly_by' if i == 0 else 'fly_over', index=len(waypoints) + i)
                 for i, (n, e, a) in enumerate(pts)]
@@ -545,9 +545,9 @@ class _Parser:
                           takeoff=takeoff, landing=landing, approach_waypoints=n_app)
 
     def parse_blocks(self, obj):
-        """The takeoff: and landing: blocks (takeoff_landing_node.runway.parse_blocks: the
+        """The takeoff: and landing: blocks (traj_gen_node.runway.parse_blocks: the
         runway, the profile and what the aircraft can do on it), every problem reported."""
-        from takeoff_landing_node.runway import BlockError, parse_blocks
+        from .runway import BlockError, parse_blocks
         origin = None
         if self.origin is not None:
             origin = {'lat_deg': self.origin.lat_deg, 'lon_deg': self.origin.lon_deg}

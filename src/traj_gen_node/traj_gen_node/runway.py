@@ -1,5 +1,5 @@
-"""The runway, its frame and the plan's ``takeoff:`` / ``landing:`` blocks (ROS-free core of
-takeoff_landing_node).
+"""The runway, its frame and the plan's ``takeoff:`` / ``landing:`` blocks (the plan format of
+traj_gen_node.plan; flown by takeoff_landing_node, docs/takeoff_landing.md).
 
 Runway frame (docs/takeoff_landing.md#runway-frame): origin at the threshold on the centre line
 at the runway elevation; ``x`` along the runway heading from the threshold, ``y`` cross-track
@@ -492,3 +492,21 @@ def parse_blocks(plan_mapping, origin=None, aircraft=None):
     if p.problems:
         raise BlockError(p.problems)
     return to, ld
+
+
+def approach_route_points(landing, cg_height_m=DEFAULT_CG_HEIGHT_M, final_m=1000.0):
+    """[(north, east, altitude MSL)] the route appends to a plan with a landing (plan.py,
+    docs/flight_plans.md#takeoff-and-landing): the final-approach fix, and a point on the glide
+    path ``final_m`` before the threshold (at most half the FAF's distance), both of the
+    reference point (``cg_height_m`` above the wheels) on the straight glide path through the
+    aim point (takeoff_landing_node.profile.LandingProfile's, before its flare), so the route's
+    own continuous-curvature turn joins the final and flies it down the glide path until the
+    module captures the approach."""
+    r = landing.runway
+    tg = math.tan(landing.glide_path_deg * DEG_TO_RAD)
+    out = []
+    for x in (-landing.final_approach_fix_m, -min(float(final_m), 0.5 * landing.final_approach_fix_m)):
+        h = cg_height_m + (landing.aim_point_m - x) * tg
+        n, e, d = r.to_ned(x, 0.0, h)
+        out.append((n, e, -d))
+    return out

@@ -1,3 +1,4 @@
+import copy
 import math
 import os
 import sys
@@ -5,11 +6,19 @@ import sys
 import pytest
 
 from autoflight_common.geodesy import LocalFrame
-from takeoff_landing_node.runway import (DEFAULT_TCH_M, BlockError, Runway, parse_blocks,
+from traj_gen_node.runway import (DEFAULT_TCH_M, BlockError, Runway, parse_blocks,
                                          takeoff_ground_roll_m, Aircraft)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from tola_testutil import PLAN, RUNWAY, plan
+#: the runway and a plan with both blocks (takeoff_landing_node's tests fly the same)
+RUNWAY = dict(north_m=100.0, east_m=-50.0, elevation_m=200.0, heading_deg=60.0, length_m=1500.0,
+              width_m=30.0)
+PLAN = dict(origin=dict(lat_deg=47.0, lon_deg=15.4, alt_m=200.0), takeoff=dict(runway=RUNWAY),
+            landing=dict(runway=RUNWAY))
+
+
+def plan(**over):
+    return copy.deepcopy(dict(PLAN, **over))
 
 
 def test_defaults():
