@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autoflight_common import frames
-from autoflight_common.modes import (TAKEOFF_LANDING_MODES, ALTITUDE_HOLD, DEAD_RECKONING, FAILSAFE_MODES, FAILSAFE_PLANT,
+from autoflight_common.modes import (GO_AROUND, TAKEOFF_LANDING_MODES, ALTITUDE_HOLD, DEAD_RECKONING, FAILSAFE_MODES, FAILSAFE_PLANT,
                                      FAILSAFE_TRAJECTORY, FLIGHT_LEVEL_CHANGE, HEADING_HOLD,
                                      LOITER_HOLD, MODES, STANDBY, WAYPOINT_NAV)
 from autoflight_common.units import KT_TO_MPS
@@ -575,6 +575,8 @@ class GcsLink:
                 self._set_custom_mode(int(p[1]))
             elif c == M.MAV_CMD_NAV_LOITER_UNLIM:
                 self._mode({'mode': LOITER_HOLD})
+            elif c == M.MAV_CMD_DO_GO_AROUND:
+                self._mode({'mode': GO_AROUND})     # (system automation: approach or flare only)
             elif c == M.MAV_CMD_MISSION_START:
                 self._mode({'mode': WAYPOINT_NAV})
             elif c == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
