@@ -34,7 +34,7 @@ SOURCE_PACKAGES = ('autoflight_common', 'autoflight_bringup', 'plant_sim_node', 
                    'cmd_transform_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
                    'system_automation_node', 'gcs_link_node', 'sensors_node', 'navigation_node')
 #: keys of run_fly's result that are no metric of the flight (inputs, or of the machine)
-NOT_METRICS = {'plan', 'plan_file', 'controller', 'plant', 'aircraft', 'nodes', 'wind',
+NOT_METRICS = {'plan', 'plan_file', 'runways', 'controller', 'plant', 'aircraft', 'nodes', 'wind',
                'log_rate_hz', 'clock', 'max_sim_s', 'outer_rate_hz',
                'namespace', 'faults', 'events', 'record', 'bag', 'realtime_factor',
                'headless_us_per_step', 'headless_cpu_us_per_step', 'planned', 'mode_history',
@@ -107,6 +107,14 @@ def flatten_metrics(res):
     for k, v in res.items():
         if k not in NOT_METRICS:
             put(k, v)
+    # a flight with takeoffs and landings (metrics.json lists): the first takeoff, the last
+    # landing attempt (the one that touched down, if any) and the number of go-arounds
+    tos, lds = res.get('takeoffs') or [], res.get('landings') or []
+    if tos:
+        put('takeoff', tos[0])
+    if lds:
+        put('landing', lds[-1])
+        out['landing.go_arounds'] = float(sum(1 for x in lds if x.get('go_around')))
     kinds = {}
     for s in res.get('segments') or []:
         kinds.setdefault(s['kind'], []).append(s)
