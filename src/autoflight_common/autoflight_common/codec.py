@@ -140,6 +140,19 @@ def cdr_to_mode_cmd(data):
     return mode_cmd_from_dict(cdr_to_named(data)[1])
 
 
+def held_mode_cmd(msgs, last, log_error):
+    """The mode command of a stamp's inputs (``msgs['mode']``), or ``last`` when there is none
+    (system automation silent, an outer stamp without one) or it is unreadable (logged): the
+    hold every consumer of /autoflight/mode_cmd applies."""
+    if 'mode' not in msgs:
+        return last
+    try:
+        return cdr_to_mode_cmd(msgs['mode'])
+    except ValueError as e:
+        log_error(f'{e}; keeping the last mode command')
+        return last
+
+
 # --------------------------------------------------------------------------- 3-vectors
 
 def vector3_to_cdr(stamp_ns, frame_id, v):

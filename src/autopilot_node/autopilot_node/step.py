@@ -285,11 +285,7 @@ class AutopilotStep:
         if not self.modes:
             th, cas_cmd = self.step(state, air, act)
             return [('thr', codec.autothrust_cmd_to_cdr(th, cas_cmd, stamp_ns))]
-        if 'mode' in m:
-            try:
-                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
-            except ValueError as e:
-                self.log_error(f'{e}; keeping the last mode command')
+        self.mode_cmd = codec.held_mode_cmd(m, self.mode_cmd, self.log_error)
         out = []
         if self._first:                     # the trajectory controller's limits for this stamp
             out.append(('gamma_limits', codec.vector3_to_cdr(

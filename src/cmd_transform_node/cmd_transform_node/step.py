@@ -101,11 +101,7 @@ class CmdTransformStep:
         u = codec.cdr_to_vector3(m['u']) if 'u' in m else None
         source = 'traj_ctrl'
         if 'u_ap' in m:                     # with the modes: the command the mode's laws pick
-            if 'mode' in m:
-                try:
-                    self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
-                except ValueError as e:
-                    self.log_error(f'{e}; keeping the last mode command')
+            self.mode_cmd = codec.held_mode_cmd(m, self.mode_cmd, self.log_error)
             u = self.select(self.mode_cmd, u, codec.cdr_to_vector3(m['u_ap']))
             source = self.source
         phi_cmd, nz_cmd = self.step(codec.cdr_to_odom_state(m['odom']), u)

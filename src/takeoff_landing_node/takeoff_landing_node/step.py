@@ -347,11 +347,7 @@ class TakeoffLandingStep:
     def on_msgs(self, stamp_ns, m):
         """One stamp from the serialized inputs: [('traj', bytes), ('ground_cmd', bytes)]."""
         air, wind = codec.cdr_to_air_data(m['air'])
-        if 'mode' in m:
-            try:
-                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
-            except ValueError as e:
-                self.log_error(f'{e}; keeping the last mode command')
+        self.mode_cmd = codec.held_mode_cmd(m, self.mode_cmd, self.log_error)
         state = codec.cdr_to_state(m['odom'], m['imu']) if 'imu' in m else \
             codec.cdr_to_odom_state(m['odom'])
         struts = None

@@ -324,11 +324,7 @@ class TrajGenStep:
         """One stamp from the serialized inputs: [('traj', bytes)], then ('path', [(n, e, d)])
         and ('status', dict) when they changed."""
         air, wind = codec.cdr_to_air_data(m['air'])
-        if 'mode' in m:
-            try:
-                self.mode_cmd = codec.cdr_to_mode_cmd(m['mode'])
-            except ValueError as e:
-                self.log_error(f'{e}; keeping the last mode command')
+        self.mode_cmd = codec.held_mode_cmd(m, self.mode_cmd, self.log_error)
         state = codec.cdr_to_odom_state(m['odom'])
         acks = self._apply_requests(stamp_ns, state, air, wind) if self.plan_requests else []
         td, fs = self.step(stamp_ns, state, air, wind, self.mode_cmd)
