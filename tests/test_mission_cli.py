@@ -8,6 +8,7 @@ import os
 import yaml
 
 from autoflight_bringup import cli
+from traj_gen_node.mission import TAKEOFF_REFUSAL
 
 HOME = (48.25, 11.65, 500)
 
@@ -79,8 +80,7 @@ def test_import_writes_the_yaml_with_the_warnings(tmp_path, capsys):
     out = tmp_path / 'plan.yaml'
     rc, so, err = _run(capsys, 'import', str(src), '--out', str(out))
     assert rc == 2 and not out.exists()
-    assert err.strip() == ('autoflight: error: %s: item 1 (NAV_TAKEOFF): the takeoff and landing '
-                           'module does not exist yet; --airborne drops it' % src)
+    assert err.strip() == ('autoflight: error: %s: item 1 (NAV_TAKEOFF): %s' % (src, TAKEOFF_REFUSAL))
     rc, so, err = _run(capsys, 'import', str(src), '--out', str(out), '--airborne')
     assert rc == 0, err
     text = out.read_text()

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 from traj_gen_node.generator import GeneratorConfig, TrajectoryGenerator
-from traj_gen_node.mission import (Home, MissionError, MissionItem, items_to_plan,
+from traj_gen_node.mission import (TAKEOFF_REFUSAL, Home, MissionError, MissionItem, items_to_plan,
                                    plan_to_items)
 from traj_gen_node.mission_files import (detect, export_plan, load_flight_plan, mission_to_plan,
                                          parse_mission, parse_qgc_plan, parse_wpl,
@@ -130,8 +130,7 @@ def test_qgc_plan_with_comments_takeoff_jumps_and_speed():
     m = parse_qgc_plan(QGC, 'survey.plan')
     with pytest.raises(MissionError) as e:
         mission_to_plan(m)
-    assert e.value.problems == ['item 1 (NAV_TAKEOFF): the takeoff and landing module does not '
-                                'exist yet; --airborne drops it']
+    assert e.value.problems == ['item 1 (NAV_TAKEOFF): ' + TAKEOFF_REFUSAL]
     plan, warnings = mission_to_plan(m, airborne=True)
     wps = plan['waypoints']
     # 2, 3, 5, (jump to 3) x2: 3, 5, 3, 5, then the loiter time 8
@@ -194,8 +193,7 @@ def test_bad_items_every_problem_at_once():
         'repeat count)',
         'item 5 (NAV_WAYPOINT): position lat 0, lon 0 (the current position: not a plan '
         'waypoint)',
-        'item 6 (NAV_LAND): the takeoff and landing module does not exist yet; --airborne '
-        'drops it']
+        'item 6 (NAV_LAND): ' + TAKEOFF_REFUSAL]
     assert str(e.value).startswith('bad.plan: item 1')
 
 

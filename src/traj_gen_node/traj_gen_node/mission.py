@@ -95,7 +95,8 @@ _USED = {
     NAV_WAYPOINT: (), LOITER_UNLIM: (3,), LOITER_TURNS: (1, 3), LOITER_TIME: (1, 3),
     LOITER_TO_ALT: (2,), DO_CHANGE_SPEED: (1, 2), DO_JUMP: (1, 2), RETURN_TO_LAUNCH: (),
 }
-TAKEOFF_REFUSAL = 'the takeoff and landing module does not exist yet; --airborne drops it'
+TAKEOFF_REFUSAL = ('a mission item names no runway (heading, length): give the plan a takeoff: or '
+                   'landing: block (docs/flight_plans.md#takeoff-and-landing); --airborne drops it')
 
 
 def command_name(command):
