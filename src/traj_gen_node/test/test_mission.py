@@ -400,7 +400,7 @@ def test_the_plan_file_parameter_takes_a_mission_file(tmp_path):
     from traj_gen_node.step import TrajGenStep
     f = tmp_path / 'survey.plan'
     f.write_text(QGC)
-    with pytest.raises(ConfigError, match=r'item 1 \(NAV_TAKEOFF\): the takeoff and landing'):
+    with pytest.raises(ConfigError, match=r'item 1 \(NAV_TAKEOFF\): a mission item names no runway'):
         TrajGenStep({'plan_file': str(f)})
     step = TrajGenStep({'plan_file': str(f), 'airborne': True})
     assert len(step.plan.waypoints) == 8 and len(step.plan_warnings) == 4
