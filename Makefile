@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 # make test: pytest-xdist, one worker per core; tests grouped and ordered by conftest.py
 PYTEST_XDIST ?= -n auto --dist loadgroup
 
-.PHONY: all venv build demo test bench clean distclean check-python paper compare dispersion sensing
+.PHONY: all venv build demo test bench clean distclean check-python paper compare dispersion sensing landing
 
 all: build
 
@@ -64,10 +64,15 @@ paper: build
 	@$(ACTIVATE)
 	python benchmarks/paper.py
 	python benchmarks/sensing.py
+	python benchmarks/landing.py
 
 sensing: build  ## docs/results.md#sensors-and-navigation (ideal vs nominal sensors, sensor faults)
 	@$(ACTIVATE)
 	python benchmarks/sensing.py
+
+landing: build  ## docs/results.md#takeoff-and-landing (takeoff, landing, crosswind, go-around, 20-landing dispersion)
+	@$(ACTIVATE)
+	python benchmarks/landing.py
 
 compare: build  ## COMPARE_ARGS=--resume goes on after an interruption
 	@$(ACTIVATE)
