@@ -134,11 +134,11 @@ def landing_rows(key, res, td_m, bounds):
          'pass' if L.get('stopped_on_runway') else 'FAIL'),
     ]
     if b['rollout_m'] is not None:
-        rows.append((key, 'rollout max |centre line| [m]', fmt(L['rollout_max_abs_centreline_m']),
+        rows.append((key, 'rollout max \\|centre line\\| [m]', fmt(L['rollout_max_abs_centreline_m']),
                      f"≤ {b['rollout_m']:g}", _check(L['rollout_max_abs_centreline_m'],
                                                      b['rollout_m'])))
     else:
-        rows.append((key, 'rollout max |centre line| [m]', fmt(L['rollout_max_abs_centreline_m']),
+        rows.append((key, 'rollout max \\|centre line\\| [m]', fmt(L['rollout_max_abs_centreline_m']),
                      '— (no bound in crosswind)', 'info'))
     return rows
 
@@ -153,7 +153,7 @@ def takeoff_rows(key, res, tcfg, bounds):
     est = tcfg.ground_roll_m
     rel = T['ground_roll_m'] / est - 1.0
     return [
-        (key, 'ground roll max |centre line| [m]', fmt(T['max_abs_centreline_dev_ground_m']),
+        (key, 'ground roll max \\|centre line\\| [m]', fmt(T['max_abs_centreline_dev_ground_m']),
          f"≤ {b['ground_centreline_m']:g}", _check(T['max_abs_centreline_dev_ground_m'],
                                                    b['ground_centreline_m'])),
         (key, f'lift-off CAS [kt] (V_R {vr:g})', fmt(T['liftoff_cas_kt'], 1),
@@ -181,9 +181,12 @@ def go_around_rows(key, res):
 def case_rows(case, res):
     key, plan, _w, _f, _t, _s, _sens, _inj, bounds, _p = case
     tcfg, lcfg = _configs(plan)
+    fail = res.get('failure')
+    rows = [(key, 'flight completed', 'yes' if res.get('completed') else
+             'no' + (f" ({str(fail).replace('|', '/')})" if fail else ''), 'completed',
+             'pass' if res.get('completed') else 'FAIL')]
     if bounds == 'go_around':
-        return go_around_rows(key, res)
-    rows = []
+        return rows + go_around_rows(key, res)
     if tcfg is not None:
         rows += takeoff_rows(key, res, tcfg, bounds)
     if lcfg is not None:
@@ -289,13 +292,24 @@ def doc_lines(d, figs, out):
     for c in cases:
         key = c[0]
         r = runs[key]
-        w = f"{c[2]:g} kt from {c[3]:g}°" + (f", {c[4]}" if c[4] != 'none' else '') + (
+        w = ('calm' if c[2] == 0.0 else f"{c[2]:g} kt from {c[3]:g}°") + (f", {c[4]}" if c[4] != 'none' else '') + (
             f", {c[6]} sensors, inject {' '.join(c[7])}" if c[7] else '')
         for (_k, q, v, b, s) in case_rows(c, r):
             n_fail += s.startswith('FAIL')
             L.append(f'| {key} | {w} | {q} | {v} | {b} | **{s}** |' if s.startswith('FAIL')
                      else f'| {key} | {w} | {q} | {v} | {b} | {s} |')
-    L += ['', f'{n_fail} of the checks above FAIL.' if n_fail else 'Every check above passes.', '']
+    L += ['', f'{n_fail} of the checks above FAIL.' if n_fail else 'Every check above passes.',
+          '',
+          'The ground-roll bound of the issue (±20 % of the flight manual\'s figure) is not '
+          'checked: the DA42 AFM take-off ground roll is not verified in this project; the '
+          'flown ground roll is shown against the module\'s own estimate '
+          '(docs/takeoff_landing.md#performance-estimates-estimates-not-afm-figures). '
+          'A forced glide-path deviation is not flown: headless (`--nodes none`) `--inject` has '
+          'only the sensor faults, which act on the navigation estimate the go-around monitor '
+          'itself uses (tried by hand: `--sensors nominal --inject pitot_block@150` and '
+          '`baro_drift:40@140` on landing_08 both landed, no go-around); the node faults '
+          '(freeze, nan, drop, kill of a node) need a node graph. The only unstable approach '
+          'here is the tailwind.', '']
     # the dispersion
     _tc, lcfg = _configs(LANDING)
     td_m = lcfg.touchdown_m

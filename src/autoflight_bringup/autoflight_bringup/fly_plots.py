@@ -200,10 +200,12 @@ def plot_takeoff_landing(rows, plot_dir, res):
         t_lo = tko.get('t_liftoff_s')
         sel = t >= t0
         xr, yr, hr = _runway_xyh([r for r, s in zip(rows, sel) if s], rwy)
-        # up to the hand-over height (and a little beyond)
+        # up to the hand-over height (and 5 s beyond: the route turns away then)
         ho = (tcfg.handover_height_m if tcfg is not None else 120.0) + CG
-        k = int(np.argmax(hr >= ho + 20.0)) if np.any(hr >= ho + 20.0) else len(hr)
-        xr, yr, hr = xr[:k], yr[:k], hr[:k]
+        ts = t[sel]
+        if np.any(hr >= ho):
+            keep = ts <= ts[int(np.argmax(hr >= ho))] + 5.0
+            xr, yr, hr = xr[keep], yr[keep], hr[keep]
         fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
         ax[0].plot(xr, hr, 'C0', lw=1.4, label='flown (CG)')
         ax[0].axhline(ho, color='C2', lw=0.8, ls=':', label=f'hand-over {ho - CG:g} m')
