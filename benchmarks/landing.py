@@ -129,7 +129,7 @@ def landing_rows(key, res, td_m, bounds):
         (key, 'touchdown CAS [kt] / pitch [°]', f"{fmt(L['touchdown_cas_kt'], 1)} / "
          f"{fmt(L['touchdown_pitch_deg'], 1)}", '—', 'info'),
         (key, 'stopped on the runway (stop along / centre line [m])',
-         f"{L.get('stopped_on_runway', False)} ({fmt(L.get('stop_along_m'), 0)} / "
+         f"{'yes' if L.get('stopped_on_runway') else 'no'} ({fmt(L.get('stop_along_m'), 0)} / "
          f"{fmt(L.get('stop_centreline_m'))})", 'on the runway',
          'pass' if L.get('stopped_on_runway') else 'FAIL'),
     ]
@@ -246,17 +246,21 @@ def main(argv=None):
     return 0
 
 
-FIGURES = (('approach_side', 'landing_approach_side.png'), ('approach_top', 'landing_approach_top.png'),
-           ('takeoff', 'landing_takeoff.png'))
+#: (case, plot, docs/figures file): the circuit's, and the crosswind landing's top view
+FIGURES = (('circuit_calm', 'approach_side', 'landing_approach_side.png'),
+           ('circuit_calm', 'approach_top', 'landing_approach_top.png'),
+           ('circuit_calm', 'takeoff', 'landing_takeoff.png'),
+           ('landing_08_xwind15_350_light', 'approach_top', 'landing_xwind15_approach_top.png'))
 
 
 def copy_figures(out, doc):
-    """The circuit's approach and takeoff plots copied to docs/figures/landing_*.png."""
+    """The circuit's approach and takeoff plots (and the crosswind landing's top view) copied
+    to docs/figures/landing_*.png."""
     figdir = os.path.join(os.path.dirname(os.path.abspath(doc)), 'figures')
     os.makedirs(figdir, exist_ok=True)
     got = []
-    for src, dst in FIGURES:
-        p = os.path.join(out, 'circuit_calm', 'plots', src + '.png')
+    for case, src, dst in FIGURES:
+        p = os.path.join(out, case, 'plots', src + '.png')
         if os.path.exists(p):
             shutil.copyfile(p, os.path.join(figdir, dst))
             got.append(dst)
@@ -351,21 +355,24 @@ def doc_lines(d, figs, out):
             L.append(f"| {k} | {w:g} kt from {wf:g}° | {tb} ({sd}) | "
                      f"{l['touchdown_along_m'] - td_m:+.1f} | {fmt(l['touchdown_centreline_m'])} | "
                      f"{fmt(l['touchdown_sink_mps'])} | {fmt(l['touchdown_bank_deg'])} | "
-                     f"{fmt(l['touchdown_heading_rel_deg'])} | {l.get('stopped_on_runway')} | "
+                     f"{fmt(l['touchdown_heading_rel_deg'])} | {'yes' if l.get('stopped_on_runway') else 'no'} | "
                      f"{'yes' if within(l, td_m, 'crosswind') else '**no**'} |")
         else:
             L.append(f"| {k} | {w:g} kt from {wf:g}° | {tb} ({sd}) | no touchdown"
                      f"{' (go-around)' if l.get('go_around') else ''} | | | | | | **no** |")
     L += ['', '</details>', '']
     if figs:
-        L += ['### Figures (the circuit, calm air)', '']
+        L += ['### Figures (the circuit in calm air; the crosswind landing)', '']
         cap = {'landing_approach_side.png': 'Approach, side view: height of the reference point '
                '(CG) above the runway against the distance from the threshold; glide path and '
                'flare (wheel height + the CG height), aim point, planned and flown touchdown.',
                'landing_approach_top.png': 'Approach, top view: cross-track against '
                'along-track, runway outline, touchdown.',
                'landing_takeoff.png': 'Takeoff: height and centre-line deviation against the '
-               'distance from the threshold, lift-off.'}
+               'distance from the threshold, lift-off, the module\'s ground-roll estimate.',
+               'landing_xwind15_approach_top.png': 'landing_08 in 15 kt crosswind from 350° '
+               '(from the left) with light turbulence, top view: the drift in the flare and '
+               'decrab.'}
         for f in figs:
             L += [f'![{f}](figures/{f})', '', cap.get(f, ''), '']
     return L
