@@ -189,6 +189,10 @@ def case_rows(case, res):
         return rows + go_around_rows(key, res)
     if tcfg is not None:
         rows += takeoff_rows(key, res, tcfg, bounds)
+        env = res.get('envelope') or {}
+        if tcfg is not None and lcfg is None:
+            rows.append((key, 'max \\|bank\\| of the flight [°]', fmt(env.get('max_bank_deg'), 1),
+                         '—', 'info'))
     if lcfg is not None:
         rows += landing_rows(key, res, lcfg.touchdown_m, bounds)
     return rows
