@@ -79,8 +79,18 @@ def validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed
     limits = feasibility_limits(files, controller, gradient)
     plan, found = load_feasible(plan_path, (float(lim[0]), float(lim[1])), limits,
                                 wind_kt * KT_TO_MPS, adapt, gcfg, airspeed_kt=airspeed_kt,
-                                min_leg_fn=min_leg_fn(gcfg, wind_kt * KT_TO_MPS), airborne=airborne)
+                                min_leg_fn=min_leg_fn(gcfg, wind_kt * KT_TO_MPS), airborne=airborne,
+                                aircraft=takeoff_landing_aircraft(files))
     return plan, files, found, limits
+
+
+def takeoff_landing_aircraft(files):
+    """The takeoff and landing blocks' aircraft numbers (takeoff_landing_node.runway.Aircraft)
+    of the aircraft files' ``takeoff_landing_node.aircraft`` (the node's defaults: the DA42's)."""
+    from autoflight_common.params import dataclass_from
+    from takeoff_landing_node.runway import Aircraft
+    tl = config.load_node_params(files, 'takeoff_landing_node')
+    return dataclass_from(Aircraft, tl.get('aircraft'), 'takeoff_landing_node.aircraft')
 
 
 def parse_max_gradient(value):

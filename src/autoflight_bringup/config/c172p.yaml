@@ -50,7 +50,7 @@ inner_loop_node:
 autopilot_node:
   ros__parameters:
     outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
-    energy_protection: {accel_per_throttle_mps2: 4.53, v_ref_mps: 48.6, v_s_kt: 51.0, v_no_kt: 127.0}   # C172P POH (approx., KCAS): V_S clean, V_NO
+    energy_protection: {accel_per_throttle_mps2: 4.53, v_ref_mps: 48.6, v_s_kt: 51.0, v_no_kt: 127.0, v_lo_takeoff_landing_kt: 50.0}   # C172P POH (approx., KCAS): V_S clean, V_NO; takeoff/landing: 1.1 V_S flaps 10 (~46 KCAS)
     cas_cmd_kt: 90.0
     autothrust:                   # PI on CAS [throttle per m/s] from the JSBSim model's linear speed dynamics
       kp: 0.118                   # (omega 0.3 rad/s, zeta 0.9), printed by `autoflight design-inner-loop --aircraft c172p`
@@ -116,6 +116,27 @@ system_automation_node:
       alt_limits_m: [100.0, 6000.0]
       airspeed_limits_kt: [70.0, 170.0]
     # signals: per-signal overrides of the input monitor (system_automation_node/step.py SIGNALS)
+
+takeoff_landing_node:
+  ros__parameters:
+    outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
+    cg_height_m: 1.33             # the JSBSim c172p's CG above the ground at rest (trim_jsbsim_on_ground)
+    aircraft:                     # the plan check's estimates and the blocks' speed defaults (docs/takeoff_landing.md#jsbsim-c172p)
+      mass_kg: 1089.0             # 2400 lb max. takeoff weight (C172P POH, approx.; the JSBSim file's loading: 853 kg)
+      wing_area_m2: 16.17         # 174 ft^2
+      aspect_ratio: 7.52          # 36.1 ft span
+      power_w: 119300.0          # 160 hp (O-320-D2J)
+      prop_eta: 0.75              # fixed-pitch propeller (estimate)
+      static_thrust_n: 2600.0     # estimate
+      cd0: 0.032                  # fixed gear (estimate)
+      oswald: 0.75                # estimate
+      mu_roll: 0.04
+      cl_ground: 0.4
+      cl_max: 1.57                # V_S clean ~51 KCAS at 2400 lb (POH, approx.)
+      cl_max_ldg: 2.1             # V_S0 flaps 30 ~44 KCAS at 2400 lb (POH, approx.)
+      rotation_airspeed_kt: 55.0  # C172P POH: rotate ~55 KIAS (approx.)
+      climb_airspeed_kt: 74.0     # V_y ~74 KIAS at sea level (POH, approx.)
+      approach_airspeed_kt: 65.0  # approach flaps 30 ~60-70 KIAS (POH, approx.)
 
 sensors_node:
   ros__parameters:

@@ -216,8 +216,9 @@ class PlantSimStep:
                 self.trim = trim_g(name, ground_alt, mass_kg=mass)
             else:
                 self.trim = trim_jsbsim(name, tas, alt, mass_kg=mass)
-        if on_ground:
-            self.alt = alt = float(-self.trim.x[2])
+        if on_ground:                    # the settled CG altitude (JSBSim's x is not the plant's)
+            self.alt = alt = (float(-self.trim.x[2]) if self.backend == 'native'
+                              else float(self.trim.alt_m))
         kw = {}
         align = get(p, 'initial.align_course_with_gust', D('initial.align_course_with_gust'))
         if not isinstance(align, bool):

@@ -117,6 +117,10 @@ class Aircraft:
     cl_ground: float = 0.4                 # lift coefficient in the ground roll (estimate)
     cl_max: float = 1.656                  # clean (docs/plant.md)
     cl_max_ldg: float = 2.0                # flaps LDG (estimate: clean 1.656 + flaps)
+    #: the blocks' speed defaults (a block's own value replaces them)
+    rotation_airspeed_kt: float = 70.0     # DEFAULT_ROTATION_KT
+    climb_airspeed_kt: float = 82.0        # DEFAULT_CLIMB_KT
+    approach_airspeed_kt: float = 82.0     # DEFAULT_APPROACH_KT
 
     def thrust_n(self, tas, sigma):
         """Both engines' thrust at a TAS: eta P / V capped at the static thrust, scaled with
@@ -258,9 +262,15 @@ class _Parser:
     def __init__(self, origin):
         self.origin = origin
         self.problems = []
+        #: False: the aircraft-dependent (performance) problems are not reported
+        self.check_aircraft = True
 
     def report(self, field, text):
         self.problems.append(f'{field}: {text}')
+
+    def report_aircraft(self, field, text):
+        if self.check_aircraft:
+            self.report(field, text)
 
     def number(self, obj, key, prefix, lo=None, hi=None, default=None, required=False,
                unit='', lo_open=False):
@@ -349,9 +359,10 @@ class _Parser:
                         'handover_height_m', 'flaps', 'start_along_m', 'climb_gamma_deg',
                         'gamma_dot_dps'), pre)
         rwy = self.runway(obj.get('runway'), pre)
-        vr = self.number(obj, 'rotation_airspeed_kt', pre, 40.0, 150.0, DEFAULT_ROTATION_KT,
+        vr = self.number(obj, 'rotation_airspeed_kt', pre, 40.0, 150.0,
+                         ac.rotation_airspeed_kt, unit=' kt')
+        vy = self.number(obj, 'climb_airspeed_kt', pre, 40.0, 180.0, ac.climb_airspeed_kt,
                          unit=' kt')
-        vy = self.number(obj, 'climb_airspeed_kt', pre, 40.0, 180.0, DEFAULT_CLIMB_KT, unit=' kt')
         ho = self.number(obj, 'handover_height_m', pre, 15.0, 3000.0, DEFAULT_HANDOVER_M,
                          unit=' m')
         flaps = self.flaps(obj, pre, FLAP_SETTINGS['UP'])
@@ -364,15 +375,15 @@ class _Parser:
                                                    f'{vr:g} kt')
         vs1 = stall_cas_mps(ac, ac.cl_max) / KT_TO_MPS
         if vr is not None and vr < VR_STALL_FACTOR * vs1:
-            self.report(pre + 'rotation_airspeed_kt', f'{vr:g} kt is below {VR_STALL_FACTOR:g} x '
+            self.report_aircraft(pre + 'rotation_airspeed_kt', f'{vr:g} kt is below {VR_STALL_FACTOR:g} x '
                                                       f'the estimated stall speed {vs1:.1f} kt')
         if rwy is None:
             return None
         roll = takeoff_ground_roll_m(ac, vr * KT_TO_MPS, rwy.elevation_m)
         need = start + DEFAULT_TAKEOFF_MARGIN * roll
         if not need <= rwy.length_m:
-            self.report(pre + 'runway.length_m',
-                        f'{rwy.length_m:g} m is shorter than the computed takeoff ground roll '
+            self.report_aircraft(pre + 'runway.length_m',
+                                 f'{rwy.length_m:g} m is shorter than the computed takeoff ground roll '
                         f'{roll:.0f} m x {DEFAULT_TAKEOFF_MARGIN:g}'
                         + (f' from start_along_m {start:g} m' if start else '')
                         + f' = {need:.0f} m')
@@ -380,7 +391,7 @@ class _Parser:
             est = climb_gradient_rad(ac, vy * KT_TO_MPS, rwy.elevation_m) / DEG_TO_RAD
             cg = DEFAULT_CLIMB_FACTOR * est
             if cg < 0.5:
-                self.report(pre + 'climb_airspeed_kt', f'the estimated climb angle at {vy:g} kt '
+                self.report_aircraft(pre + 'climb_airspeed_kt', f'the estimated climb angle at {vy:g} kt '
                                                        f'is {est:.2f} deg (< 0.5 deg / 0.7)')
         return TakeoffConfig(rwy, vr, vy, ho, flaps, start, cg, gd, roll)
 
@@ -416,8 +427,8 @@ class _Parser:
                                unit=' m/s', lo_open=True)
             retard = self.number(fl, 'retard_height_m', fp, 0.0, 30.0, DEFAULT_RETARD_HEIGHT_M,
                                  unit=' m')
-        vapp = self.number(obj, 'approach_airspeed_kt', pre, 50.0, 150.0, DEFAULT_APPROACH_KT,
-                           unit=' kt')
+        vapp = self.number(obj, 'approach_airspeed_kt', pre, 50.0, 150.0,
+                           ac.approach_airspeed_kt, unit=' kt')
         dh = self.number(obj, 'decision_height_m', pre, 10.0, 500.0, DEFAULT_DECISION_HEIGHT_M,
                          unit=' m')
         faf = self.number(obj, 'final_approach_fix_m', pre, 1000.0, 30000.0, DEFAULT_FAF_M,
@@ -427,12 +438,13 @@ class _Parser:
         ga_flaps = self.flaps({'flaps': ga}, pre + 'go_around_', FLAP_SETTINGS['APP'])
         decel = self.number(obj, 'brake_decel_mps2', pre, 0.5, 5.0, DEFAULT_BRAKE_DECEL_MPS2,
                             unit=' m/s^2')
-        vy = self.number(obj, 'climb_airspeed_kt', pre, 40.0, 180.0, DEFAULT_CLIMB_KT, unit=' kt')
+        vy = self.number(obj, 'climb_airspeed_kt', pre, 40.0, 180.0, ac.climb_airspeed_kt,
+                         unit=' kt')
         ho = self.number(obj, 'handover_height_m', pre, 15.0, 3000.0, DEFAULT_HANDOVER_M,
                          unit=' m')
         vs0 = stall_cas_mps(ac, ac.cl_max_ldg) / KT_TO_MPS
         if vapp is not None and vapp < VAPP_STALL_FACTOR * vs0:
-            self.report(pre + 'approach_airspeed_kt', f'{vapp:g} kt is below {VAPP_STALL_FACTOR:g}'
+            self.report_aircraft(pre + 'approach_airspeed_kt', f'{vapp:g} kt is below {VAPP_STALL_FACTOR:g}'
                                                       f' x the estimated stall speed {vs0:.1f} kt '
                                                       '(flaps LDG)')
         tg = math.tan(gp * DEG_TO_RAD)
@@ -459,8 +471,8 @@ class _Parser:
         _, _, x_td, _ = flare_geometry(gp, aim, fh, sink, v)
         dist = landing_distance_m({'touchdown_m': x_td, 'brake_decel_mps2': decel}, v)
         if not dist <= rwy.length_m:
-            self.report(pre + 'runway.length_m', f'{rwy.length_m:g} m is shorter than the '
-                                                 f'computed landing distance {dist:.0f} m')
+            self.report_aircraft(pre + 'runway.length_m', f'{rwy.length_m:g} m is shorter than the '
+                                                          f'computed landing distance {dist:.0f} m')
         return LandingConfig(rwy, gp, tch, aim, fh, ftau, sink, retard, vapp, dh, faf, flaps,
                              ga_flaps, decel, vy, ho, dist, x_td)
 
@@ -478,12 +490,18 @@ def _origin(origin):
 def parse_blocks(plan_mapping, origin=None, aircraft=None):
     """(TakeoffConfig or None, LandingConfig or None) of a plan mapping's ``takeoff:`` and
     ``landing:`` blocks; ``origin`` the plan origin (LocalFrame, a mapping {lat_deg, lon_deg}
-    or None; default the plan's own ``origin:``).  Raises BlockError with every problem."""
+    or None; default the plan's own ``origin:``); ``aircraft`` the :class:`Aircraft` of the
+    performance checks and the speed defaults (None: the DA42's), ``False``: the geometry only
+    (the aircraft-dependent checks skipped, the DA42's speed defaults: traj_gen_node, which
+    does not know the aircraft; takeoff_landing_node and ``autoflight fly`` check with it).
+    Raises BlockError with every problem."""
     if not isinstance(plan_mapping, dict):
         raise BlockError([f'plan: must be a mapping, got {type(plan_mapping).__name__}'])
     if origin is None:
         origin = plan_mapping.get('origin')
     p = _Parser(_origin(origin))
+    if aircraft is False:
+        p.check_aircraft = False
     ac = aircraft or Aircraft()
     to = p.takeoff(plan_mapping['takeoff'], ac) if plan_mapping.get('takeoff') is not None \
         else None

@@ -93,6 +93,11 @@ _AIRCRAFT = {
     'cl_ground': ('', 'lift coefficient in the ground roll (estimate)'),
     'cl_max': ('', 'CL_max clean (the plant: 1.656)'),
     'cl_max_ldg': ('', 'CL_max flaps LDG (estimate)'),
+    'rotation_airspeed_kt': ('kt', 'default V_R of a takeoff block (DA42: 70 KIAS)'),
+    'climb_airspeed_kt': ('kt', 'default V_y of a takeoff block and of the go-around (DA42 '
+                          'estimate: 82 KIAS)'),
+    'approach_airspeed_kt': ('kt', 'default approach speed of a landing block (DA42 estimate: '
+                             '82 KIAS)'),
 }
 
 

@@ -212,14 +212,15 @@ def require_feasible(plan, wind_mps=0.0, limits=FeasibilityLimits(), adapt=False
 
 def load_feasible(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT, limits=FeasibilityLimits(),
                   wind_mps=0.0, adapt=False, generator=None, airspeed_kt=None, min_leg_fn=None,
-                  airborne=False):
+                  airborne=False, aircraft=None):
     """(plan, warnings): the plan file (a flight-plan YAML or a mission file, by content:
     mission_files.load_flight_plan, ``airborne`` dropping its takeoff and landing) parsed and
     checked against the aircraft (every problem in one PlanError, or a mission file's in one
     MissionError). ``airspeed_kt``: replaces the plan's commanded airspeeds, every waypoint's
     too (checked by the caller against the limits; the plan's own are then not checked);
     ``min_leg_fn``: the leg check (``planner.min_leg_fn``) run on the plan as flown (radii
-    adapted).  The warnings: the mission translation's, then the adaptations'."""
+    adapted); ``aircraft``: the takeoff and landing blocks' numbers (plan.load_plan).  The
+    warnings: the mission translation's, then the adaptations'."""
     from .mission_files import load_flight_plan
     from .planner import with_airspeed
     warnings = [] if adapt else None
@@ -227,7 +228,8 @@ def load_feasible(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT, limits=Fe
     plan, translated = load_flight_plan(path, airspeed_limits_kt=lim,
                                         max_climb_gradient=limits.max_climb_gradient,
                                         max_descent_gradient=limits.max_descent_gradient,
-                                        warnings=warnings, airborne=airborne)
+                                        warnings=warnings, airborne=airborne,
+                                        aircraft=aircraft)
     if airspeed_kt is not None:
         plan = with_airspeed(plan, float(airspeed_kt))
     warnings = list(translated) + (warnings or [])

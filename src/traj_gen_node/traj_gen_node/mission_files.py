@@ -351,7 +351,8 @@ def _translate(mission, airborne, terrain_alt_m, airspeed_kt=None):
 
 
 def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, airborne=False,
-                     terrain_alt_m=None, max_descent_gradient=None, warnings=None):
+                     terrain_alt_m=None, max_descent_gradient=None, warnings=None,
+                     aircraft=None):
     """(FlightPlan, warnings) of a flight-plan YAML or a mission file (by content).
 
     A mission file is translated (``mission.items_to_plan``) and validated as a plan; its
@@ -363,7 +364,7 @@ def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, air
                        load_plan, parse_plan)
     lim = DEFAULT_AIRSPEED_LIMITS_KT if airspeed_limits_kt is None else airspeed_limits_kt
     grad = DEFAULT_MAX_CLIMB_GRADIENT if max_climb_gradient is None else max_climb_gradient
-    kw = dict(max_descent_gradient=max_descent_gradient, warnings=warnings)
+    kw = dict(max_descent_gradient=max_descent_gradient, warnings=warnings, aircraft=aircraft)
     source = str(path)
     try:
         text = _read_text(path)

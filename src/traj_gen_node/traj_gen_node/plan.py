@@ -275,11 +275,13 @@ class FlightPlan:
 
 def load_plan(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
               max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
-              warnings=None):
+              warnings=None, aircraft=None):
     """Load and validate a flight-plan YAML file (str or Path). Raises PlanError (every
     problem at once). ``max_descent_gradient`` (None: ``max_climb_gradient``) limits the
     descents; ``warnings``: a list to which a leg steeper than the gradient limits is appended
-    as a warning (``--adapt``: flown as steep as the aircraft can) instead of an error."""
+    as a warning (``--adapt``: flown as steep as the aircraft can) instead of an error;
+    ``aircraft`` (a ``takeoff_landing_node.runway.Aircraft``; None: its DA42 defaults) the
+    numbers the takeoff and landing blocks are checked against."""
     source = str(path)
     try:
         with open(path, 'r', encoding='utf-8') as f:
@@ -293,12 +295,12 @@ def load_plan(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
     except (OSError, TypeError, ValueError) as e:
         raise PlanError('', 'cannot read file: %s' % _one_line(e), source) from None
     return loads_plan(text, source, airspeed_limits_kt, max_climb_gradient,
-                      max_descent_gradient, warnings)
+                      max_descent_gradient, warnings, aircraft)
 
 
 def loads_plan(text, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
                max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
-               warnings=None):
+               warnings=None, aircraft=None):
     """Parse and validate a flight plan from YAML text. Raises PlanError."""
     if not isinstance(text, str) or not text.strip():
         raise PlanError('', 'empty file', source)
@@ -316,12 +318,12 @@ def loads_plan(text, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMI
     if obj is None:
         raise PlanError('', 'empty file (no YAML content)', source)
     return parse_plan(obj, source, airspeed_limits_kt, max_climb_gradient,
-                      max_descent_gradient, warnings)
+                      max_descent_gradient, warnings, aircraft)
 
 
 def parse_plan(obj, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
                max_climb_gradient=DEFAULT_MAX_CLIMB_GRADIENT, max_descent_gradient=None,
-               warnings=None):
+               warnings=None, aircraft=None):
     """Validate an already-loaded YAML object and build a FlightPlan. Raises PlanError with
     every problem (``problems``); the arguments as for :func:`load_plan`."""
     lo, hi = (float(v) for v in airspeed_limits_kt)
@@ -335,7 +337,7 @@ def parse_plan(obj, source='<string>', airspeed_limits_kt=DEFAULT_AIRSPEED_LIMIT
     if not (gdes > 0.0 and not math.isnan(gdes)):
         raise ValueError('max_descent_gradient must be positive, got %r' % max_descent_gradient)
     try:
-        return _Parser(source, (lo, hi), gmax, gdes, warnings).plan(obj)
+        return _Parser(source, (lo, hi), gmax, gdes, warnings, aircraft).plan(obj)
     except RecursionError:
         raise PlanError('', 'nested too deeply', source) from None
 
@@ -347,8 +349,9 @@ class _Parser:
     a value that depends on one with a problem is skipped (:class:`_Skipped`)."""
 
     def __init__(self, source, airspeed_limits_kt, max_climb_gradient,
-                 max_descent_gradient=None, warnings=None):
+                 max_descent_gradient=None, warnings=None, aircraft=None):
         self.source = source
+        self.aircraft = aircraft
         self.v_min, self.v_max = airspeed_limits_kt
         self.gmax = max_climb_gradient
         self.gmax_descent = max_climb_gradient if max_descent_gradient is None \
@@ -552,7 +555,7 @@ class _Parser:
         if self.origin is not None:
             origin = {'lat_deg': self.origin.lat_deg, 'lon_deg': self.origin.lon_deg}
         try:
-            return parse_blocks(obj, origin)
+            return parse_blocks(obj, origin, self.aircraft)
         except BlockError as e:
             for line in e.problems:
                 fld, _, problem = line.partition(': ')

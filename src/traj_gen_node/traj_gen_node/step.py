@@ -157,7 +157,8 @@ class TrajGenStep:
             plan, warnings = load_feasible(
                 plan_file, (lo, hi), limits, wind_kt * KT_TO_MPS,
                 bool(params.get('adapt', SCHEMA.default('adapt'))), gcfg,
-                airspeed_kt=v_over or None, airborne=airborne)
+                airspeed_kt=v_over or None, airborne=airborne,
+                aircraft=False)   # blocks: geometry only (takeoff_landing_node knows the aircraft)
         except (PlanError, MissionError) as e:
             raise ConfigError(str(e)) from None
         if self.core is not None and self._plan_file == plan_file:
@@ -244,7 +245,7 @@ class TrajGenStep:
             plan = parse_plan(req['plan'], source='plan_request', airspeed_limits_kt=self._limits_kt,
                               max_climb_gradient=limits.max_climb_gradient,
                               max_descent_gradient=limits.max_descent_gradient,
-                              warnings=[] if adapt else None)
+                              warnings=[] if adapt else None, aircraft=False)
         except PlanError as e:
             raise _Refused(rid, e.lines()) from None
         # what the aircraft can fly (turn radii at the bank limit, the ground), as a plan file
