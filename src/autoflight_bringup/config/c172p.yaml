@@ -121,6 +121,8 @@ takeoff_landing_node:
   ros__parameters:
     outer_rate_hz: 100.0          # the outer loops' rate, the same in every node (docs/architecture.md#rates)
     cg_height_m: 1.33             # the JSBSim c172p's CG above the ground at rest (trim_jsbsim_on_ground)
+    go_around:
+      rotation_lead_s: 0.5        # the c172p lifts off ~0.5 s after the rotation starts (DA42 default 1.5 s)
     aircraft:                     # the plan check's estimates and the blocks' speed defaults (docs/takeoff_landing.md#jsbsim-c172p)
       mass_kg: 1089.0             # 2400 lb max. takeoff weight (C172P POH, approx.; the JSBSim file's loading: 853 kg)
       wing_area_m2: 16.17         # 174 ft^2

@@ -69,8 +69,11 @@ class JSBSimPlant:
     ``origin_lat_deg``/``origin_lon_deg``, ``turbulence``: 'project' | 'jsbsim', ``mass_kg``).
     """
 
-    def __init__(self, aircraft='c172p', dt=0.01, wind=None, params=None):
+    def __init__(self, aircraft='c172p', dt=0.01, wind=None, params=None, ground_alt_m=None):
         dt = float(dt)
+        #: the terrain of an air start [m MSL] (None: JSBSim's default 0 m); a ground start
+        #: takes its trim point's
+        self.ground_alt_m = None if ground_alt_m is None else float(ground_alt_m)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f'dt must be a positive finite number, got {dt!r}')
         self.m = JSBSimModel(aircraft, dt, params)
@@ -126,7 +129,8 @@ class JSBSimPlant:
         """Start from a trim point at ``pos_ned`` with the track ``psi``.
 
         Air start (``trim_jsbsim``): the trim's air-relative velocity is kept (ground velocity =
-        air velocity + wind); terrain at JSBSim's default 0 m, retractable gear up.
+        air velocity + wind); terrain at ``ground_alt_m`` (None: JSBSim's default 0 m), a
+        retractable gear up.
         Ground start (``trim_jsbsim_on_ground``, ``extra['ground']``): at rest on the gear on
         terrain at ``extra['ground_alt_m']`` with the settled attitude, heading ``psi``; the
         down position must be the settled one, ``-trim_point.alt_m`` (ValueError if it is more
@@ -141,7 +145,7 @@ class JSBSimPlant:
         if ground and abs(-float(pos_ned[2]) - tp.alt_m) > 0.5:
             raise ValueError(f'ground start: pos_ned down {float(pos_ned[2]):.2f} m is not the '
                              f'settled -alt_m {-tp.alt_m:.2f} m of the trim point')
-        self.m.set_terrain(ex.get('ground_alt_m', 0.0))
+        self.m.set_terrain(ex.get('ground_alt_m', self.ground_alt_m or 0.0))
         self.m.set_gear_down(ground)
         g = tp.command
         self._gcmd = (float(g.flaps), float(g.brake_left), float(g.brake_right),

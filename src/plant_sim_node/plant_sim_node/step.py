@@ -205,7 +205,7 @@ class PlantSimStep:
             except ValueError as e:
                 raise ConfigError(str(e)) from None
         else:
-            self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js)
+            self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js, ground_alt_m=ground_alt)
             if on_ground:
                 from . import jsbsim_trim
                 trim_g = getattr(jsbsim_trim, 'trim_jsbsim_on_ground', None)
