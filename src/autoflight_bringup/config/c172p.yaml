@@ -114,7 +114,7 @@ system_automation_node:
     modes:                        # docs/modes.md
       recover_after_s: 2.0        # validity must last this long before a failsafe is left
       alt_limits_m: [100.0, 6000.0]
-      airspeed_limits_kt: [70.0, 170.0]
+      airspeed_limits_kt: [60.0, 120.0]   # airspeed targets accepted: = traj_gen_node's (V_S clean ~51 KCAS, V_NO 127 KIAS)
     # signals: per-signal overrides of the input monitor (system_automation_node/step.py SIGNALS)
 
 takeoff_landing_node:
