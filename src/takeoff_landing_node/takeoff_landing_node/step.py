@@ -77,6 +77,8 @@ _MONITOR = {
     'capture_cross_m': ('m', 'route -> approach: |cross-track| below this'),
     'capture_heading_deg': ('deg', 'route -> approach: |track - runway heading| below this'),
     'capture_before_faf_m': ('m', 'route -> approach: from this far before the FAF on'),
+    'rotation_lead_s': ('s', 'takeoff_roll -> rotate this long before the CAS, at its present '
+                        'rate, reaches V_R (the rotation\'s own time to lift-off)'),
 }
 
 #: Aircraft's fields (the performance estimates of the plan check): (unit, description)
