@@ -8,8 +8,6 @@ CG height, the rotation lead); the controller code is the DA42's."""
 import math
 import os
 
-import pytest
-
 from autoflight_bringup.fly_experiment import run_fly
 
 HERE = os.path.dirname(os.path.abspath(__file__))

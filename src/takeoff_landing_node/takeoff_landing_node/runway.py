@@ -375,24 +375,26 @@ class _Parser:
                                                    f'{vr:g} kt')
         vs1 = stall_cas_mps(ac, ac.cl_max) / KT_TO_MPS
         if vr is not None and vr < VR_STALL_FACTOR * vs1:
-            self.report_aircraft(pre + 'rotation_airspeed_kt', f'{vr:g} kt is below {VR_STALL_FACTOR:g} x '
-                                                      f'the estimated stall speed {vs1:.1f} kt')
+            self.report_aircraft(pre + 'rotation_airspeed_kt',
+                                 f'{vr:g} kt is below {VR_STALL_FACTOR:g} x '
+                                 f'the estimated stall speed {vs1:.1f} kt')
         if rwy is None:
             return None
         roll = takeoff_ground_roll_m(ac, vr * KT_TO_MPS, rwy.elevation_m)
         need = start + DEFAULT_TAKEOFF_MARGIN * roll
         if not need <= rwy.length_m:
             self.report_aircraft(pre + 'runway.length_m',
-                                 f'{rwy.length_m:g} m is shorter than the computed takeoff ground roll '
-                        f'{roll:.0f} m x {DEFAULT_TAKEOFF_MARGIN:g}'
-                        + (f' from start_along_m {start:g} m' if start else '')
-                        + f' = {need:.0f} m')
+                                 f'{rwy.length_m:g} m is shorter than the computed takeoff ground '
+                                 f'roll {roll:.0f} m x {DEFAULT_TAKEOFF_MARGIN:g}'
+                                 + (f' from start_along_m {start:g} m' if start else '')
+                                 + f' = {need:.0f} m')
         if cg is None:
             est = climb_gradient_rad(ac, vy * KT_TO_MPS, rwy.elevation_m) / DEG_TO_RAD
             cg = DEFAULT_CLIMB_FACTOR * est
             if cg < 0.5:
-                self.report_aircraft(pre + 'climb_airspeed_kt', f'the estimated climb angle at {vy:g} kt '
-                                                       f'is {est:.2f} deg (< 0.5 deg / 0.7)')
+                self.report_aircraft(pre + 'climb_airspeed_kt',
+                                     f'the estimated climb angle at {vy:g} kt '
+                                     f'is {est:.2f} deg (< 0.5 deg / 0.7)')
         return TakeoffConfig(rwy, vr, vy, ho, flaps, start, cg, gd, roll)
 
     def landing(self, obj, ac):
@@ -444,9 +446,9 @@ class _Parser:
                          unit=' m')
         vs0 = stall_cas_mps(ac, ac.cl_max_ldg) / KT_TO_MPS
         if vapp is not None and vapp < VAPP_STALL_FACTOR * vs0:
-            self.report_aircraft(pre + 'approach_airspeed_kt', f'{vapp:g} kt is below {VAPP_STALL_FACTOR:g}'
-                                                      f' x the estimated stall speed {vs0:.1f} kt '
-                                                      '(flaps LDG)')
+            self.report_aircraft(pre + 'approach_airspeed_kt',
+                                 f'{vapp:g} kt is below {VAPP_STALL_FACTOR:g}'
+                                 f' x the estimated stall speed {vs0:.1f} kt (flaps LDG)')
         tg = math.tan(gp * DEG_TO_RAD)
         if aim is None:
             aim = tch / tg
@@ -471,8 +473,9 @@ class _Parser:
         _, _, x_td, _ = flare_geometry(gp, aim, fh, sink, v)
         dist = landing_distance_m({'touchdown_m': x_td, 'brake_decel_mps2': decel}, v)
         if not dist <= rwy.length_m:
-            self.report_aircraft(pre + 'runway.length_m', f'{rwy.length_m:g} m is shorter than the '
-                                                          f'computed landing distance {dist:.0f} m')
+            self.report_aircraft(pre + 'runway.length_m',
+                                 f'{rwy.length_m:g} m is shorter than the '
+                                 f'computed landing distance {dist:.0f} m')
         return LandingConfig(rwy, gp, tch, aim, fh, ftau, sink, retard, vapp, dh, faf, flaps,
                              ga_flaps, decel, vy, ho, dist, x_td)
 
