@@ -67,3 +67,33 @@ def test_c172p_lands_and_stops_within_twice_the_da42_bounds(tmp_path):
     assert ld['stopped'] and ld['stopped_on_runway'], ld
     assert ld['rollout_max_abs_centreline_m'] <= ROLLOUT_CENTRE_M, ld
     assert math.isfinite(ld['stop_distance_m']) and ld['stop_distance_m'] > 0.0, ld
+
+
+def test_the_blocks_take_the_aircraft_files_speeds_and_checks():
+    """The blocks' speed defaults and performance checks are the aircraft file's
+    (takeoff_landing_node.aircraft); the DA42's numbers refuse the c172p's speeds; traj_gen_node
+    checks the geometry only (aircraft=False)."""
+    import yaml
+
+    from autoflight_bringup import config
+    from autoflight_bringup.run_inputs import takeoff_landing_aircraft
+    from takeoff_landing_node.runway import BlockError, parse_blocks
+    from traj_gen_node.plan import load_plan
+    circuit = os.path.join(os.path.dirname(HERE), 'src', 'autoflight_bringup', 'plans',
+                           'circuit_c172p.yaml')
+    c172p = takeoff_landing_aircraft(config.aircraft_files('c172p'))
+    with open(TAKEOFF) as f:
+        to, _ = parse_blocks(yaml.safe_load(f), None, c172p)
+    assert (to.rotation_airspeed_kt, to.climb_airspeed_kt) == (55.0, 74.0)
+    with open(circuit) as f:
+        obj = yaml.safe_load(f)
+    to, ld = parse_blocks(obj, None, c172p)
+    assert ld.approach_airspeed_kt == 65.0 and to.ground_roll_m * 1.5 < 1500.0
+    try:
+        parse_blocks(obj, None, takeoff_landing_aircraft(config.aircraft_files('da42')))
+    except BlockError as e:
+        assert any('rotation_airspeed_kt' in p for p in e.problems), e.problems
+    else:
+        raise AssertionError('the DA42 numbers accepted a V_R of 55 kt')
+    plan = load_plan(circuit, (60.0, 120.0), 0.10, aircraft=False)
+    assert plan.landing is not None and plan.approach_waypoints == 2
