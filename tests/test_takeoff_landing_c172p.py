@@ -31,7 +31,7 @@ def _touchdown_aim_m():
 
     from autoflight_bringup import config
     from autoflight_bringup.run_inputs import takeoff_landing_aircraft
-    from takeoff_landing_node.runway import parse_blocks
+    from traj_gen_node.runway import parse_blocks
     with open(LANDING) as f:
         plan = yaml.safe_load(f)
     _, ld = parse_blocks(plan, None, takeoff_landing_aircraft(config.aircraft_files('c172p')))
@@ -77,7 +77,7 @@ def test_the_blocks_take_the_aircraft_files_speeds_and_checks():
 
     from autoflight_bringup import config
     from autoflight_bringup.run_inputs import takeoff_landing_aircraft
-    from takeoff_landing_node.runway import BlockError, parse_blocks
+    from traj_gen_node.runway import BlockError, parse_blocks
     from traj_gen_node.plan import load_plan
     circuit = os.path.join(os.path.dirname(HERE), 'src', 'autoflight_bringup', 'plans',
                            'circuit_c172p.yaml')

@@ -112,8 +112,8 @@ def plot_takeoff_landing(rows, plot_dir, res):
     plt = outputs.pyplot()
     os.makedirs(plot_dir, exist_ok=True)
     tcfg, lcfg = _landing_config(res)
-    from takeoff_landing_node.runway import DEFAULT_CG_HEIGHT_M as CG
-    from takeoff_landing_node.runway import flare_geometry
+    from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M as CG
+    from traj_gen_node.runway import flare_geometry
     wind = res.get('wind', {})
     wtxt = f"wind {wind.get('speed_kt', 0):g} kt from {wind.get('from_deg', 0):g}°" + (
         f", turbulence {wind['turbulence']}" if wind.get('turbulence', 'none') != 'none' else '')

@@ -85,10 +85,10 @@ def validate_run(plan_path, controller, wind_kt, wind_from_deg, turbulence, seed
 
 
 def takeoff_landing_aircraft(files):
-    """The takeoff and landing blocks' aircraft numbers (takeoff_landing_node.runway.Aircraft)
+    """The takeoff and landing blocks' aircraft numbers (traj_gen_node.runway.Aircraft)
     of the aircraft files' ``takeoff_landing_node.aircraft`` (the node's defaults: the DA42's)."""
     from autoflight_common.params import dataclass_from
-    from takeoff_landing_node.runway import Aircraft
+    from traj_gen_node.runway import Aircraft
     tl = config.load_node_params(files, 'takeoff_landing_node')
     return dataclass_from(Aircraft, tl.get('aircraft'), 'takeoff_landing_node.aircraft')
 

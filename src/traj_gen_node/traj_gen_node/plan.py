@@ -280,7 +280,7 @@ def load_plan(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT,
     problem at once). ``max_descent_gradient`` (None: ``max_climb_gradient``) limits the
     descents; ``warnings``: a list to which a leg steeper than the gradient limits is appended
     as a warning (``--adapt``: flown as steep as the aircraft can) instead of an error;
-    ``aircraft`` (a ``takeoff_landing_node.runway.Aircraft``; None: its DA42 defaults) the
+    ``aircraft`` (a ``traj_gen_node.runway.Aircraft``; None: its DA42 defaults) the
     numbers the takeoff and landing blocks are checked against."""
     source = str(path)
     try:
