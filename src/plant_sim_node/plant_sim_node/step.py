@@ -205,7 +205,7 @@ class PlantSimStep:
             except ValueError as e:
                 raise ConfigError(str(e)) from None
         else:
-            self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js)
+            self.plant = JSBSimPlant(name, dt=self.dt, wind=wind, params=js, ground_alt_m=ground_alt)
             if on_ground:
                 from . import jsbsim_trim
                 trim_g = getattr(jsbsim_trim, 'trim_jsbsim_on_ground', None)
@@ -216,8 +216,9 @@ class PlantSimStep:
                 self.trim = trim_g(name, ground_alt, mass_kg=mass)
             else:
                 self.trim = trim_jsbsim(name, tas, alt, mass_kg=mass)
-        if on_ground:
-            self.alt = alt = float(-self.trim.x[2])
+        if on_ground:                    # the settled CG altitude (JSBSim's x is not the plant's)
+            self.alt = alt = (float(-self.trim.x[2]) if self.backend == 'native'
+                              else float(self.trim.alt_m))
         kw = {}
         align = get(p, 'initial.align_course_with_gust', D('initial.align_course_with_gust'))
         if not isinstance(align, bool):
