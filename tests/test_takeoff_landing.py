@@ -30,7 +30,12 @@ def _landing(res):
 
 
 def test_calm_landing_within_the_bounds(tmp_path):
-    res = _fly(tmp_path, LANDING, 'calm')
+    res = run_fly(LANDING, str(tmp_path / 'calm'), nodes='none')      # (with its plots)
+    plots = tmp_path / 'calm' / 'plots'
+    assert 'plot_error' not in res
+    for name in ('approach_side.png', 'approach_top.png', 'path.png'):
+        assert (plots / name).stat().st_size > 10_000, name
+    assert not (plots / 'takeoff.png').exists()
     ld = _landing(res)
     aim = load_plan(LANDING).landing.touchdown_m
     modes = [h['mode'] for h in res['mode_history']]
@@ -60,7 +65,10 @@ def test_crosswind_landing_within_the_bounds(tmp_path):
 
 @pytest.mark.parametrize('wind', [{}, CROSSWIND], ids=['calm', 'crosswind'])
 def test_takeoff_within_the_bounds(tmp_path, wind):
-    res = _fly(tmp_path, TAKEOFF, 'to', max_sim_s=45.0, **wind)
+    res = run_fly(TAKEOFF, str(tmp_path / 'to'), nodes='none', plots=not wind, max_sim_s=45.0,
+                  **wind)
+    if not wind:
+        assert (tmp_path / 'to' / 'plots' / 'takeoff.png').stat().st_size > 10_000
     assert res['failure'] is None, res['failure']
     (to,) = res['takeoffs']
     modes = [h['mode'] for h in res['mode_history']]
