@@ -8,6 +8,16 @@ import numpy as np
 from . import outputs
 
 
+
+def _save(fig, plot_dir, name):
+    """Lay out, write plot_dir/name (90 dpi) and close a figure; returns its path."""
+    plt = outputs.pyplot()
+    fig.tight_layout()
+    path = os.path.join(plot_dir, name)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
 def plot_fly(rows, path_pts, plot_dir, res):
     """path.png, deviations.png and course_commands.png in ``plot_dir`` from the timeseries
     ``rows``, the planned path's points ``path_pts`` (N, 3) [NED m] and the run's ``res``
@@ -28,9 +38,7 @@ def plot_fly(rows, path_pts, plot_dir, res):
     ax.grid(True)
     ax.legend()
     ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(plot_dir, 'path.png'), dpi=90)
-    plt.close(fig)
+    _save(fig, plot_dir, 'path.png')
     # deviations (Fig. 4, 5)
     fig, ax = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     ax[0].plot(t, col('dev_lat_m'))
@@ -45,9 +53,7 @@ def plot_fly(rows, path_pts, plot_dir, res):
         a.grid(True)
     ax[2].legend()
     ax[0].set_title(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(plot_dir, 'deviations.png'), dpi=90)
-    plt.close(fig)
+    _save(fig, plot_dir, 'deviations.png')
     # course angles and commands (Fig. 7, 8)
     fig, ax = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
     ax[0].plot(t, np.degrees(np.unwrap(np.radians(col('chi_deg')))), label='χ_K')
@@ -66,9 +72,7 @@ def plot_fly(rows, path_pts, plot_dir, res):
     for a in ax:
         a.grid(True)
     ax[0].set_title(title)
-    fig.tight_layout()
-    fig.savefig(os.path.join(plot_dir, 'course_commands.png'), dpi=90)
-    plt.close(fig)
+    _save(fig, plot_dir, 'course_commands.png')
     # the approach and the takeoff in the runway frame (a flight with landings / takeoffs)
     plot_takeoff_landing(rows, plot_dir, res)
 
@@ -164,11 +168,7 @@ def plot_takeoff_landing(rows, plot_dir, res):
         ax[1].set_xlabel('distance from the threshold [m]')
         ax[0].legend(fontsize=8, loc='upper right')
         ax[0].set_title(title, fontsize=10)
-        fig.tight_layout()
-        f = os.path.join(plot_dir, 'approach_side.png')
-        fig.savefig(f, dpi=90)
-        plt.close(fig)
-        written.append(f)
+        written.append(_save(fig, plot_dir, 'approach_side.png'))
         # top view: cross-track vs along-track
         fig, ax = plt.subplots(2, 1, figsize=(10, 7))
         for a, xmin in zip(ax, (None, -600.0)):
@@ -188,11 +188,7 @@ def plot_takeoff_landing(rows, plot_dir, res):
         ax[1].set_xlabel('distance from the threshold [m]')
         ax[0].legend(fontsize=8, loc='best')
         ax[0].set_title(title, fontsize=10)
-        fig.tight_layout()
-        f = os.path.join(plot_dir, 'approach_top.png')
-        fig.savefig(f, dpi=90)
-        plt.close(fig)
-        written.append(f)
+        written.append(_save(fig, plot_dir, 'approach_top.png'))
     if res.get('takeoffs') and runways.get('takeoff'):
         rwy = runways['takeoff']
         tko = res['takeoffs'][0]
@@ -229,9 +225,5 @@ def plot_takeoff_landing(rows, plot_dir, res):
         ax[1].set_xlabel('distance from the threshold [m]')
         ax[0].set_title(f"{res.get('plan')} · takeoff runway {rwy['heading_deg']:03.0f}° · {wtxt}",
                         fontsize=10)
-        fig.tight_layout()
-        f = os.path.join(plot_dir, 'takeoff.png')
-        fig.savefig(f, dpi=90)
-        plt.close(fig)
-        written.append(f)
+        written.append(_save(fig, plot_dir, 'takeoff.png'))
     return written
