@@ -121,3 +121,16 @@ def test_speeds_against_the_stall_and_aircraft_parameters():
     with pytest.raises(BlockError, match='takeoff ground roll'):
         parse_blocks(plan(takeoff={'runway': dict(RUNWAY, length_m=600.0)}, landing=None),
                      aircraft=heavy)
+
+
+def test_a_plan_with_blocks_exports_its_route_and_says_what_it_drops():
+    """A mission has no runway: the blocks are not exported, said in a warning each; the
+    c172p's plan exports although its speeds are below the DA42's (geometry only)."""
+    from traj_gen_node.mission_files import export_plan
+    plans = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'autoflight_bringup',
+                         'plans')
+    for name in ('circuit.yaml', 'circuit_c172p.yaml'):
+        text, warnings = export_plan(os.path.join(plans, name), 'plan')
+        assert any(w.startswith('takeoff: not exported') for w in warnings), warnings
+        assert any(w.startswith('landing: not exported') for w in warnings), warnings
+        assert '"mission"' in text
