@@ -93,6 +93,18 @@ def test_an_unstable_approach_goes_around(tmp_path):
     assert 0.0 < ld['go_around_height_m'] <= 61.0                  # at the decision height
 
 
+def test_a_commanded_go_around_in_the_approach(tmp_path):
+    """The plan's event (an operator's request in sim time) in the approach: the go-around."""
+    plan = tmp_path / 'ga.yaml'
+    plan.write_text(open(LANDING).read().replace(
+        'waypoints:', 'events:\n  - {t_s: 150, mode: go_around}\nwaypoints:'))
+    res = _fly(tmp_path, str(plan), 'ga', max_sim_s=165.0)
+    h = [(round(x['t_s'], 2), x['mode']) for x in res['mode_history']]
+    assert [m for _, m in h] == ['waypoint_nav', 'approach', 'go_around', 'waypoint_nav'], h
+    assert h[2][0] == 150.0 and 'plan event' in res['mode_history'][2]['reason']
+    assert res['landings'][0]['go_around'] and not res['landings'][0]['touched_down']
+
+
 def test_a_bad_runway_block_is_refused_naming_every_field(tmp_path):
     bad = tmp_path / 'bad.yaml'
     text = open(LANDING).read().replace('glide_path_deg: 3', 'glide_path_deg: 7').replace(

@@ -47,7 +47,7 @@ MIN_WAYPOINT_SPACING_M = 1.0                 # consecutive waypoints closer than
 WAYPOINT_TYPES = ('fly_by', 'fly_over', 'loiter')
 DIRECTIONS = ('left', 'right')
 EVENT_MODES = ('heading_hold', 'altitude_hold', 'flight_level_change', 'waypoint_nav',
-               'loiter_hold', 'standby')
+               'loiter_hold', 'standby', 'go_around')
 
 _TOP_KEYS = ('name', 'airspeed_kt', 'origin', 'start', 'waypoints', 'events', 'takeoff', 'landing')
 _ORIGIN_KEYS = ('lat_deg', 'lon_deg', 'alt_m')
@@ -64,6 +64,9 @@ _MODE_TARGETS = {
     'waypoint_nav': ((), ()),
     'loiter_hold': ((), ()),
     'standby': ((), ()),
+    # (a landing's go-around, commanded: system automation takes it in the approach and the
+    # flare only, docs/modes.md#takeoff-and-landing)
+    'go_around': ((), ()),
 }
 
 
