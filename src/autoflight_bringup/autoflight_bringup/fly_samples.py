@@ -74,13 +74,10 @@ def fly_sample(m, last=None, held=()):
     if 'tl' in m:                    # the takeoff and landing module's, flown while active
         try:
             tl = codec.cdr_to_trajectory(m['tl'])
-            d['tl_phase'] = tl[1]['phase']
             if tl[1]['active']:
                 traj = tl
         except ValueError:
             pass
-    elif 'tl' in held:
-        d['tl_phase'] = last.get('tl_phase')
     d['traj'] = traj[0] if traj is not None else last.get('traj')
     d['traj_active'] = traj is not None and traj[1]['active']
     if 'traj' in held:

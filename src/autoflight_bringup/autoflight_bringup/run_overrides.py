@@ -122,7 +122,7 @@ def takeoff_landing_overrides(plan, plan_path, node_names):
     (takeoff_landing_node in ``node_names``): the module's plan, its consumers' inputs of it
     (``takeoff_landing``, registry Input.takeoff_landing), the runway's elevation as the plant's
     ground, and with a takeoff the start at rest on the runway, engaged in takeoff_roll."""
-    to, ld = getattr(plan, 'takeoff', None), getattr(plan, 'landing', None)
+    to, ld = plan.takeoff, plan.landing
     if to is None and ld is None:
         return {}
     from autoflight_common.registry import NODES
@@ -130,9 +130,7 @@ def takeoff_landing_overrides(plan, plan_path, node_names):
     for n in node_names:
         if any(i.takeoff_landing for i in NODES[n].inputs):
             out.setdefault(n, {})['takeoff_landing'] = True
-    rwy = (to or ld).runway
-    from plant_sim_node.step import SCHEMA as PLANT
-    plant = {'ground': {'alt_m': float(rwy.elevation_m)}} if PLANT.find('ground.alt_m') is not None else {}
+    plant = {'ground': {'alt_m': float((to or ld).runway.elevation_m)}}
     if to is not None:
         r = to.runway
         n, e, _ = r.to_ned(float(to.start_along_m), 0.0, 0.0)

@@ -81,9 +81,6 @@ SCHEMA = Schema('inner_loop_node', LOCKSTEP + STATE + [
 
 
 NAN = float('nan')
-INF = float('inf')
-#: the channels of the inner loop's law (the ground command may override each)
-FLIGHT_CHANNELS = ACTUATOR_NAMES
 _ALL_CHANNELS = ACTUATOR_NAMES + GROUND_ACTUATOR_NAMES
 
 
@@ -93,7 +90,7 @@ def override(cmd, g):
     vals = dict(zip(_ALL_CHANNELS, cmd.values() + cmd.ground_values()))
     for n in _ALL_CHANNELS:
         v = g.get(n, NAN)
-        if v == v and v not in (INF, -INF):
+        if math.isfinite(v):
             vals[n] = v
     return ActuatorCommand(**vals)
 
@@ -168,8 +165,8 @@ class InnerLoopStep:
         if 'ground' in m:
             self._ground = codec.cdr_to_named(m['ground'])[1]
         g = self._ground
-        if g is not None and all(math.isfinite(g.get(n, NAN)) for n in FLIGHT_CHANNELS):
-            # every flight channel overridden (on the ground): the law does not run, and
+        if g is not None and all(math.isfinite(g.get(n, NAN)) for n in ACTUATOR_NAMES):
+            # every flight channel (the law's) overridden, on the ground: the law does not run, and
             # starts bumpless from the overridden command when it flies again
             base = self.last_cmd if self.last_cmd is not None else (act or ActuatorCommand())
             out = override(base, g)
