@@ -85,8 +85,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     check_sensors(sensors, sensor_seed)
     sensing = sensors != 'ideal'
     #: a plan with a takeoff or a landing: takeoff_landing_node flies them
-    takeoff_landing = getattr(plan, 'takeoff', None) is not None or \
-        getattr(plan, 'landing', None) is not None
+    takeoff_landing = plan.takeoff is not None or plan.landing is not None
     fly_nodes = registry.lockstep_order(
         NODES + (list(registry.SENSING_NODES) if sensing else [])
         + (list(registry.TAKEOFF_LANDING_NODES) if takeoff_landing else []))
@@ -140,10 +139,13 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'sensors': sensors, **({'sensor_seed': int(sensor_seed)} if sensing else {}),
     }
     if takeoff_landing:                         # the runways of the takeoff and landing metrics
-        from .landing_metrics import runway_dict
+        from .landing_metrics import block_dicts, runway_dict
         info['runways'] = {k: runway_dict(b.runway) for k, b in (('takeoff', plan.takeoff),
                                                                   ('landing', plan.landing))
                            if b is not None}
+        # the blocks as flown (the aircraft file's numbers): the plots' profiles, a bag's report
+        info['takeoff_landing'] = block_dicts(plan, config.load_node_params(
+            files, 'takeoff_landing_node').get('cg_height_m'))
     for w in plan_warnings if on_warning is not None else ():
         on_warning(w)
     kills = [(f.target, f.t_s, None if math.isinf(f.duration_s) else f.t_end_s)

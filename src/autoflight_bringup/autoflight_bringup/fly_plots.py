@@ -77,14 +77,13 @@ def plot_fly(rows, path_pts, plot_dir, res):
     plot_takeoff_landing(rows, plot_dir, res)
 
 
-def _landing_config(res):
-    """The plan's LandingConfig / TakeoffConfig (None, None when it cannot be loaded)."""
-    try:
-        from traj_gen_node.plan import load_plan
-        plan = load_plan(res['plan_file'])
-        return getattr(plan, 'takeoff', None), getattr(plan, 'landing', None)
-    except Exception:                           # the plots are drawn without the profile
-        return None, None
+def _blocks(res):
+    """(takeoff, landing) block mappings of the flight (run_info ``takeoff_landing``: as flown,
+    with the aircraft file's numbers; None where absent) and the reference point's height on
+    the wheels."""
+    tl = res.get('takeoff_landing') or {}
+    from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M
+    return tl.get('takeoff'), tl.get('landing'), tl.get('cg_height_m', DEFAULT_CG_HEIGHT_M)
 
 
 def _runway_xyh(rows, rwy):
@@ -115,8 +114,7 @@ def plot_takeoff_landing(rows, plot_dir, res):
         return written
     plt = outputs.pyplot()
     os.makedirs(plot_dir, exist_ok=True)
-    tcfg, lcfg = _landing_config(res)
-    from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M as CG
+    tcfg, lcfg, CG = _blocks(res)
     from traj_gen_node.runway import flare_geometry
     wind = res.get('wind', {})
     wtxt = f"wind {wind.get('speed_kt', 0):g} kt from {wind.get('from_deg', 0):g}°" + (
@@ -138,25 +136,25 @@ def plot_takeoff_landing(rows, plot_dir, res):
             m = np.ones_like(x, bool) if xmin is None else x >= xmin
             a.plot(x[m], h[m], 'C0', lw=1.4, label='flown (CG)')
             if lcfg is not None:
-                tg = np.tan(np.radians(lcfg.glide_path_deg))
-                xa = lcfg.aim_point_m
-                tau, xf, xtd, lam = flare_geometry(lcfg.glide_path_deg, xa, lcfg.flare_height_m,
-                                                   lcfg.touchdown_sink_mps, lcfg.approach_tas_mps)
+                tg = np.tan(np.radians(lcfg['glide_path_deg']))
+                xa = lcfg['aim_point_m']
+                tau, xf, xtd, lam = flare_geometry(lcfg['glide_path_deg'], xa, lcfg['flare_height_m'],
+                                                   lcfg['touchdown_sink_mps'], lcfg['approach_tas_mps'])
                 lo = float(np.min(x[m])) if m.any() else xf - 1000.0
                 xg = np.linspace(min(lo, xf), xf, 200)
                 a.plot(xg, (xa - xg) * tg + CG, 'k--', lw=1,
-                       label=f'glide path {lcfg.glide_path_deg:g}° (+CG {CG:g} m)')
+                       label=f'glide path {lcfg["glide_path_deg"]:g}° (+CG {CG:g} m)')
                 a.plot(np.linspace(xf, xa, 20), (xa - np.linspace(xf, xa, 20)) * tg + CG, 'k:',
                        lw=0.8)
-                zc = -lcfg.touchdown_sink_mps * tau
+                zc = -lcfg['touchdown_sink_mps'] * tau
                 xs = np.linspace(xf, xtd, 100)
-                a.plot(xs, (lcfg.flare_height_m - zc) * np.exp(-(xs - xf) / lam) + zc + CG,
-                       'C3--', lw=1.2, label=f'flare from {lcfg.flare_height_m:g} m')
+                a.plot(xs, (lcfg['flare_height_m'] - zc) * np.exp(-(xs - xf) / lam) + zc + CG,
+                       'C3--', lw=1.2, label=f'flare from {lcfg["flare_height_m"]:g} m')
                 a.plot([xa], [CG], 'kx', ms=9, mew=2, label=f'aim point {xa:.0f} m')
                 a.plot([xtd], [CG], 'C3^', ms=8, label=f'planned touchdown {xtd:.0f} m')
                 if xmin is None:
-                    a.axhline(lcfg.decision_height_m + CG, color='C2', lw=0.8, ls=':',
-                              label=f'DH {lcfg.decision_height_m:g} m')
+                    a.axhline(lcfg['decision_height_m'] + CG, color='C2', lw=0.8, ls=':',
+                              label=f'DH {lcfg["decision_height_m"]:g} m')
             if td is not None:
                 a.plot([td[0]], [CG], 'C1o', ms=8, label=f'touchdown {td[0]:.0f} m')
             a.axvspan(0.0, rwy['length_m'], color='0.9', zorder=0)
@@ -176,8 +174,8 @@ def plot_takeoff_landing(rows, plot_dir, res):
             _runway_outline(a, rwy)
             a.plot(x[m], y[m], 'C0', lw=1.4, label='flown (CG)')
             if lcfg is not None:
-                a.plot([lcfg.aim_point_m], [0.0], 'kx', ms=9, mew=2, label='aim point')
-                a.plot([lcfg.touchdown_m], [0.0], 'C3^', ms=8, label='planned touchdown')
+                a.plot([lcfg['aim_point_m']], [0.0], 'kx', ms=9, mew=2, label='aim point')
+                a.plot([lcfg['touchdown_m']], [0.0], 'C3^', ms=8, label='planned touchdown')
             if td is not None:
                 a.plot([td[0]], [td[1]], 'C1o', ms=8,
                        label=f'touchdown {td[0]:.0f} m, {td[1]:+.2f} m')
@@ -197,7 +195,7 @@ def plot_takeoff_landing(rows, plot_dir, res):
         sel = t >= t0
         xr, yr, hr = _runway_xyh([r for r, s in zip(rows, sel) if s], rwy)
         # up to the hand-over height (and 5 s beyond: the route turns away then)
-        ho = (tcfg.handover_height_m if tcfg is not None else 120.0) + CG
+        ho = (tcfg['handover_height_m'] if tcfg is not None else 120.0) + CG
         ts = t[sel]
         if np.any(hr >= ho):
             keep = ts <= ts[int(np.argmax(hr >= ho))] + 5.0
@@ -211,8 +209,8 @@ def plot_takeoff_landing(rows, plot_dir, res):
             for a in ax:
                 a.axvline(xl, color='C1', lw=1, ls='--',
                           label=f"lift-off {xl:.0f} m, {tko.get('liftoff_cas_kt', float('nan')):.1f} kt CAS")
-        if tcfg is not None and tcfg.ground_roll_m:
-            xe = tcfg.start_along_m + tcfg.ground_roll_m
+        if tcfg is not None and tcfg['ground_roll_m']:
+            xe = tcfg['start_along_m'] + tcfg['ground_roll_m']
             for a in ax:
                 a.axvline(xe, color='C3', lw=0.8, ls=':',
                           label=f'estimated ground roll end {xe:.0f} m')

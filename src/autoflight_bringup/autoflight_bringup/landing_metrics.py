@@ -9,13 +9,14 @@ centre line, sink rate, CAS, pitch, bank and heading relative to the runway), th
 centre-line deviation of the rollout, where the aircraft stopped (on the runway or not) and the
 stop distance from the touchdown.  docs/takeoff_landing.md#metrics.
 """
+import dataclasses
 import math
 
 from autoflight_common.frames import wrap_pi
 from autoflight_common.modes import (APPROACH, CLIMB_OUT, FLARE, GO_AROUND, ROLLOUT, ROTATE,
                                      STOPPED, TAKEOFF_ROLL)
 
-__all__ = ('runway_dict', 'runway_frame', 'takeoff_metrics', 'landing_metrics',
+__all__ = ('block_dicts', 'runway_dict', 'runway_frame', 'takeoff_metrics', 'landing_metrics',
            'flight_takeoff_landing')
 
 DEG = math.pi / 180.0
@@ -26,6 +27,20 @@ def runway_dict(rwy):
     return {'north_m': float(rwy.north_m), 'east_m': float(rwy.east_m),
             'elevation_m': float(rwy.elevation_m), 'heading_deg': float(rwy.heading_deg),
             'length_m': float(rwy.length_m), 'width_m': float(rwy.width_m)}
+
+
+def block_dicts(plan, cg_height_m=None):
+    """run_info ``takeoff_landing``: the plan's takeoff and landing blocks as parsed for the
+    flight (TakeoffConfig / LandingConfig as mappings; the landing with its approach TAS) and
+    the reference point's height on the wheels ``cg_height_m`` (None: the module's default)."""
+    from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M
+    out = {'cg_height_m': float(DEFAULT_CG_HEIGHT_M if cg_height_m is None else cg_height_m)}
+    if plan.takeoff is not None:
+        out['takeoff'] = dataclasses.asdict(plan.takeoff)
+    if plan.landing is not None:
+        out['landing'] = dict(dataclasses.asdict(plan.landing),
+                              approach_tas_mps=plan.landing.approach_tas_mps)
+    return out
 
 
 def runway_frame(r):

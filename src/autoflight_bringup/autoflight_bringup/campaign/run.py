@@ -34,7 +34,7 @@ SOURCE_PACKAGES = ('autoflight_common', 'autoflight_bringup', 'plant_sim_node', 
                    'cmd_transform_node', 'autopilot_node', 'traj_gen_node', 'traj_ctrl_node',
                    'system_automation_node', 'gcs_link_node', 'sensors_node', 'navigation_node')
 #: keys of run_fly's result that are no metric of the flight (inputs, or of the machine)
-NOT_METRICS = {'plan', 'plan_file', 'runways', 'controller', 'plant', 'aircraft', 'nodes', 'wind',
+NOT_METRICS = {'plan', 'plan_file', 'runways', 'takeoff_landing', 'controller', 'plant', 'aircraft', 'nodes', 'wind',
                'log_rate_hz', 'clock', 'max_sim_s', 'outer_rate_hz',
                'namespace', 'faults', 'events', 'record', 'bag', 'realtime_factor',
                'headless_us_per_step', 'headless_cpu_us_per_step', 'planned', 'mode_history',
