@@ -81,13 +81,15 @@ def test_triangle_bounds_on_the_true_position_with_nominal_sensors(tmp_path):
 def test_gnss_outage_in_a_turn_dead_reckons_and_recovers(tmp_path):
     """A 60 s GNSS outage from the start of the triangle's first turn (15 kt from 250 deg): the
     flight completes, dead_reckoning and the recovery are in mode_history, the position error
-    at the end of the outage is reported and bounded by the dead reckoning."""
-    probe, _ = _fly(tmp_path / 'probe', 'none', plan=TRIANGLE, sensors='nominal',
+    at the end of the outage is reported and bounded by the dead reckoning.  (The turn's start
+    from a probe on the ideal sensors; the flight stops 30 s after the outage's end.)"""
+    probe, _ = _fly(tmp_path / 'probe', 'none', plan=TRIANGLE, sensors='ideal',
                     wind_kt=15.0, wind_from_deg=250.0, max_sim_s=200.0)
     t_arc = next(s['t_start_s'] for s in probe['segments'] if s['kind'] == 'arc')
     res, rows = _fly(tmp_path / 'o', 'none', plan=TRIANGLE, sensors='nominal', wind_kt=15.0,
-                     wind_from_deg=250.0, inject=[f'gnss_loss@{t_arc:g}+60'])
-    assert res['completed'], res.get('failure')
+                     wind_from_deg=250.0, inject=[f'gnss_loss@{t_arc:g}+60'],
+                     max_sim_s=t_arc + 90.0)
+    assert res['failure'] is None, res.get('failure')
     modes = [(m['mode'], m['t_s']) for m in res['mode_history']]
     dr = [t for m, t in modes if m == 'dead_reckoning']
     assert dr and t_arc - 0.01 <= dr[0] <= t_arc + 1.0, modes

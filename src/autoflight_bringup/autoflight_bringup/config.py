@@ -4,6 +4,8 @@ from pathlib import Path
 
 import yaml
 
+from autoflight_common.params import load_yaml_file
+
 PACKAGE = 'autoflight_bringup'
 #: the /clock rate of `fly` and `step` graphs (plant_sim_node.clock_rate_hz): node clocks
 #: (use_sim_time) advance in 0.1 s steps, the lockstep itself runs on the messages' stamps
@@ -51,8 +53,7 @@ def load_node_params(files, node):
     ``/**`` sections every node gets, as ROS merges them)."""
     out = {}
     for f in files:
-        with open(f) as fh:
-            data = yaml.safe_load(fh) or {}
+        data = load_yaml_file(f) or {}
         for key in ('/**', node):
             sec = (data.get(key) or {}).get('ros__parameters') or {}
             _deep_update(out, sec)

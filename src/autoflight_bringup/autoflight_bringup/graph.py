@@ -27,6 +27,7 @@ from std_msgs.msg import Header
 
 from autoflight_common.cdr import decode_stamp, encode_header
 from autoflight_common.schema import check_files
+from autoflight_common.params import load_yaml_file
 from autoflight_common.registry import NODES as REGISTRY_NODES, TOPICS as REGISTRY_TOPICS, namespace_of
 from autoflight_common.lockstep import CheckGap, StampSync
 from autoflight_common.ros.node_base import PARENT_PID_ENV, Spinner, make_executor
@@ -246,8 +247,7 @@ class Graph:
         self._ns_dir = tempfile.TemporaryDirectory(prefix='autoflight-ns-')
         out = []
         for i, f in enumerate(files):
-            with open(f) as fh:
-                data = yaml.safe_load(fh) or {}
+            data = load_yaml_file(f) or {}
             data = {(k if str(k).startswith('/') else f'{self.namespace}/{k}'): v
                     for k, v in data.items()}
             path = os.path.join(self._ns_dir.name, f'{i}_{os.path.basename(f)}')

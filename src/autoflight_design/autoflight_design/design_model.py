@@ -2,7 +2,8 @@
 selects, so the design tools (``autoflight_design.inner_loop``) never need to know which plant
 it is.  The trim and the linearization themselves are the plant's (``plant_sim_node.trim``,
 ``plant_sim_node.linearize``, ``plant_sim_node.jsbsim_trim``, ``plant_sim_node.jsbsim_linearize``)."""
-import yaml
+
+from autoflight_common.params import load_yaml_file
 
 from plant_sim_node.aircraft import AircraftParams
 
@@ -40,7 +41,6 @@ class DesignModel:
 
 def load_design_model(config_path):
     """The DesignModel of the plant_sim_node section of a parameter file."""
-    with open(config_path) as f:
-        data = yaml.safe_load(f) or {}
+    data = load_yaml_file(config_path) or {}
     p = (data.get('plant_sim_node') or {}).get('ros__parameters') or {}
     return DesignModel(p)

@@ -7,7 +7,7 @@ Every field is a plain float (SI, angles of limits in degrees where the name say
 from dataclasses import dataclass, fields
 import math
 
-import yaml
+from autoflight_common.params import load_yaml_file
 
 #: field name -> (description, constraint) with constraint one of
 #: 'pos' (> 0), 'nonneg' (>= 0), 'neg' (< 0), 'any', 'unit' (0 < x <= 1)
@@ -259,8 +259,7 @@ class AircraftParams:
 
 def load_aircraft(path):
     """Read ``plant_sim_node.ros__parameters.aircraft`` from a YAML file and validate it."""
-    with open(path, 'r', encoding='utf-8') as f:
-        doc = yaml.safe_load(f)
+    doc = load_yaml_file(path)
     try:
         d = doc['plant_sim_node']['ros__parameters']['aircraft']
     except (KeyError, TypeError):
