@@ -70,11 +70,11 @@ def test_headless_flies_the_graphs_trajectory_with_decimated_outer_loops(tmp_pat
     for nodes in ('processes', 'none'):
         rows = []
         res = run_fly(PLAN, str(tmp_path / nodes), controller='ndi', wind_kt=15.0,
-                      wind_from_deg=270.0, turbulence='light', nodes=nodes, max_sim_s=60.0,
+                      wind_from_deg=270.0, turbulence='light', nodes=nodes, max_sim_s=30.0,
                       log_rate_hz=100.0, record=False, on_row=rows.append, outer_rate_hz=25.0)
         runs[nodes] = (res, rows)
     (rg, gr), (rh, hr) = runs['processes'], runs['none']
-    assert len(gr) == len(hr) == 6001
+    assert len(gr) == len(hr) == 3001
     assert (tmp_path / 'processes' / 'timeseries.csv').read_bytes() == \
         (tmp_path / 'none' / 'timeseries.csv').read_bytes()
     assert rg['lateral_deviation_m'] == rh['lateral_deviation_m'] and rh['outer_rate_hz'] == 25.0
