@@ -484,14 +484,15 @@ WPL_WITH_TAKEOFF = '\n'.join([
     '3\t0\t3\t16\t0\t0\t0\t0\t48.30\t11.75\t500\t1', ''])
 
 
-def test_a_mission_with_a_takeoff_needs_airborne(tmp_path):
-    """A campaign over a mission file (ArduPilot's .txt): its takeoff is refused before anything
-    flies, unless the spec says ``airborne: true`` (fly --airborne), which the rows then fly."""
+def test_a_mission_with_a_takeoff_flies_it_or_drops_it_when_airborne(tmp_path):
+    """A campaign over a mission file (ArduPilot's .txt): its takeoff is flown from the runway
+    at home, or dropped when the spec says ``airborne: true`` (fly --airborne)."""
     (tmp_path / 'mission.txt').write_text(WPL_WITH_TAKEOFF)
     raw = dict(plans=['mission.txt'], samples=1, max_sim_s=5.0, keep=0)
-    with pytest.raises(SpecError) as e:
-        spec_from_dict(dict(raw), base_dir=str(tmp_path))
-    assert any('NAV_TAKEOFF' in p and '--airborne' in p for p in e.value.problems), e.value.problems
+    s = spec_from_dict(dict(raw), base_dir=str(tmp_path))
+    info = {'max_sim_s': 5.0, 'log_rate_hz': 20.0}
+    r = crun.fly_task(s.rows()[0], info, s.plan_texts['mission'], keep=0)['row']
+    assert not r['failed'], r['failure']
     with pytest.raises(SpecError) as e:
         spec_from_dict(dict(raw, airborne='yes', adapt=1), base_dir=str(tmp_path))
     assert [p for p in e.value.problems if p.startswith(('airborne:', 'adapt:'))] == [

@@ -8,7 +8,6 @@ import os
 import yaml
 
 from autoflight_bringup import cli
-from traj_gen_node.mission import TAKEOFF_REFUSAL
 
 HOME = (48.25, 11.65, 500)
 
@@ -78,9 +77,11 @@ def test_import_writes_the_yaml_with_the_warnings(tmp_path, capsys):
     src = tmp_path / 'ardu.txt'
     src.write_text(MISSION)
     out = tmp_path / 'plan.yaml'
-    rc, so, err = _run(capsys, 'import', str(src), '--out', str(out))
-    assert rc == 2 and not out.exists()
-    assert err.strip() == ('autoflight: error: %s: item 1 (NAV_TAKEOFF): %s' % (src, TAKEOFF_REFUSAL))
+    took = tmp_path / 'takeoff.yaml'          # the takeoff item: a runway at home
+    rc, so, err = _run(capsys, 'import', str(src), '--out', str(took))
+    assert rc == 0, err
+    assert yaml.safe_load(took.read_text())['takeoff']['runway']['heading_deg'] == 0.0
+    assert 'item 1 (NAV_TAKEOFF): taken off from home' in err
     rc, so, err = _run(capsys, 'import', str(src), '--out', str(out), '--airborne')
     assert rc == 0, err
     text = out.read_text()
@@ -141,8 +142,9 @@ def test_fly_a_mission_file_headless_with_its_warnings(tmp_path, capsys):
     src.write_text(QGC_MISSION)
     rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
                       '--out', str(tmp_path / 'r0'), '--quiet')
-    assert rc == 2 and 'item 1 (NAV_TAKEOFF)' in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / 'r0').exists()
+    assert rc == 0, err                       # a takeoff from home's runway, 20 s of it
+    m0 = json.loads((tmp_path / 'r0' / 'metrics.json').read_text())
+    assert m0['mode_history'][0]['mode'] == 'takeoff_roll' and m0['takeoffs'][0]['lifted_off']
     rc, so, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
                        '--airborne', '--out', str(tmp_path / 'r'), '--quiet')
     assert rc == 0, err
@@ -175,3 +177,46 @@ def test_a_waypoint_airspeed_is_flown_from_its_leg_on(tmp_path, capsys):
     assert float(after[-1]['airspeed_kt']) > 100.0          # and the aircraft speeds up
     m = json.loads((tmp_path / 'r' / 'metrics.json').read_text())
     assert m['planned']['warnings'] == []
+
+
+#: a QGC .plan that ends with a landing: the runway from its items (no takeoff: it starts in
+#: the air over home, 7 km south of the landing), a DO_LAND_START marker as PX4 and ArduPilot
+#: missions have
+LAND_MISSION = '''// QGroundControl: an approach from the south and a landing due north
+{"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+ "geoFence": {"circles": [], "polygons": [], "version": 2},
+ "rallyPoints": {"points": [], "version": 2},
+ "mission": {"cruiseSpeed": 45, "firmwareType": 12, "hoverSpeed": 5, "vehicleType": 1,
+   "version": 2, "plannedHomePosition": [48.185, 11.65, 500],
+   "items": [
+     {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 1, "frame": 3,
+      "params": [0, 0, 0, null, 48.19, 11.65, 200]},
+     {"type": "SimpleItem", "autoContinue": true, "command": 189, "doJumpId": 2, "frame": 2,
+      "params": [0, 0, 0, 0, 0, 0, 0]},
+     {"type": "SimpleItem", "autoContinue": true, "command": 16, "doJumpId": 3, "frame": 3,
+      "params": [0, 0, 0, null, 48.21, 11.65, 200]},
+     {"type": "SimpleItem", "autoContinue": true, "command": 21, "doJumpId": 4, "frame": 3,
+      "params": [0, 0, 0, null, 48.25, 11.65, 0]}
+   ]}}
+'''
+
+
+def test_a_mission_with_a_land_item_lands_to_a_full_stop(tmp_path, capsys):
+    """NAV_LAND of a QGC .plan: the runway along the approach, the glide path's aim point at the
+    LAND position; flown (headless) to a stop on the runway within the calm-air bounds."""
+    src = tmp_path / 'land.plan'
+    src.write_text(LAND_MISSION)
+    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--out', str(tmp_path / 'r'),
+                      '--quiet')
+    assert rc == 0, err
+    assert 'item 4 (NAV_LAND): landed to a full stop' in err
+    assert 'item 3 (NAV_WAYPOINT): altitude 700 m MSL lowered to' in err
+    m = json.loads((tmp_path / 'r' / 'metrics.json').read_text())
+    assert m['completed'], m.get('failure')
+    (ld,) = m['landings']
+    assert ld['touched_down'] and not ld['go_around'] and ld['stopped_on_runway']
+    assert abs(ld['touchdown_centreline_m']) <= 1.5 and ld['touchdown_sink_mps'] <= 0.6
+    # the LAND position is the glide path's aim point, 291 m past the threshold; the flare
+    # ends past it
+    assert 291.0 <= ld['touchdown_along_m'] <= 291.0 + 250.0
+    assert [h['mode'] for h in m['mode_history']][-3:] == ['flare', 'rollout', 'stopped']

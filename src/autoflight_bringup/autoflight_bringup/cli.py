@@ -48,8 +48,9 @@ def build_parser():
     f.add_argument('plan', help='flight plan YAML, or a mission file (QGC .plan, QGC WPL 110; '
                                 'recognised by content)')
     f.add_argument('--airborne', action='store_true',
-                   help="a mission file's TAKEOFF / LAND items are dropped (warned) instead of "
-                        "refused (no takeoff and landing module yet)")
+                   help="a mission file's TAKEOFF / LAND items are dropped (warned): the "
+                        "flight starts and ends in the air (default: flown from and to the "
+                        "runways they give, docs/flight_plans.md)")
     f.add_argument('--out', required=True, help='results directory')
     f.add_argument('--controller', default='ndi', help='ndi | pd | ndi_i | l1 | npfg')
     f.add_argument('--wind-kt', type=float, default=0.0)

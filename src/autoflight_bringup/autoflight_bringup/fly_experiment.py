@@ -62,7 +62,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     graph's namespace (its topics under it: two aircraft on one ROS domain); ``mass_kg`` the
     plant's start mass (``initial.mass_kg``; default the aircraft file's); ``plots=False``
     writes no plots/ (Monte Carlo campaigns); ``airborne``: a mission file's takeoff and
-    landing are dropped (warned) instead of refused; ``adapt`` (``--adapt``) flies what the
+    landing are dropped (warned) instead of flown; ``adapt`` (``--adapt``) flies what the
     aircraft can of the plan (radii raised to the bank limit's minimum, steeper legs accepted),
     ``max_gradient`` (``--max-gradient`` CLIMB[,DESCENT] %) replaces the aircraft file's
     gradient limits; the plan's warnings (what a mission file's translation dropped or adapted,

@@ -148,6 +148,13 @@ def load_plan(params):
         except OSError as e:
             raise ConfigError(f'plan_file {path}: {e}') from None
         src = path
+    from traj_gen_node.mission import MissionError
+    from traj_gen_node.mission_files import detect, mission_to_plan, parse_mission
+    if detect(text) is not None:        # a mission file: its TAKEOFF / LAND items' blocks
+        try:
+            return mission_to_plan(parse_mission(text, src))[0], src
+        except MissionError as e:
+            raise ConfigError(str(e)) from None
     try:
         plan = yaml.safe_load(text)
     except yaml.YAMLError as e:

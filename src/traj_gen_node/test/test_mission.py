@@ -10,8 +10,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 from traj_gen_node.generator import GeneratorConfig, TrajectoryGenerator
-from traj_gen_node.mission import (TAKEOFF_REFUSAL, Home, MissionError, MissionItem, items_to_plan,
-                                   plan_to_items)
+from traj_gen_node.mission import (ASSUMED_RUNWAY_LENGTH_M, Home, MissionError, MissionItem,
+                                   items_to_plan, plan_to_items)
 from traj_gen_node.mission_files import (detect, export_plan, load_flight_plan, mission_to_plan,
                                          parse_mission, parse_qgc_plan, parse_wpl,
                                          strip_json_comments, write_qgc_plan, write_wpl)
@@ -128,9 +128,13 @@ def test_wpl_mission_translates_with_every_drop_warned():
 
 def test_qgc_plan_with_comments_takeoff_jumps_and_speed():
     m = parse_qgc_plan(QGC, 'survey.plan')
-    with pytest.raises(MissionError) as e:
-        mission_to_plan(m)
-    assert e.value.problems == ['item 1 (NAV_TAKEOFF): ' + TAKEOFF_REFUSAL]
+    plan, warnings = mission_to_plan(m)           # the takeoff from home, towards its position
+    rwy = plan['takeoff']['runway']
+    assert (rwy['lat_deg'], rwy['lon_deg'], rwy['elevation_m']) == (48.25, 11.65, 500.0)
+    assert rwy['heading_deg'] == pytest.approx(90.0, abs=0.01)     # 48.25, 11.66: due east
+    assert rwy['length_m'] == ASSUMED_RUNWAY_LENGTH_M and 'start' not in plan
+    assert plan['takeoff']['handover_height_m'] == 500.0
+    assert any('item 1 (NAV_TAKEOFF): taken off from home' in w for w in warnings)
     plan, warnings = mission_to_plan(m, airborne=True)
     wps = plan['waypoints']
     # 2, 3, 5, (jump to 3) x2: 3, 5, 3, 5, then the loiter time 8
@@ -192,8 +196,7 @@ def test_bad_items_every_problem_at_once():
         'item 4 (DO_JUMP): repeat count -1: an endless loop cannot be flown as a plan (give a '
         'repeat count)',
         'item 5 (NAV_WAYPOINT): position lat 0, lon 0 (the current position: not a plan '
-        'waypoint)',
-        'item 6 (NAV_LAND): ' + TAKEOFF_REFUSAL]
+        'waypoint)']
     assert str(e.value).startswith('bad.plan: item 1')
 
 
@@ -396,15 +399,83 @@ def test_a_jump_back_to_the_same_waypoint_is_merged():
 
 
 def test_the_plan_file_parameter_takes_a_mission_file(tmp_path):
-    from autoflight_common.params import ConfigError
     from traj_gen_node.step import TrajGenStep
     f = tmp_path / 'survey.plan'
     f.write_text(QGC)
-    with pytest.raises(ConfigError, match=r'item 1 \(NAV_TAKEOFF\): a mission item names no runway'):
-        TrajGenStep({'plan_file': str(f)})
+    assert TrajGenStep({'plan_file': str(f)}).plan.takeoff is not None      # from the runway
     step = TrajGenStep({'plan_file': str(f), 'airborne': True})
     assert len(step.plan.waypoints) == 8 and len(step.plan_warnings) == 4
     assert step.core.airspeed_cmd_kt == pytest.approx(step.plan.airspeed_kt)
     fast = TrajGenStep({'plan_file': str(f), 'airborne': True, 'airspeed_kt': 120.0})
     assert fast.plan.airspeed_kt == 120.0                 # --airspeed-kt replaces them all
     assert all(w.airspeed_kt is None for w in fast.plan.waypoints)
+
+
+def _land_mission(p_alt=300.0, p_lat=48.18, land=(48.25, 11.65), frame=REL):
+    """TAKEOFF (towards the first waypoint), three waypoints, the last due south of the LAND
+    position (a turn of 90 deg onto the final): the final approach is due north onto it."""
+    return [MissionItem(1, frame, mavlink.MAV_CMD_NAV_TAKEOFF, z=150.0),
+            MissionItem(2, frame, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.65, z=300.0),
+            MissionItem(3, frame, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.18, y=11.55, z=300.0),
+            MissionItem(4, frame, mavlink.MAV_CMD_NAV_WAYPOINT, x=p_lat, y=11.65, z=p_alt),
+            MissionItem(5, frame, mavlink.MAV_CMD_NAV_LAND, x=land[0], y=land[1], z=0.0),
+            MissionItem(6, frame, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.31, y=11.65, z=300.0)]
+
+
+def test_takeoff_and_land_items_become_the_runway_blocks():
+    """NAV_TAKEOFF: the runway at home towards the first waypoint, the climb-out to its altitude;
+    NAV_LAND: the runway along the line from the waypoint before it, its threshold the default
+    aim-point distance before the LAND position, the final approach fix where the 3 deg glide
+    path has that waypoint's height; items after LAND dropped; the plan validates and its
+    approach joins the glide path (docs/mission_files.md#takeoff-and-landing)."""
+    from traj_gen_node.runway import DEFAULT_CG_HEIGHT_M, DEFAULT_TCH_M
+    plan, w = items_to_plan(_land_mission(), HOME)
+    to, ld = plan['takeoff'], plan['landing']
+    assert to['runway']['heading_deg'] == pytest.approx(0.0, abs=1e-6)      # towards item 2
+    assert to['handover_height_m'] == 150.0 and 'start' not in plan
+    assert ld['runway']['heading_deg'] == pytest.approx(0.0, abs=0.01)      # due north
+    assert ld['runway']['elevation_m'] == 500.0
+    aim = DEFAULT_TCH_M / math.tan(math.radians(3.0))
+    lat_thr = ld['runway']['lat_deg']
+    assert (48.25 - lat_thr) * 111_200 == pytest.approx(aim, rel=0.01)      # aim point = LAND
+    faf = (300.0 - DEFAULT_CG_HEIGHT_M) / math.tan(math.radians(3.0)) - aim
+    assert ld['final_approach_fix_m'] == pytest.approx(faf, abs=0.1)
+    assert [x['lat_deg'] for x in plan['waypoints']] == [48.30, 48.18, 48.18]
+    assert any(x.startswith('item 6 (NAV_WAYPOINT): after the landing (item 5)') for x in w)
+    assert any(x.startswith('item 5 (NAV_LAND): landed to a full stop') for x in w)
+    p = parse_plan(plan, 'mission')
+    assert p.takeoff is not None and p.landing is not None
+    assert p.approach_waypoints == 2 and len(p.waypoints) == 5
+
+
+def test_a_waypoint_above_the_glide_path_is_lowered_onto_it_after_its_turn():
+    plan, w = items_to_plan(_land_mission(p_alt=600.0), HOME)
+    last = plan['waypoints'][-1]
+    assert last['alt_m'] < 1100.0
+    assert any('item 4 (NAV_WAYPOINT): altitude 1100 m MSL lowered to' in x for x in w)
+    parse_plan(plan, 'mission')
+
+
+def test_takeoff_and_land_problems_every_one_at_once():
+    items = _land_mission(p_lat=48.245)[:5]          # item 4 too close to the landing
+    items[0] = MissionItem(1, REL, mavlink.MAV_CMD_NAV_TAKEOFF, z=5.0)
+    with pytest.raises(MissionError) as e:
+        items_to_plan(items, HOME)
+    p = e.value.problems
+    assert len(p) == 2
+    assert p[0] == 'item 1 (NAV_TAKEOFF): the climb-out to 5 m above home is outside 15..3000 m'
+    assert p[1].startswith('item 5 (NAV_LAND): item 4, the waypoint before it, is ') and \
+        'a final approach after its turn of' in p[1]
+    low = _land_mission(p_alt=40.0)
+    with pytest.raises(MissionError, match=r'item 4 \(NAV_WAYPOINT\): 40 m above the landing '
+                                           r'runway, it meets the 3 deg glide path'):
+        items_to_plan(low, HOME)
+    late = [MissionItem(1, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.65, z=300.0),
+            MissionItem(2, REL, mavlink.MAV_CMD_NAV_TAKEOFF, z=150.0),
+            MissionItem(3, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.60, z=300.0)]
+    with pytest.raises(MissionError, match=r'item 2 \(NAV_TAKEOFF\): a takeoff after item 1'):
+        items_to_plan(late, HOME)
+    # --airborne: both dropped, warned, the flight in the air as before
+    plan, w = items_to_plan(_land_mission(), HOME, airborne=True)
+    assert 'takeoff' not in plan and 'landing' not in plan and 'start' in plan
+    assert any('item 5 (NAV_LAND): dropped (--airborne' in x for x in w)

@@ -90,13 +90,23 @@ _PARAM_NAMES = {
     DO_CHANGE_SPEED: {3: 'throttle', 4: 'relative'},
     DO_JUMP: {},
     RETURN_TO_LAUNCH: {},
+    TAKEOFF: {1: 'minimum pitch', 4: 'yaw'},
+    LAND: {1: 'abort altitude', 2: 'precision land mode', 4: 'yaw'},
 }
 _USED = {
     NAV_WAYPOINT: (), LOITER_UNLIM: (3,), LOITER_TURNS: (1, 3), LOITER_TIME: (1, 3),
     LOITER_TO_ALT: (2,), DO_CHANGE_SPEED: (1, 2), DO_JUMP: (1, 2), RETURN_TO_LAUNCH: (),
+    TAKEOFF: (), LAND: (),
 }
-TAKEOFF_REFUSAL = ('a mission item names no runway (heading, length): give the plan a takeoff: or '
-                   'landing: block (docs/flight_plans.md#takeoff-and-landing); --airborne drops it')
+#: the runway a TAKEOFF or LAND item is flown on, which a mission does not describe: its length
+#: and width are assumed (warned), its heading comes from the items (docs/mission_files.md)
+ASSUMED_RUNWAY_LENGTH_M = 2000.0
+ASSUMED_RUNWAY_WIDTH_M = 30.0
+#: a TAKEOFF item closer to home than this has no direction of its own: the runway points to
+#: the first waypoint
+TAKEOFF_POSITION_MIN_M = 100.0
+#: the shortest final approach (from the waypoint before LAND to the threshold) flown
+MIN_FINAL_M = 1000.0
 
 
 def command_name(command):
@@ -146,7 +156,8 @@ def items_to_plan(items, home, *, name='mission', source='<mission>', airborne=F
                   airspeed_kt=None, terrain_alt_m=None):
     """(plan mapping, warnings) of a list of MissionItem flown from ``home`` (a Home).
     ``items``: the mission without home (ArduPilot's seq 0; DO_JUMP targets are seq numbers).
-    ``airborne``: takeoff and land items are dropped with a warning instead of refused.
+    ``airborne``: takeoff and land items are dropped with a warning (default: the takeoff: and
+    landing: blocks of the runways they imply, :func:`_runway_blocks`).
     ``terrain_alt_m``: the terrain elevation assumed for terrain frames (default: home's).
     ``airspeed_kt``: the plan's airspeed where no DO_CHANGE_SPEED precedes the first waypoint
     (None: the plan's default).
@@ -199,6 +210,7 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
 
     waypoints = []
     wp_items = []
+    takeoff_it = land_it = None
     pending_speed = None          # (airspeed_kt, item) waiting for the next waypoint
     plan_speed = airspeed_kt
     ended_by = None
@@ -207,10 +219,12 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         cmd = it.command
         if ended_by is not None:
             if it.command != DO_JUMP:
-                warnings.append('%s: after the endless %s (item %d), never reached: dropped'
-                                % (_label(it), command_name(ended_by.command), ended_by.seq))
+                warnings.append('%s: after the %s (item %d), never reached: dropped'
+                                % (_label(it), 'landing' if ended_by.command == LAND else
+                                   'endless ' + command_name(ended_by.command), ended_by.seq))
             continue
-        warnings += _unused_params(it)
+        if not (cmd in _TAKEOFF_LAND and airborne):       # (a dropped item's are moot)
+            warnings += _unused_params(it)
         if cmd == DO_JUMP:
             continue
         if cmd == DO_CHANGE_SPEED:
@@ -221,10 +235,21 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
                                     % (_label(pending_speed[1]), it.seq))
                 pending_speed = (spd, it)
             continue
-        if cmd in _TAKEOFF_LAND:
+        if cmd in _TAKEOFF_LAND and airborne:
             warnings.append('%s: dropped (--airborne: %s)'
                             % (_label(it), 'the flight starts in the air' if cmd == TAKEOFF
                                else 'the flight ends in the air'))
+            continue
+        if cmd == TAKEOFF:
+            if takeoff_it is not None or waypoints:
+                problems.append('%s: a takeoff after %s: the takeoff must be the first '
+                                'position item' % (_label(it), 'item %d' % (
+                                    takeoff_it.seq if takeoff_it is not None else wp_items[0])))
+            takeoff_it = it
+            continue
+        if cmd == LAND:
+            land_it = it
+            ended_by = it
             continue
         if cmd == RETURN_TO_LAUNCH:
             alt = waypoints[-1]['alt_m'] if waypoints else h_alt
@@ -268,16 +293,164 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         wp_items.append(it.seq)
     if pending_speed is not None:
         warnings.append('%s: no waypoint follows: dropped' % _label(pending_speed[1]))
-    if len(waypoints) < 2:
-        raise MissionError(['the mission has %d waypoint%s to fly (need two or more)'
-                            % (len(waypoints), '' if len(waypoints) == 1 else 's')], source)
+    blocks = {}
+    if takeoff_it is not None or land_it is not None:
+        blocks = _runway_blocks(takeoff_it, land_it, waypoints, wp_items, (h_lat, h_lon, h_alt),
+                                terrain, problems, warnings, plan_speed)
+    if problems:
+        raise MissionError(problems, source)
+    need = 1 if land_it is not None else 2        # a landing adds its final approach fix
+    if len(waypoints) < need:
+        raise MissionError(['the mission has %d waypoint%s to fly%s (need %s)'
+                            % (len(waypoints), '' if len(waypoints) == 1 else 's',
+                               ' before the final approach' if land_it is not None else '',
+                               'one or more' if need == 1 else 'two or more')], source)
     plan = {'name': name}
     if plan_speed is not None:
         plan['airspeed_kt'] = plan_speed
     plan['origin'] = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': h_alt}
-    plan['start'] = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': waypoints[0]['alt_m']}
+    if takeoff_it is None:
+        plan['start'] = {'lat_deg': h_lat, 'lon_deg': h_lon, 'alt_m': waypoints[0]['alt_m']}
+    plan.update(blocks)
     plan['waypoints'] = waypoints
     return plan, _unique(warnings), wp_items
+
+
+def _has_position(it):
+    return not (_num(it.x) == 0.0 and _num(it.y) == 0.0)
+
+
+def _turn_room_m(turn_rad, airspeed_kt):
+    """The straight a fly-by turn of ``turn_rad`` needs after its waypoint at ``airspeed_kt``
+    (an estimate for any aircraft: radius at 25 deg of bank, 3 s of roll-in, 20 % margin)."""
+    v = (airspeed_kt or 90.0) / KT_PER_MPS
+    r = v * v / (9.80665 * math.tan(math.radians(25.0)))
+    return 1.2 * (r * math.tan(min(abs(turn_rad), math.radians(170.0)) / 2.0) + 3.0 * v)
+
+
+def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, problems, warnings,
+                   airspeed_kt=None):
+    """The plan's takeoff: and landing: blocks of a TAKEOFF and a LAND item (docs/
+    mission_files.md#takeoff-and-landing).  A mission names no runway: the takeoff runs from
+    home towards the TAKEOFF item's position (or the first waypoint), the landing lands along
+    the line from the waypoint before LAND to the LAND position, which is the glide path's aim
+    point; lengths and widths are assumed (warned).  The waypoint before LAND becomes the final
+    approach begins at it: level at its altitude to where the glide path has that height (the
+    final approach fix, 1 km after it or more; a waypoint above the glide path is lowered to
+    it, warned)."""
+    from autoflight_common.geodesy import LocalFrame
+    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG, DEFAULT_TCH_M
+    h_lat, h_lon, h_alt = home
+    frame = LocalFrame(h_lat, h_lon, 0.0)
+
+    def ne(lat, lon):
+        n, e, _ = frame.to_ned(lat, lon, 0.0)
+        return float(n), float(e)
+
+    def bearing_deg(a, b):
+        return math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) % 360.0
+
+    out = {}
+    dims = '%g m x %g m' % (ASSUMED_RUNWAY_LENGTH_M, ASSUMED_RUNWAY_WIDTH_M)
+    if takeoff_it is not None:
+        lab = _label(takeoff_it)
+        to_alt = _waypoint(takeoff_it, h_alt, terrain)['alt_m']
+        if _has_position(takeoff_it) and math.hypot(*ne(takeoff_it.x, takeoff_it.y)) \
+                >= TAKEOFF_POSITION_MIN_M:
+            target, towards = ne(takeoff_it.x, takeoff_it.y), 'its position'
+        elif waypoints:
+            target = ne(waypoints[0]['lat_deg'], waypoints[0]['lon_deg'])
+            towards = 'item %d, the first waypoint' % wp_items[0]
+        else:
+            target = None
+            problems.append('%s: no position and no waypoint after it: the direction of the '
+                            'takeoff is unknown' % lab)
+        hand = to_alt - h_alt
+        if not 15.0 <= hand <= 3000.0:
+            problems.append('%s: the climb-out to %s m above home is outside 15..3000 m'
+                            % (lab, _fmt(hand)))
+        if target is not None and 15.0 <= hand <= 3000.0:
+            hdg = round(bearing_deg((0.0, 0.0), target), 3) % 360.0
+            out['takeoff'] = {'runway': {'lat_deg': h_lat, 'lon_deg': h_lon, 'elevation_m': h_alt,
+                                         'heading_deg': hdg,
+                                         'length_m': ASSUMED_RUNWAY_LENGTH_M,
+                                         'width_m': ASSUMED_RUNWAY_WIDTH_M},
+                              'handover_height_m': round(hand, 3)}
+            warnings.append('%s: taken off from home on a runway the mission does not name: '
+                            'heading %s deg true (towards %s), %s assumed; the climb-out to %s m '
+                            'above it, then the route (a takeoff: block names the runway)'
+                            % (lab, _fmt(hdg), towards, dims, _fmt(hand)))
+    if land_it is not None:
+        lab = _label(land_it)
+        if not _has_position(land_it):
+            problems.append('%s: no position (lat 0, lon 0): where to land is unknown' % lab)
+            return out
+        if not waypoints:
+            problems.append('%s: no waypoint before it: the direction of the approach is '
+                            'unknown' % lab)
+            return out
+        elev = _waypoint(land_it, h_alt, terrain)['alt_m']
+        last = waypoints[-1]
+        from_seq = wp_items[-1]
+        P, L = ne(last['lat_deg'], last['lon_deg']), ne(land_it.x, land_it.y)
+        tg = math.tan(math.radians(DEFAULT_GLIDE_PATH_DEG))
+        aim = DEFAULT_TCH_M / tg
+        d_p = math.hypot(L[0] - P[0], L[1] - P[1]) - aim     # P -> the threshold
+        hdg_rad = math.atan2(L[1] - P[1], L[0] - P[0])
+        if len(waypoints) > 1:            # the turn at P onto the final needs its room
+            Q = ne(waypoints[-2]['lat_deg'], waypoints[-2]['lon_deg'])
+        elif takeoff_it is not None:
+            Q = (0.0, 0.0)
+        else:
+            Q = None
+        turn = 0.0 if Q is None else (hdg_rad - math.atan2(P[1] - Q[1], P[0] - Q[0])
+                                      + math.pi) % (2.0 * math.pi) - math.pi
+        room = max(MIN_FINAL_M, _turn_room_m(turn, last.get('airspeed_kt') or airspeed_kt))
+        if d_p < room + MIN_FINAL_M:
+            problems.append('%s: item %d, the waypoint before it, is %s m from the runway '
+                            'threshold (%s m before the landing position): a final approach '
+                            'after its turn of %s deg needs %s m or more'
+                            % (lab, from_seq, _fmt(round(d_p, 1)), _fmt(round(aim, 1)),
+                               _fmt(round(math.degrees(abs(turn)))),
+                               _fmt(round(room + MIN_FINAL_M))))
+            return out
+        # the final: level at P's altitude from P, down the glide path from where it has P's
+        # height (the final approach fix), after the room P's turn onto the final needs
+        d_faf = (last['alt_m'] - elev - DEFAULT_CG_HEIGHT_M) / tg - aim
+        if d_faf < MIN_FINAL_M:
+            problems.append('item %d (%s): %s m above the landing runway, it meets the %g deg '
+                            'glide path %s m before the threshold: too low for a final approach '
+                            '(%g m or more)' % (from_seq, command_name(NAV_WAYPOINT) if
+                                                last['type'] == 'fly_by' else 'loiter',
+                                                _fmt(round(last['alt_m'] - elev, 1)),
+                                                DEFAULT_GLIDE_PATH_DEG,
+                                                _fmt(round(max(d_faf, 0.0), 1)), MIN_FINAL_M))
+            return out
+        if d_faf > d_p - room:              # above the glide path: joined after P's turn
+            d_faf = d_p - room
+            alt = round(elev + DEFAULT_CG_HEIGHT_M + (aim + d_faf) * tg, 1)
+            warnings.append('item %d (%s): altitude %s m MSL lowered to %s m: above the %g deg '
+                            'glide path at its distance, it joins it %s m after it (the final '
+                            'approach fix of the landing, item %d)' % (from_seq, command_name(NAV_WAYPOINT) if last['type']
+                                          == 'fly_by' else 'loiter', _fmt(last['alt_m']),
+                                          _fmt(alt), DEFAULT_GLIDE_PATH_DEG,
+                                          _fmt(round(room)), land_it.seq))
+            last['alt_m'] = alt
+        hdg = round(math.degrees(hdg_rad) % 360.0, 3) % 360.0
+        tn, te = L[0] - aim * math.cos(hdg_rad), L[1] - aim * math.sin(hdg_rad)
+        t_lat, t_lon = frame.horizontal_to_geodetic(tn, te, 0.0)
+        out['landing'] = {'runway': {'lat_deg': round(t_lat, 9), 'lon_deg': round(t_lon, 9),
+                                     'elevation_m': elev, 'heading_deg': hdg,
+                                     'length_m': ASSUMED_RUNWAY_LENGTH_M,
+                                     'width_m': ASSUMED_RUNWAY_WIDTH_M},
+                          'final_approach_fix_m': round(d_faf, 1)}
+        warnings.append('%s: landed to a full stop on a runway the mission does not name: '
+                        'heading %s deg true (from item %d), its threshold %s m before the '
+                        'landing position (the glide path\'s aim point), %s assumed (a landing: '
+                        'block names the runway); the final approach fix %s m before the '
+                        'threshold' % (lab, _fmt(hdg), from_seq, _fmt(round(aim, 1)), dims,
+                                       _fmt(round(d_faf, 1))))
+    return out
 
 
 def _unique(seq):
@@ -298,9 +471,7 @@ def _check_item(it, by_seq, airborne):
     out = []
     lab = _label(it)
     cmd = it.command
-    if cmd in _TAKEOFF_LAND and not airborne:
-        out.append('%s: %s' % (lab, TAKEOFF_REFUSAL))
-    if cmd in _NAV_POSITION:
+    if cmd in _NAV_POSITION or (cmd in _TAKEOFF_LAND and not airborne):
         if it.frame not in _FRAMES_MSL + _FRAMES_REL + _FRAMES_TERRAIN:
             out.append('%s: frame %s is not supported (GLOBAL, GLOBAL_RELATIVE_ALT, '
                        'GLOBAL_TERRAIN_ALT and their _INT variants)' % (lab, frame_name(it.frame)))
@@ -309,7 +480,7 @@ def _check_item(it, by_seq, airborne):
             out.append('%s: latitude %s outside -90..90 deg' % (lab, it.x))
         if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
             out.append('%s: longitude %s outside -180..180 deg' % (lab, it.y))
-        if lat == 0.0 and lon == 0.0:
+        if lat == 0.0 and lon == 0.0 and cmd in _NAV_POSITION:
             out.append('%s: position lat 0, lon 0 (the current position: not a plan waypoint)'
                        % lab)
         if not math.isfinite(z):

@@ -530,7 +530,8 @@ class _Parser:
         n0 = len(self.problems)
         self.origin = self.soft(self.parse_origin, obj.get('origin'))
         self.origin_bad = len(self.problems) > n0
-        waypoints = self.soft(self.parse_waypoints, obj.get('waypoints'), 'waypoints' in obj)
+        waypoints = self.soft(self.parse_waypoints, obj.get('waypoints'), 'waypoints' in obj,
+                              1 if obj.get('landing') is not None else 2)
         start = self.soft(self.parse_start, obj.get('start'), waypoints)
         events = self.soft(self.parse_events, obj.get('events'))
         takeoff = landing = None
@@ -578,15 +579,18 @@ class _Parser:
             raise _Skipped
         return LocalFrame(lat, lon, 0.0 if alt is None else alt)
 
-    def parse_waypoints(self, obj, present):
+    def parse_waypoints(self, obj, present, min_n=2):
+        """The route's waypoints: two or more, one or more with a landing: block (which adds
+        its final approach fix and a point on the glide path)."""
+        n_txt = 'two or more' if min_n == 2 else 'one or more'
         if obj is None:
-            raise self.err('waypoints', 'missing (a list of two or more waypoints)'
-                           if not present else 'empty (need two or more waypoints)')
+            raise self.err('waypoints', 'missing (a list of %s waypoints)' % n_txt
+                           if not present else 'empty (need %s waypoints)' % n_txt)
         if not isinstance(obj, list):
-            raise self.err('waypoints', 'must be a list of two or more waypoints, got %s'
-                           % _show(obj))
-        if len(obj) < 2:
-            raise self.err('waypoints', 'need two or more waypoints, got %d' % len(obj))
+            raise self.err('waypoints', 'must be a list of %s waypoints, got %s'
+                           % (n_txt, _show(obj)))
+        if len(obj) < min_n:
+            raise self.err('waypoints', 'need %s waypoints, got %d' % (n_txt, len(obj)))
         wps = [self.soft(self.parse_waypoint, w, i) for i, w in enumerate(obj)]
         for i in range(1, len(wps)):
             a, b = wps[i - 1], wps[i]
@@ -668,8 +672,10 @@ class _Parser:
         if heading is None:
             if math.hypot(w0.north_m - n, w0.east_m - e) >= MIN_WAYPOINT_SPACING_M:
                 heading = math.atan2(w0.east_m - e, w0.north_m - n)   # towards waypoints[0]
-            else:
+            elif len(wps) > 1:
                 heading = math.atan2(wps[1].east_m - w0.east_m, wps[1].north_m - w0.north_m)
+            else:                   # one waypoint before a landing's approach: north
+                heading = 0.0
             heading = float(wrap_pi(heading))
         return {'north_m': n, 'east_m': e, 'alt_m': w0.alt_m if alt is None else alt,
                 'heading_rad': heading}

@@ -72,7 +72,8 @@ SCHEMA = Schema('traj_gen_node', LOCKSTEP + STATE + [
     Param('plan_file', NO_DEFAULT, '', 'the flight plan: YAML, QGC .plan or QGC WPL 110 mission '
           '(by content; autoflight fly sets it); required', type='str'),
     Param('airborne', False, '', 'a mission file\'s TAKEOFF / LAND items are dropped (warned) '
-          'instead of refused (autoflight fly --airborne)', **_WITH_PLAN),
+          'instead of flown as takeoff: / landing: blocks (autoflight fly --airborne)',
+          **_WITH_PLAN),
     Param('airspeed_limits_kt', list(DEFAULT_AIRSPEED_LIMITS_KT), 'kt', '[min, max] of the '
           'plan\'s commanded airspeed (and of airspeed_kt)', min=0.0, length=2, **_WITH_PLAN),
     Param('airspeed_kt', 0.0, 'kt', 'replaces the plan\'s commanded airspeed (autoflight fly '
