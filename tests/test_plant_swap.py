@@ -27,11 +27,14 @@ def test_no_controller_package_imports_jsbsim_or_branches_on_the_plant():
 
 @pytest.mark.slow
 def test_c172p_flies_the_plan_through_the_graph(tmp_path):
-    """The same executables with another parameter file fly a JSBSim c172p in 15 kt of wind."""
+    """The same executables with another parameter file fly a JSBSim c172p in 15 kt of wind
+    through the graph: 90 s of the plan, its first turn and climb (the whole plan, and the c172p's
+    takeoff, circuit and landing: headless, tests/test_takeoff_landing_c172p.py; headless = the
+    graph: tests/test_headless.py)."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
-                  nodes='single', aircraft='c172p', record=False)
+                  nodes='single', aircraft='c172p', record=False, max_sim_s=90.0)
     assert res['plant'] == 'jsbsim:c172p'
-    assert res['completed'], res.get('failure')
+    assert res['failure'] is None and res['sim_time_s'] >= 89.9, res.get('failure')
     assert res['lateral_deviation_m']['max_abs'] <= 15.0
     assert res['lateral_deviation_m']['rms'] <= 3.0
     assert res['vertical_deviation_m']['max_abs'] <= 8.0
