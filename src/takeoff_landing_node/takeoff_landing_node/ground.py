@@ -59,12 +59,17 @@ class GroundGains:
     k_q: float = 0.5                     # elevator per rad/s of pitch rate (rotate)
     elevator_max_deg: float = 15.0
     elevator_rollout_deg: float = 0.0
-    #: the decrab of the flare: rudder per rad of heading error and per rad/s of yaw rate (the
-    #: trajectory controller banks into the wind to hold the centre line: a wing-low touchdown)
-    k_decrab: float = 2.0
+    #: the decrab of the flare, a "kick" in the last metre: rudder per rad of heading error and
+    #: per rad/s of yaw rate, the wings held level (aileron = -(k_phi phi + k_p p) with the
+    #: decrab's gains) instead of the trajectory controller's bank into the wind, which grows with
+    #: the sideslip the decrab makes and, with the gusts, exceeded 5 deg at touchdown
+    k_decrab: float = 3.0
     k_decrab_r: float = 1.0
-    decrab_height_m: float = 3.0         # the decrab from this wheel height on (the drift it
-                                         # causes has the last seconds only)
+    decrab_height_m: float = 1.0         # the decrab from this wheel height on (the drift it
+                                         # causes has the last second or two only)
+    decrab_wings_level: bool = True
+    decrab_k_phi: float = 4.0
+    decrab_k_p: float = 1.0
 
 
 def _clip(v, lim):
@@ -142,6 +147,9 @@ class GroundLaw:
         if phase == FLARE and u.height_m <= g.decrab_height_m:   # decrab: onto the runway's
             c['rudder'] = _clip(g.k_decrab * u.heading_err + g.k_decrab_r * u.r,
                                 math.radians(g.rudder_max_deg))
+            if g.decrab_wings_level:
+                c['aileron'] = _clip(-g.decrab_k_phi * u.phi - g.decrab_k_p * u.p,
+                                     math.radians(g.aileron_max_deg))
         if phase not in GROUND_PHASES:
             self._brake_i = 0.0
             return c

@@ -68,6 +68,10 @@ _GROUND = {
     'k_decrab': ('rad/rad', 'flare: rudder per rad of heading error to the runway (decrab)'),
     'k_decrab_r': ('rad s/rad', 'flare: rudder per rad/s of yaw rate'),
     'decrab_height_m': ('m', 'flare: the decrab from this wheel height above the runway on'),
+    'decrab_wings_level': ('', 'flare: the decrab holds the wings level (the aileron law '
+                           'decrab_k_phi, decrab_k_p instead of the trajectory controller\'s bank)'),
+    'decrab_k_phi': ('rad/rad', 'flare, decrab: aileron per rad of bank'),
+    'decrab_k_p': ('rad s/rad', 'flare, decrab: aileron per rad/s of roll rate'),
 }
 #: MonitorConfig's fields as parameters: (unit, description)
 _MONITOR = {

@@ -82,9 +82,14 @@ def test_decrab_in_the_last_metres_of_the_flare():
     """Below decrab_height_m the flare's rudder yaws the nose onto the runway heading: nose
     right of it (heading error > 0) -> rudder > 0 (trailing edge left, nose left)."""
     law = GroundLaw()
-    assert math.isnan(law.command(FLARE, GroundInputs(heading_err=0.1, height_m=5.0), 0.01)['rudder'])
-    assert law.command(FLARE, GroundInputs(heading_err=0.1, height_m=2.0), 0.01)['rudder'] > 0.0
-    assert law.command(FLARE, GroundInputs(heading_err=-0.1, height_m=2.0), 0.01)['rudder'] < 0.0
+    above = law.command(FLARE, GroundInputs(heading_err=0.1, phi=0.05, height_m=2.0), 0.01)
+    assert math.isnan(above['rudder']) and math.isnan(above['aileron'])   # the controllers'
+    assert law.command(FLARE, GroundInputs(heading_err=0.1, height_m=0.8), 0.01)['rudder'] > 0.0
+    assert law.command(FLARE, GroundInputs(heading_err=-0.1, height_m=0.8), 0.01)['rudder'] < 0.0
+    # ... and holds the wings level: right wing down (phi > 0) -> left aileron (< 0)
+    c = law.command(FLARE, GroundInputs(heading_err=0.1, phi=0.05, height_m=0.8), 0.01)
+    assert c['aileron'] == pytest.approx(-law.g.decrab_k_phi * 0.05)
+    assert math.isnan(c['elevator']) and math.isnan(c['nose_wheel'])      # the flare's own
 
 
 def test_crosswind_aileron_fades_with_speed_and_wings_are_held_level():
