@@ -4,6 +4,7 @@ import os
 import sys
 
 import pytest
+import yaml
 
 from autoflight_common.geodesy import LocalFrame
 from traj_gen_node.runway import (DEFAULT_TCH_M, BlockError, Runway, parse_blocks,
@@ -123,14 +124,31 @@ def test_speeds_against_the_stall_and_aircraft_parameters():
                      aircraft=heavy)
 
 
-def test_a_plan_with_blocks_exports_its_route_and_says_what_it_drops():
-    """A mission has no runway: the blocks are not exported, said in a warning each; the
-    c172p's plan exports although its speeds are below the DA42's (geometry only)."""
-    from traj_gen_node.mission_files import export_plan
+def test_a_plan_with_blocks_exports_takeoff_and_land_items_that_import_back():
+    """The blocks become NAV_TAKEOFF (home at the runway's start) and, for the landing, a
+    waypoint on the extended centre line before the FAF and NAV_LAND at the aim point; what a
+    mission cannot hold (runway length, width, flaps, speeds) is said in a warning each.  Imported
+    back: the same runway headings, elevations, climb-out height and FAF.  The c172p's plan
+    exports although its speeds are below the DA42's (geometry only)."""
+    from traj_gen_node.mission_files import export_plan, mission_to_plan, parse_mission
+    from traj_gen_node.plan import parse_plan
     plans = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'autoflight_bringup',
                          'plans')
     for name in ('circuit.yaml', 'circuit_c172p.yaml'):
-        text, warnings = export_plan(os.path.join(plans, name), 'plan')
-        assert any(w.startswith('takeoff: not exported') for w in warnings), warnings
-        assert any(w.startswith('landing: not exported') for w in warnings), warnings
-        assert '"mission"' in text
+        src = os.path.join(plans, name)
+        text, warnings = export_plan(src, 'plan')
+        assert any(w.startswith('takeoff: exported as NAV_TAKEOFF') for w in warnings), warnings
+        assert any(w.startswith('landing: exported as a waypoint') for w in warnings), warnings
+        back, w2 = mission_to_plan(parse_mission(text, 'back.plan'))
+        assert not any('lowered' in w for w in w2), w2
+        a = parse_plan(back, 'back', aircraft=False)
+        with open(src) as f:
+            b = parse_plan(yaml.safe_load(f), name, aircraft=False)
+        for x, y in ((a.takeoff, b.takeoff), (a.landing, b.landing)):
+            assert x.runway.heading_deg == pytest.approx(y.runway.heading_deg, abs=1e-6)
+            assert x.runway.elevation_m == y.runway.elevation_m
+            assert x.runway.north_m == pytest.approx(y.runway.north_m, abs=0.01)
+            assert x.runway.east_m == pytest.approx(y.runway.east_m, abs=0.01)
+        assert a.takeoff.handover_height_m == b.takeoff.handover_height_m
+        assert a.landing.final_approach_fix_m == pytest.approx(b.landing.final_approach_fix_m,
+                                                               abs=0.1)

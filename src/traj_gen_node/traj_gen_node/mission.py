@@ -426,7 +426,9 @@ def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, prob
                                                 DEFAULT_GLIDE_PATH_DEG,
                                                 _fmt(round(max(d_faf, 0.0), 1)), MIN_FINAL_M))
             return out
-        if d_faf > d_p - room:              # above the glide path: joined after P's turn
+        if d_p - room < d_faf <= d_p - room + 0.5:     # on it (an exported landing: rounding)
+            d_faf = d_p - room
+        elif d_faf > d_p - room:            # above the glide path: joined after P's turn
             d_faf = d_p - room
             alt = round(elev + DEFAULT_CG_HEIGHT_M + (aim + d_faf) * tg, 1)
             warnings.append('item %d (%s): altitude %s m MSL lowered to %s m: above the %g deg '
@@ -629,6 +631,13 @@ def plan_to_items(plan, *, warnings=None):
                             'lon_deg, alt_m})'], plan.source)
     home = Home(float(plan.origin.lat_deg), float(plan.origin.lon_deg), float(plan.origin.alt_m))
     frame = plan.ned_frame
+    to, ld = plan.takeoff, plan.landing
+    if to is not None:                 # the takeoff starts at home (the import's convention)
+        lat, lon, _ = to.runway.to_geodetic(to.start_along_m, 0.0, 0.0, frame)
+        if math.hypot(*frame.to_ned(lat, lon, 0.0)[:2]) > 1.0:
+            warn.append('origin: exported as home at the takeoff runway\'s start (%s, %s; the '
+                        'plan\'s origin is not held by a mission)' % (_fmt(lat), _fmt(lon)))
+        home = Home(float(lat), float(lon), float(to.runway.elevation_m))
     if plan.start is not None and not _import_start(plan):
         warn.append('start: not held by a mission (an imported mission starts over home at '
                     'the first waypoint\'s altitude)')
@@ -641,10 +650,19 @@ def plan_to_items(plan, *, warnings=None):
         kw.setdefault('frame', mavlink.MAV_FRAME_MISSION)
         items.append(MissionItem(seq=len(items) + 1, command=command, **kw))
 
-    wps = plan.waypoints
+    wps = plan.waypoints[:len(plan.waypoints) - (plan.approach_waypoints if ld is not None
+                                                  else 0)]
     first = wps[0].airspeed_kt if wps and wps[0].airspeed_kt is not None else plan.airspeed_kt
     add(DO_CHANGE_SPEED, param1=float(mavlink.SPEED_TYPE_AIRSPEED),
         param2=float(first) / KT_PER_MPS, param3=-1.0)
+    if to is not None:
+        lat, lon, _ = to.runway.to_geodetic(to.start_along_m + 1000.0, 0.0, 0.0, frame)
+        add(TAKEOFF, frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon,
+            z=float(to.runway.elevation_m + to.handover_height_m))
+        warn.append('takeoff: exported as NAV_TAKEOFF from home towards the runway heading; the '
+                    'runway\'s length and width, the flaps and the speeds are not held by a '
+                    'mission (imported back: %g m x %g m, the defaults)'
+                    % (ASSUMED_RUNWAY_LENGTH_M, ASSUMED_RUNWAY_WIDTH_M))
     for k, w in enumerate(wps):
         if k > 0 and w.airspeed_kt is not None:
             add(DO_CHANGE_SPEED, param1=float(mavlink.SPEED_TYPE_AIRSPEED),
@@ -672,4 +690,41 @@ def plan_to_items(plan, *, warnings=None):
             warn.append('waypoints[%d]: radius_m %s not held by NAV_WAYPOINT: dropped'
                         % (k, _fmt(w.radius_m)))
         add(NAV_WAYPOINT, **pos)
+    if ld is not None:
+        _export_landing(plan, ld, wps, float(first), add, warn)
     return home, items
+
+
+def _export_landing(plan, ld, wps, airspeed_kt, add, warn):
+    """A landing: block as the waypoint its import turns onto the final at (on the extended
+    centre line, the room of that turn before the FAF, at the FAF's height) and NAV_LAND at the
+    glide path's aim point: imported back, the same runway heading, elevation and FAF."""
+    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG, DEFAULT_TCH_M
+    frame, r = plan.ned_frame, ld.runway
+    tg = math.tan(math.radians(ld.glide_path_deg))
+    faf_h = DEFAULT_CG_HEIGHT_M + (ld.aim_point_m + ld.final_approach_fix_m) * tg
+    room = MIN_FINAL_M
+    for _ in range(4):                 # the turn at the waypoint, which the room places
+        n0, e0, _ = r.to_ned(-(ld.final_approach_fix_m + room), 0.0, faf_h)
+        turn = 0.0 if not wps else (r.heading_rad - math.atan2(e0 - wps[-1].east_m,
+                                                               n0 - wps[-1].north_m)
+                                    + math.pi) % (2.0 * math.pi) - math.pi
+        room = max(MIN_FINAL_M, _turn_room_m(turn, airspeed_kt))
+    lat, lon, alt = r.to_geodetic(-(ld.final_approach_fix_m + room), 0.0, faf_h, frame)
+    add(NAV_WAYPOINT, frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon, z=float(alt))
+    lat, lon, _ = r.to_geodetic(ld.aim_point_m, 0.0, 0.0, frame)
+    add(LAND, frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon, z=float(r.elevation_m))
+    lost = []
+    if abs(ld.glide_path_deg - DEFAULT_GLIDE_PATH_DEG) > 1e-9:
+        lost.append('the glide path angle %s deg (imported back: %g)'
+                    % (_fmt(ld.glide_path_deg), DEFAULT_GLIDE_PATH_DEG))
+    aim0 = DEFAULT_TCH_M / math.tan(math.radians(DEFAULT_GLIDE_PATH_DEG))
+    if abs(ld.aim_point_m - aim0) > 0.05:
+        lost.append('the aim point %s m past the threshold (imported back: %s m)'
+                    % (_fmt(ld.aim_point_m), _fmt(round(aim0, 1))))
+    warn.append('landing: exported as a waypoint on the extended centre line %s m before its '
+                'final approach fix and NAV_LAND at the glide path\'s aim point; the runway\'s '
+                'length and width, the flare, the speeds and the flaps%s are not held by a mission '
+                '(imported back: %g m x %g m, the defaults)'
+                % (_fmt(round(room)), ''.join(', ' + x for x in lost), ASSUMED_RUNWAY_LENGTH_M,
+                   ASSUMED_RUNWAY_WIDTH_M))

@@ -413,12 +413,6 @@ def export_plan(path, fmt, airspeed_limits_kt=(1.0, 1000.0)):
     plan, warnings = load_flight_plan(path, airspeed_limits_kt, 1.0e9, airborne=True,
                                       aircraft=False)    # (blocks: their geometry only)
     warnings = list(warnings)
-    if plan.takeoff is not None:
-        warnings.append('takeoff: not exported (a mission item names no runway): the mission '
-                        'starts at its first waypoint')
-    if plan.landing is not None:
-        warnings.append('landing: not exported (a mission item names no runway): its final '
-                        'approach (the FAF and the glide-path point) is exported as waypoints')
     home, items = plan_to_items(plan, warnings=warnings)
     if fmt == 'plan':
         return write_qgc_plan(home, items), warnings
