@@ -136,6 +136,15 @@ class PlantSimNode(Node):
         return self.faults.publish(pub, msg, t_s) is not None
 
     def _publish_state(self):
+        """:meth:`_publish_state_now`; a publisher whose context a Ctrl-C / SIGTERM has just
+        shut down (the callback ran on) raises: stopping, not an error (no traceback)."""
+        try:
+            self._publish_state_now()
+        except Exception:
+            if self.context.ok():
+                raise
+
+    def _publish_state_now(self):
         """Publish the state of the current stamp; while injected faults drop every state
         output nothing can answer it, so the plant steps on (holding the last command)."""
         while True:

@@ -233,6 +233,13 @@ class LockstepNode(Node):
         self._cache.append((publisher, msg))
 
     def _on_msg(self, key, msg):
+        try:
+            self._take(key, msg)
+        except Exception:
+            if self.context.ok():
+                raise               # (else a Ctrl-C / SIGTERM shut the publishers down: stopping)
+
+    def _take(self, key, msg):
         if key in self._latest_keys:
             self._latest[key] = msg     # real time: the newest one goes into the next step
             return
@@ -651,10 +658,17 @@ def run_node(node_factory, args=None, name='node'):
         traceback.print_exc(limit=3)
         code = 1
     finally:
+        # the teardown below runs in the middleware, which can hang holding the GIL (then the
+        # stop watchdog's thread cannot run): faulthandler's own thread, which needs no GIL,
+        # ends the process STOP_GRACE_S from now whatever it hangs in (its threads' stacks on
+        # stderr, for the report)
+        import faulthandler
+        faulthandler.dump_traceback_later(STOP_GRACE_S, exit=True)
         if node is not None:
             try:
                 node.destroy_node()
             except Exception:
                 pass
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
     return code
