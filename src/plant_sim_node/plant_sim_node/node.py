@@ -27,7 +27,7 @@ from autoflight_common.registry import TOPICS
 from autoflight_common.ros import qos
 from autoflight_common import codec
 from autoflight_common.codec import NED_FRAME
-from autoflight_common.ros.node_base import declare_schema, run_node
+from autoflight_common.ros.node_base import declare_schema, run_node, stopping
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
 from autoflight_common.faults import FaultSchedule
@@ -140,8 +140,8 @@ class PlantSimNode(Node):
         shut down (the callback ran on) raises: stopping, not an error (no traceback)."""
         try:
             self._publish_state_now()
-        except Exception:
-            if self.context.ok():
+        except Exception as e:
+            if not stopping(self, e):
                 raise
 
     def _publish_state_now(self):

@@ -235,9 +235,9 @@ class LockstepNode(Node):
     def _on_msg(self, key, msg):
         try:
             self._take(key, msg)
-        except Exception:
-            if self.context.ok():
-                raise               # (else a Ctrl-C / SIGTERM shut the publishers down: stopping)
+        except Exception as e:
+            if not stopping(self, e):
+                raise
 
     def _take(self, key, msg):
         if key in self._latest_keys:
@@ -468,6 +468,13 @@ class ObserverNode(Node):
         return super().destroy_node()
 
 
+def stopping(node, exc):
+    """Whether ``exc``, raised by a publish or take, is the shutdown of ``node``'s context by a
+    Ctrl-C / SIGTERM while the callback ran (rcl: "context is invalid" before the Python
+    context says so), not an error."""
+    return not node.context.ok() or 'context is invalid' in str(exc)
+
+
 def main_of(node_cls):
     """The ``main()`` of a node module."""
     def main(args=None):
@@ -601,15 +608,32 @@ def check_params_files(args):
 STOP_GRACE_S = 6.0
 
 
-def _stop_watchdog(context, name, grace_s=STOP_GRACE_S):
-    """A daemon thread: once ``context`` is shut down, the process has ``grace_s`` to end by
-    itself (destroy the node, shut rclpy down); then it exits (os._exit, status 1) with a line
-    on stderr. A node that hangs in the middleware's teardown (seen rarely with Fast DDS under
-    load) would otherwise outlive its run and keep its ROS domain busy."""
+class _StopRequest:
+    """SIGINT / SIGTERM as a request the spin loop acts on between two spins (within the
+    Spinner's period): the Python handlers replace rclpy's, which also raise KeyboardInterrupt
+    in whatever callback runs, where the executor only logs it (a traceback at every Ctrl-C)
+    and the node goes on (a node that did not stop was seen once)."""
+
+    def __init__(self):
+        self.requested = False
+
+    def install(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum, frame):
+        self.requested = True
+
+
+def _stop_watchdog(context, name, grace_s=STOP_GRACE_S, stop=None):
+    """A daemon thread: once ``context`` is shut down (or ``stop`` requested), the process has
+    ``grace_s`` to end by itself (destroy the node, shut rclpy down); then it exits (os._exit,
+    status 1) with a line on stderr. A node that hangs in the middleware's teardown (seen rarely
+    with Fast DDS under load) would otherwise outlive its run and keep its ROS domain busy."""
     import threading
 
     def watch():
-        while context.ok():
+        while context.ok() and not (stop is not None and stop.requested):
             time.sleep(0.1)
         time.sleep(grace_s)
         print(f'{name}: still stopping {grace_s:g} s after the shutdown: exiting',
@@ -637,16 +661,18 @@ def run_node(node_factory, args=None, name='node'):
         return 2
     node = None
     code = 0
+    stop = _StopRequest()
+    stop.install()
     try:
         node = node_factory()
-        _stop_watchdog(node.context, name)
+        _stop_watchdog(node.context, name, stop=stop)
         executor = make_executor()
         executor.add_node(node)
         # EventsExecutor.spin() busy-waits and ignores SIGINT in these wheels: a Spinner runs
         # the callbacks in C++, idles cheaply and returns at least every 0.2 s (then the
         # loop sees a context shut down by a signal)
         spinner = Spinner(executor, node, 0.2)
-        while rclpy.ok(context=node.context):
+        while rclpy.ok(context=node.context) and not stop.requested:
             spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
