@@ -96,6 +96,13 @@ def _fly_on(tag, tmp_path, domain):
     node = rclpy.create_node('by_hand_probe', context=ctx)
     got = []
     node.create_subscription(Odometry, '/plant/odom', got.append, qos.STREAM)
+    # the step command is an optional input of the inner loop: a step_command_node that
+    # discovery brings in late joins a flight already under way, so the step's SIM_S count from
+    # its first command (seen once in ten runs: the 10 s were over before the step came)
+    cmds_in = []
+    if tag == 'step':
+        from sensor_msgs.msg import JointState
+        node.create_subscription(JointState, '/inner_loop/cmd', cmds_in.append, qos.STREAM)
     from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
@@ -117,9 +124,10 @@ def _fly_on(tag, tmp_path, domain):
         while True:
             executor.spin_once(timeout_sec=0.1)
             stamps = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got[-1:]]
-            if got and t_first is None:
-                t_first = got[0].header.stamp.sec + got[0].header.stamp.nanosec * 1e-9
-            if stamps and stamps[0] - t_first >= SIM_S:
+            if got and t_first is None and (tag != 'step' or cmds_in):
+                first = got[0] if tag != 'step' else got[-1]
+                t_first = first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
+            if stamps and t_first is not None and stamps[0] - t_first >= SIM_S:
                 break
             for p, c in zip(procs, cmds):
                 assert p.poll() is None, f'{c!r} exited with {p.returncode}\n{tails()}'
