@@ -53,19 +53,6 @@ def merge_nested(base, dotted_updates):
     return out
 
 
-def yaml_loader():
-    """PyYAML's safe loader, libyaml's (CSafeLoader, ~10x faster: the same documents, the same
-    errors) where PyYAML was built with it."""
-    import yaml
-    return getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
-
-
-def safe_load(stream):
-    """``yaml.safe_load`` with :func:`yaml_loader` (text or an open file)."""
-    import yaml
-    return yaml.load(stream, Loader=yaml_loader())
-
-
 #: path -> ((st_mtime_ns, st_size), parsed document) of the files read by load_yaml_file
 _YAML_CACHE = {}
 
@@ -73,16 +60,18 @@ _YAML_CACHE = {}
 def load_yaml_file(path):
     """The parsed YAML document of a file, parsed once per process while the file is unchanged
     (its mtime and size): every node of a headless graph, each flight of a campaign worker and
-    each plant reads the same aircraft files.  A deep copy each time (callers may change it);
-    OSError and yaml.YAMLError as ``safe_load``."""
+    each plant reads the same aircraft files.  Parsed with libyaml's safe loader (CSafeLoader,
+    ~10x faster than PyYAML's: the same documents) where PyYAML has it.  A deep copy each time
+    (callers may change it); OSError and yaml.YAMLError as ``yaml.safe_load``."""
     import os
+    import yaml
     key = os.path.abspath(path)
     st = os.stat(key)
     sig = (st.st_mtime_ns, st.st_size)
     hit = _YAML_CACHE.get(key)
     if hit is None or hit[0] != sig:
         with open(key) as fh:
-            hit = (sig, safe_load(fh))
+            hit = (sig, yaml.load(fh, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader)))
         _YAML_CACHE[key] = hit
     return copy.deepcopy(hit[1])
 

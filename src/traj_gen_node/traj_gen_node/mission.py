@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from autoflight_common.frames import wrap_pi
+
 __all__ = ['MissionItem', 'Home', 'MissionError', 'items_to_plan', 'plan_to_items', 'translate',
            'command_name', 'MAX_UNROLLED_ITEMS']
 
@@ -295,7 +297,8 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         warnings.append('%s: no waypoint follows: dropped' % _label(pending_speed[1]))
     blocks = {}
     if takeoff_it is not None or land_it is not None:
-        blocks = _runway_blocks(takeoff_it, land_it, waypoints, wp_items, (h_lat, h_lon, h_alt),
+        blocks = _runway_blocks(takeoff_it, land_it, waypoints, wp_items,
+                                lambda seq: _label(items[by_seq[seq]]), (h_lat, h_lon, h_alt),
                                 terrain, problems, warnings, plan_speed)
     if problems:
         raise MissionError(problems, source)
@@ -320,6 +323,23 @@ def _has_position(it):
     return not (_num(it.x) == 0.0 and _num(it.y) == 0.0)
 
 
+def _default_aim_m():
+    """The glide path's aim point past the threshold of a landing a mission implies (the
+    block's default: TCH / tan of the default glide path)."""
+    from .runway import DEFAULT_GLIDE_PATH_DEG, DEFAULT_TCH_M
+    return DEFAULT_TCH_M / math.tan(math.radians(DEFAULT_GLIDE_PATH_DEG))
+
+
+def _heading_deg(a, b):
+    """The true heading [deg, 0..360) from NE point ``a`` to ``b``, as a block gives it."""
+    return round(math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) % 360.0, 3) % 360.0
+
+
+def _turn_rad(heading_rad, q, p):
+    """The turn at NE point ``p`` from the leg q -> p onto ``heading_rad``."""
+    return wrap_pi(heading_rad - math.atan2(p[1] - q[1], p[0] - q[0]))
+
+
 def _turn_room_m(turn_rad, airspeed_kt):
     """The straight a fly-by turn of ``turn_rad`` needs after its waypoint at ``airspeed_kt``
     (an estimate for any aircraft: radius at 25 deg of bank, 3 s of roll-in, 20 % margin)."""
@@ -328,27 +348,24 @@ def _turn_room_m(turn_rad, airspeed_kt):
     return 1.2 * (r * math.tan(min(abs(turn_rad), math.radians(170.0)) / 2.0) + 3.0 * v)
 
 
-def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, problems, warnings,
-                   airspeed_kt=None):
+def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, label_of, home, terrain, problems,
+                   warnings, airspeed_kt=None):
     """The plan's takeoff: and landing: blocks of a TAKEOFF and a LAND item (docs/
     mission_files.md#takeoff-and-landing).  A mission names no runway: the takeoff runs from
     home towards the TAKEOFF item's position (or the first waypoint), the landing lands along
     the line from the waypoint before LAND to the LAND position, which is the glide path's aim
-    point; lengths and widths are assumed (warned).  The waypoint before LAND becomes the final
-    approach begins at it: level at its altitude to where the glide path has that height (the
-    final approach fix, 1 km after it or more; a waypoint above the glide path is lowered to
-    it, warned)."""
+    point; lengths and widths are assumed (warned).  The final approach begins at the waypoint
+    before LAND: level at its altitude to where the glide path has that height (the final
+    approach fix, after the room its turn onto the final needs; a waypoint above the glide path
+    is lowered onto it, warned).  ``label_of(seq)``: the label of the item of a waypoint."""
     from autoflight_common.geodesy import LocalFrame
-    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG, DEFAULT_TCH_M
+    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG
     h_lat, h_lon, h_alt = home
     frame = LocalFrame(h_lat, h_lon, 0.0)
 
     def ne(lat, lon):
         n, e, _ = frame.to_ned(lat, lon, 0.0)
         return float(n), float(e)
-
-    def bearing_deg(a, b):
-        return math.degrees(math.atan2(b[1] - a[1], b[0] - a[0])) % 360.0
 
     out = {}
     dims = '%g m x %g m' % (ASSUMED_RUNWAY_LENGTH_M, ASSUMED_RUNWAY_WIDTH_M)
@@ -370,7 +387,7 @@ def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, prob
             problems.append('%s: the climb-out to %s m above home is outside 15..3000 m'
                             % (lab, _fmt(hand)))
         if target is not None and 15.0 <= hand <= 3000.0:
-            hdg = round(bearing_deg((0.0, 0.0), target), 3) % 360.0
+            hdg = _heading_deg((0.0, 0.0), target)
             out['takeoff'] = {'runway': {'lat_deg': h_lat, 'lon_deg': h_lon, 'elevation_m': h_alt,
                                          'heading_deg': hdg,
                                          'length_m': ASSUMED_RUNWAY_LENGTH_M,
@@ -394,7 +411,7 @@ def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, prob
         from_seq = wp_items[-1]
         P, L = ne(last['lat_deg'], last['lon_deg']), ne(land_it.x, land_it.y)
         tg = math.tan(math.radians(DEFAULT_GLIDE_PATH_DEG))
-        aim = DEFAULT_TCH_M / tg
+        aim = _default_aim_m()
         d_p = math.hypot(L[0] - P[0], L[1] - P[1]) - aim     # P -> the threshold
         hdg_rad = math.atan2(L[1] - P[1], L[0] - P[0])
         if len(waypoints) > 1:            # the turn at P onto the final needs its room
@@ -403,8 +420,7 @@ def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, prob
             Q = (0.0, 0.0)
         else:
             Q = None
-        turn = 0.0 if Q is None else (hdg_rad - math.atan2(P[1] - Q[1], P[0] - Q[0])
-                                      + math.pi) % (2.0 * math.pi) - math.pi
+        turn = 0.0 if Q is None else _turn_rad(hdg_rad, Q, P)
         room = max(MIN_FINAL_M, _turn_room_m(turn, last.get('airspeed_kt') or airspeed_kt))
         if d_p < room + MIN_FINAL_M:
             problems.append('%s: item %d, the waypoint before it, is %s m from the runway '
@@ -418,27 +434,24 @@ def _runway_blocks(takeoff_it, land_it, waypoints, wp_items, home, terrain, prob
         # height (the final approach fix), after the room P's turn onto the final needs
         d_faf = (last['alt_m'] - elev - DEFAULT_CG_HEIGHT_M) / tg - aim
         if d_faf < MIN_FINAL_M:
-            problems.append('item %d (%s): %s m above the landing runway, it meets the %g deg '
-                            'glide path %s m before the threshold: too low for a final approach '
-                            '(%g m or more)' % (from_seq, command_name(NAV_WAYPOINT) if
-                                                last['type'] == 'fly_by' else 'loiter',
-                                                _fmt(round(last['alt_m'] - elev, 1)),
-                                                DEFAULT_GLIDE_PATH_DEG,
-                                                _fmt(round(max(d_faf, 0.0), 1)), MIN_FINAL_M))
+            problems.append('%s: %s m above the landing runway, it meets the %g deg glide path %s '
+                            'm before the threshold: too low for a final approach (%g m or more)'
+                            % (label_of(from_seq), _fmt(round(last['alt_m'] - elev, 1)),
+                               DEFAULT_GLIDE_PATH_DEG, _fmt(round(max(d_faf, 0.0), 1)),
+                               MIN_FINAL_M))
             return out
-        if d_p - room < d_faf <= d_p - room + 0.5:     # on it (an exported landing: rounding)
+        if d_faf > d_p - room:              # above the glide path: joined after P's turn
+            lowered = d_faf > d_p - room + 0.5     # (within 0.5 m: on it, an export's rounding)
             d_faf = d_p - room
-        elif d_faf > d_p - room:            # above the glide path: joined after P's turn
-            d_faf = d_p - room
-            alt = round(elev + DEFAULT_CG_HEIGHT_M + (aim + d_faf) * tg, 1)
-            warnings.append('item %d (%s): altitude %s m MSL lowered to %s m: above the %g deg '
-                            'glide path at its distance, it joins it %s m after it (the final '
-                            'approach fix of the landing, item %d)' % (from_seq, command_name(NAV_WAYPOINT) if last['type']
-                                          == 'fly_by' else 'loiter', _fmt(last['alt_m']),
-                                          _fmt(alt), DEFAULT_GLIDE_PATH_DEG,
-                                          _fmt(round(room)), land_it.seq))
-            last['alt_m'] = alt
-        hdg = round(math.degrees(hdg_rad) % 360.0, 3) % 360.0
+            if lowered:
+                alt = round(elev + DEFAULT_CG_HEIGHT_M + (aim + d_faf) * tg, 1)
+                warnings.append('%s: altitude %s m MSL lowered to %s m: above the %g deg glide '
+                                'path at its distance, it joins it %s m after it (the final '
+                                'approach fix of the landing, item %d)'
+                                % (label_of(from_seq), _fmt(last['alt_m']), _fmt(alt),
+                                   DEFAULT_GLIDE_PATH_DEG, _fmt(round(room)), land_it.seq))
+                last['alt_m'] = alt
+        hdg = _heading_deg(P, L)
         tn, te = L[0] - aim * math.cos(hdg_rad), L[1] - aim * math.sin(hdg_rad)
         t_lat, t_lon = frame.horizontal_to_geodetic(tn, te, 0.0)
         out['landing'] = {'runway': {'lat_deg': round(t_lat, 9), 'lon_deg': round(t_lon, 9),
@@ -699,16 +712,15 @@ def _export_landing(plan, ld, wps, airspeed_kt, add, warn):
     """A landing: block as the waypoint its import turns onto the final at (on the extended
     centre line, the room of that turn before the FAF, at the FAF's height) and NAV_LAND at the
     glide path's aim point: imported back, the same runway heading, elevation and FAF."""
-    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG, DEFAULT_TCH_M
+    from .runway import DEFAULT_CG_HEIGHT_M, DEFAULT_GLIDE_PATH_DEG
     frame, r = plan.ned_frame, ld.runway
     tg = math.tan(math.radians(ld.glide_path_deg))
     faf_h = DEFAULT_CG_HEIGHT_M + (ld.aim_point_m + ld.final_approach_fix_m) * tg
     room = MIN_FINAL_M
     for _ in range(4):                 # the turn at the waypoint, which the room places
         n0, e0, _ = r.to_ned(-(ld.final_approach_fix_m + room), 0.0, faf_h)
-        turn = 0.0 if not wps else (r.heading_rad - math.atan2(e0 - wps[-1].east_m,
-                                                               n0 - wps[-1].north_m)
-                                    + math.pi) % (2.0 * math.pi) - math.pi
+        turn = 0.0 if not wps else _turn_rad(r.heading_rad, (wps[-1].north_m, wps[-1].east_m),
+                                              (n0, e0))
         room = max(MIN_FINAL_M, _turn_room_m(turn, airspeed_kt))
     lat, lon, alt = r.to_geodetic(-(ld.final_approach_fix_m + room), 0.0, faf_h, frame)
     add(NAV_WAYPOINT, frame=mavlink.MAV_FRAME_GLOBAL, x=lat, y=lon, z=float(alt))
@@ -718,7 +730,7 @@ def _export_landing(plan, ld, wps, airspeed_kt, add, warn):
     if abs(ld.glide_path_deg - DEFAULT_GLIDE_PATH_DEG) > 1e-9:
         lost.append('the glide path angle %s deg (imported back: %g)'
                     % (_fmt(ld.glide_path_deg), DEFAULT_GLIDE_PATH_DEG))
-    aim0 = DEFAULT_TCH_M / math.tan(math.radians(DEFAULT_GLIDE_PATH_DEG))
+    aim0 = _default_aim_m()
     if abs(ld.aim_point_m - aim0) > 0.05:
         lost.append('the aim point %s m past the threshold (imported back: %s m)'
                     % (_fmt(ld.aim_point_m), _fmt(round(aim0, 1))))
