@@ -625,7 +625,7 @@ class _StopRequest:
         self.requested = True
 
 
-def _stop_watchdog(context, name, stop, grace_s=STOP_GRACE_S):
+def _stop_watchdog(context, name, grace_s=STOP_GRACE_S, stop=None):
     """A daemon thread: once ``context`` is shut down (or ``stop`` requested), the process has
     ``grace_s`` to end by itself (destroy the node, shut rclpy down); then it exits (os._exit,
     status 1) with a line on stderr. A node that hangs in the middleware's teardown (seen rarely
@@ -633,7 +633,7 @@ def _stop_watchdog(context, name, stop, grace_s=STOP_GRACE_S):
     import threading
 
     def watch():
-        while context.ok() and not stop.requested:
+        while context.ok() and not (stop is not None and stop.requested):
             time.sleep(0.1)
         time.sleep(grace_s)
         print(f'{name}: still stopping {grace_s:g} s after the shutdown: exiting',
@@ -665,7 +665,7 @@ def run_node(node_factory, args=None, name='node'):
     stop.install()
     try:
         node = node_factory()
-        _stop_watchdog(node.context, name, stop)
+        _stop_watchdog(node.context, name, stop=stop)
         executor = make_executor()
         executor.add_node(node)
         # EventsExecutor.spin() busy-waits and ignores SIGINT in these wheels: a Spinner runs
