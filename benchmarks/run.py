@@ -135,6 +135,8 @@ def main(argv=None):
                     help='simulated seconds of each campaign flight (default 60)')
     ap.add_argument('--campaign-only', action='store_true',
                     help='the campaign throughput rows alone (not the plant, graph and real-time rows)')
+    ap.add_argument('--realtime-only', action='store_true',
+                    help='the real-time rows alone (idle, CPU hog, floor)')
     args = ap.parse_args(argv)
     rates = [float(r) for r in args.outer_rates.split(',') if r.strip()]
     rt_rates = rates if args.realtime_rates is None else [
@@ -142,9 +144,12 @@ def main(argv=None):
     print(f'machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()}', flush=True)
     if args.campaign_only:
         rates, rt_rates = [], []
-    for turb, (rtf, us) in ({} if args.campaign_only else plant_rtf()).items():
+    if args.realtime_only:
+        rates, args.campaign_flights = [], 0
+    quick = args.campaign_only or args.realtime_only
+    for turb, (rtf, us) in ({} if quick else plant_rtf()).items():
         print(f'plant alone (turbulence {turb}): real-time factor {rtf:7.1f}  ({us:6.1f} us/step)', flush=True)
-    if not args.campaign_only:
+    if not quick:
         ok, line = recorder_burst()
         print(f"recorder at 20 000 msgs/s: {'nothing lost' if ok else 'LOST MESSAGES'} ({line})", flush=True)
     S = f'triangle {args.sim_s:.0f} s'
@@ -201,7 +206,10 @@ def main(argv=None):
                   f'{", floor (every node passes the stamp on)" if floor else ""}: '
                   f'latency p50 {lat.get("p50", float("nan")):.2f} ms, '
                   f'p99 {lat.get("p99", float("nan")):.2f} ms, max {lat.get("max", float("nan")):.2f} ms, '
-                  f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)', flush=True)
+                  f'deadline misses {miss} of {n} steps ({100.0 * miss / max(n, 1):.2f} %)'
+                  + (f' at t = {res.get("deadline_miss_t_s")} s' if miss else '')
+                  + (f', SCHED_FIFO {res["rt_priority"]}' if res.get('rt_priority') else ''),
+                  flush=True)
     return 0
 
 

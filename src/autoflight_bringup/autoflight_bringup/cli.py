@@ -99,6 +99,11 @@ def build_parser():
     f.add_argument('--clock', default='lockstep',
                    help='lockstep (default: as fast as possible, deterministic) | realtime (the plant '
                         'steps on the wall clock and never waits; metrics report latency and deadline misses)')
+    f.add_argument('--rt-priority', type=int, default=50, metavar='N',
+                   help='--clock realtime, --nodes processes: the SCHED_FIFO priority (1-99) of '
+                        'the nodes on the deadline path (the plant, the sensing chain, the inner '
+                        'loop) where the OS permits it (root, CAP_SYS_NICE or ulimit -r; else '
+                        'nice values, said on stderr); 0: nice values only (default 50)')
     f.add_argument('--quiet', action='store_true',
                    help='no progress on stderr (on a terminal one line rewritten in place, '
                         'otherwise a line every 10 s)')
@@ -298,6 +303,7 @@ def main(argv=None):
                           max_gradient=args.max_gradient,
                           on_warning=lambda w: print(f'autoflight: warning: {w}', file=sys.stderr),
                           mavlink=_mavlink_args(args), sensors=args.sensors,
+                          rt_priority=args.rt_priority,
                           sensor_seed=args.sensor_seed)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "

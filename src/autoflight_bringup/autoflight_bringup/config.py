@@ -1,4 +1,5 @@
 """Where the per-aircraft parameter files and flight plans are, and run-specific overrides."""
+import copy
 import os
 from pathlib import Path
 
@@ -57,6 +58,14 @@ def load_node_params(files, node):
         for key in ('/**', node):
             sec = (data.get(key) or {}).get('ros__parameters') or {}
             _deep_update(out, sec)
+    return out
+
+
+def merged_node_params(files, overrides, node):
+    """A node's parameters from the parameter files and a run's ``overrides`` ({node: nested
+    parameters}, applied last), as the node will see them."""
+    out = load_node_params(files, node)
+    _deep_update(out, copy.deepcopy(overrides.get(node) or {}))
     return out
 
 

@@ -47,6 +47,11 @@ REALTIME_NICE = dict({n: 10 for n in registry.FLY_NODES if registry.NODES[n].out
                      plant_sim_node=-5, inner_loop_node=-5, **{graph.RUNNER: 5},
                      # (--sensors: the measurements and the estimate are in the inner loop's path)
                      **{n: -5 for n in registry.SENSING_NODES})
+#: real time, where the OS permits it: the nodes of the deadline's path (the state chain and
+#: the inner loop) at SCHED_FIFO (run_fly ``rt_priority``, --rt-priority; 50 as ros2_control's
+#: control loop); the nice values above are the fall-back and order the rest
+REALTIME_PATH = ('plant_sim_node', 'inner_loop_node') + registry.SENSING_NODES
+RT_PRIORITY = 50
 
 
 def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0,
@@ -54,7 +59,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
             log_rate_hz=20.0, extra_overrides=None, record=True, on_row=None, clock='lockstep',
             inject=(), airspeed_kt=None, progress=None, outer_rate_hz=None, namespace=None,
             mass_kg=None, plots=True, airborne=False, adapt=False, max_gradient=None,
-            on_warning=None, mavlink=None, sensors='ideal', sensor_seed=0):
+            on_warning=None, mavlink=None, sensors='ideal', sensor_seed=0,
+            rt_priority=RT_PRIORITY):
     """Fly a plan; ``nodes='none'`` runs the headless loop (no ROS graph, ``record`` ignored).
     ``on_row`` is called with every full-rate row; ``inject`` the ``--inject`` fault specs;
     ``progress`` a :class:`progress.Progress`, told the run's duration and fed every row;
@@ -74,8 +80,13 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     plant's truth) or the sensor models' profile nominal|degraded, flown on the navigation
     solution (sensors_node and navigation_node added to the graph, the state's consumers on
     ``state_source: navigation``; truth and estimate both logged, metrics.json
-    ``navigation``), ``sensor_seed`` the sensor models' seed."""
+    ``navigation``), ``sensor_seed`` the sensor models' seed.  ``rt_priority`` (--rt-priority):
+    with ``clock='realtime'`` in node processes, the SCHED_FIFO priority of REALTIME_PATH's
+    nodes where the OS permits it (0: the nice values only)."""
     wall0 = time.monotonic()
+    if isinstance(rt_priority, bool) or not (isinstance(rt_priority, int) and 0 <= rt_priority <= 99):
+        raise ValueError(f'--rt-priority must be an integer within 0..99 (0: no SCHED_FIFO), '
+                         f'got {rt_priority!r}')
     plan, files, plan_warnings, limits = validate_run(
         plan_path, controller, wind_kt, wind_from_deg, turbulence, seed, nodes, max_sim_s,
         aircraft, log_rate_hz, airspeed_kt, airborne, adapt, max_gradient)
@@ -108,6 +119,13 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     if link is not None:
         overrides['gcs_link_node'] = link
         graph_nodes.append('gcs_link_node')
+    if clock == 'realtime' and nodes != 'none':
+        # the plant starts when every subscriber of its state is matched (one matched in
+        # flight stalls the state ~0.33 s): the graph's nodes, and this process's recorder or
+        # supervisor
+        overrides['plant_sim_node']['min_state_subscribers'] = 1 + registry.subscriptions(
+            'odom', {n: config.merged_node_params(files, overrides, n)
+                     for n in graph_nodes if n != 'plant_sim_node'})
     os.makedirs(out_dir, exist_ok=True)
     params = config.write_overrides(os.path.join(out_dir, 'params.yaml'), overrides,
                                     [n for n in fly_nodes if n != 'plant_sim_node'])
@@ -137,6 +155,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
         'ground_alt_m': ground_alt_m, 'min_height_agl_m': limits.min_height_agl_m,
         'adapt': bool(adapt), 'plan_warnings': list(plan_warnings),
         'sensors': sensors, **({'sensor_seed': int(sensor_seed)} if sensing else {}),
+        **({'rt_priority': int(rt_priority)} if clock == 'realtime' and nodes == 'processes' else {}),
     }
     if takeoff_landing:                         # the runways of the takeoff and landing metrics
         from .landing_metrics import block_dicts, runway_dict
@@ -189,7 +208,9 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                 collect={'mode': (String, MODE_TOPIC, mode_qos())}, kills=kills,
                 on_event=fault_events.append, periods={k: outer_ns for k in OUTER_TOPICS if k in log_keys(sensing, takeoff_landing)},
                 namespace=ns, nice=REALTIME_NICE if clock == 'realtime' else None,
-                realtime=clock == 'realtime')
+                realtime=clock == 'realtime',
+                rt_priority={n: int(rt_priority) for n in REALTIME_PATH}
+                if clock == 'realtime' and rt_priority else None)
     except graph.GraphError as e:
         error = str(e)
         samples = len(log.full['t_s'])

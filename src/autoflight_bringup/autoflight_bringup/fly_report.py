@@ -27,7 +27,8 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
     timing = diag_values(latest.get('timing'))
     if timing:                                  # --clock realtime: the plant's own measurement
         res.update(latency_ms=timing.get('latency_ms'), deadline_misses=timing.get('deadline_misses'),
-                   plant_steps=timing.get('steps'))
+                   plant_steps=timing.get('steps'),
+                   deadline_miss_t_s=timing.get('deadline_miss_t_s', []))
     res['completed'] = bool(log.complete) and error is None and log.failure is None
     res['failure'] = error or log.failure
     full = log.full

@@ -215,7 +215,7 @@ class Graph:
     stays taken while any of them lives)."""
 
     def __init__(self, node_names, params_files, mode='processes', log_dir=None, domain=None,
-                 keep_fds=(), namespace='', nice=None):
+                 keep_fds=(), namespace='', nice=None, rt_priority=None):
         if mode not in GRAPH_MODES:
             raise ValueError(f'--nodes must be one of {GRAPH_MODES} to start a graph, got {mode!r}')
         unknown = [n for n in node_names if n not in NODES]
@@ -232,6 +232,13 @@ class Graph:
         #: node -> nice value of its process (real time: the outer loops yield the cores to the
         #: plant and the inner loop, whose round trip is the deadline; rate-monotonic)
         self.nice = dict(nice or {})
+        #: node -> SCHED_FIFO priority of its process (real time: the deadline's path, the plant
+        #: and the inner loop, preempts everything else on the cores, as ros2_control's loop);
+        #: where the OS refuses it (no CAP_SYS_NICE, ``ulimit -r`` 0) the node keeps its nice
+        #: value and :attr:`rt_refused` says why
+        self.rt_priority = dict(rt_priority or {})
+        self.rt_refused = None
+        self.rt_granted = []
         self._ns_dir = None
         if self.namespace:
             self.params_files = self._namespaced_files(self.params_files)
@@ -287,6 +294,17 @@ class Graph:
                 [sys.executable, '-m', module] + self.ros_args(name),
                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=child_env(extra), start_new_session=True, pass_fds=self.keep_fds)
+            # set before the child has started any thread (its interpreter is still
+            # starting): the middleware's threads it creates later inherit the policy
+            if self.rt_priority.get(name) and self.rt_refused is None:
+                try:
+                    os.sched_setscheduler(self.procs[name].pid, os.SCHED_FIFO,
+                                          os.sched_param(int(self.rt_priority[name])))
+                    if name not in self.rt_granted:
+                        self.rt_granted.append(name)
+                    return
+                except OSError as e:
+                    self.rt_refused = f'{e.strerror or e}'
             if self.nice.get(name):
                 try:
                     os.setpriority(os.PRIO_PROCESS, self.procs[name].pid, int(self.nice[name]))
@@ -415,7 +433,8 @@ def _renice_threads(value):
 def run_graph(node_names, params_files, topics, on_sample, done, mode='processes',
               log_dir=None, stall_timeout_s=60.0, start_timeout_s=60.0, args=None,
               latched=None, on_finish=None, extra_nodes=(), optional=(), collect=None,
-              kills=(), on_event=None, periods=None, namespace='', nice=None, realtime=False):
+              kills=(), on_event=None, periods=None, namespace='', nice=None, realtime=False,
+              rt_priority=None):
     """Run a graph until ``done()`` is true; returns (samples, wall_time_s).
 
     ``topics``/``on_sample`` feed the supervisor (``optional`` topics may stay away: a sample
@@ -439,7 +458,7 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
         return _run_graph(lock.domain, lock.fds, node_names, params_files, topics, on_sample,
                           done, mode, log_dir, stall_timeout_s, start_timeout_s, args, latched,
                           on_finish, extra_nodes, optional, collect, kills, on_event, periods, ns,
-                          nice, realtime)
+                          nice, realtime, rt_priority)
     finally:
         lock.release()
 
@@ -447,12 +466,12 @@ def run_graph(node_names, params_files, topics, on_sample, done, mode='processes
 def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample, done, mode,
                log_dir, stall_timeout_s, start_timeout_s, args, latched, on_finish, extra_nodes,
                optional, collect, kills, on_event, periods=None, ns='', nice=None,
-               realtime=False):
+               realtime=False, rt_priority=None):
     context = rclpy.Context()
     rclpy.init(args=args or [], context=context, domain_id=domain_id)
     executor = make_executor_for(context)
     graph = Graph(node_names, params_files, mode, log_dir, domain=domain_id, keep_fds=lock_fds,
-                  namespace=ns, nice=nice)
+                  namespace=ns, nice=nice, rt_priority=rt_priority if mode == 'processes' else None)
     sup = None
     reniced = None
     extras = []
@@ -479,6 +498,13 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
             if getattr(node, 'gate', None) is not None:
                 sup.add_gate(node.gate)
         graph.start(executor=executor, context=context)
+        if graph.rt_priority:
+            prio = sorted(set(graph.rt_priority.values()))
+            print('autoflight: real-time scheduling: ' + (
+                f'{", ".join(graph.rt_granted)} at SCHED_FIFO {"/".join(map(str, prio))}'
+                if graph.rt_refused is None else
+                f'SCHED_FIFO refused ({graph.rt_refused}: needs root, CAP_SYS_NICE or an '
+                '"ulimit -r" above 0), the nice values instead'), file=sys.stderr, flush=True)
         # the runner's own threads (recorder, supervisor, DDS) after the nodes it started,
         # e.g. yielding to the plant and the inner loop in real time (key RUNNER of ``nice``)
         reniced = _renice_threads(graph.nice.get(RUNNER)) if mode == 'processes' else None

@@ -321,6 +321,23 @@ def input_period_ns(spec, inp, params):
     return period_ns(spec.schema().default(inp.rate) if rate is None else rate, inp.rate)
 
 
+#: subscriptions a node holds from its start to its first step, besides its inputs (system
+#: automation takes the first state to send its initial mode command)
+START_SUBSCRIPTIONS = {'system_automation_node': ('odom',)}
+
+
+def subscriptions(topic, node_params):
+    """How many subscriptions of the topic ``topic`` (a TOPICS key) the nodes of
+    ``node_params`` ({node name: its parameters}) hold at their start (the real-time plant
+    waits for all of them: ``min_state_subscribers``)."""
+    n = 0
+    for name, params in node_params.items():
+        ins, _ = NODES[name].triggers(params)
+        n += sum(1 for i in ins.values() if i.topic == topic)
+        n += START_SUBSCRIPTIONS.get(name, ()).count(topic)
+    return n
+
+
 def lockstep_order(node_names):
     """The lockstep nodes of a set in the order of one lockstep stamp (the registry's order;
     nodes outside the lockstep, e.g. gcs_link_node, are left out)."""

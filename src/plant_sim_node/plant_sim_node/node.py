@@ -7,11 +7,13 @@ integrates one step, publishes t_k+1. Re-sends the state if the command does not
 """
 import math
 import time
+from array import array
 
 from functools import partial
 
 import json
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Header
@@ -43,6 +45,10 @@ T = {k: t.name for k, t in TOPICS.items()}
 #: was not running (then the command time-out and the re-send start again)
 TIMER_PERIOD_S = 0.02
 TIMER_STARVED_S = 0.25
+#: real time: answers in a row within the period before the wall clock starts (_on_cmd)
+RT_WARMUP_STEPS = 10
+#: real time: the longest wait for min_state_subscribers before the plant starts anyway
+RT_START_WAIT_S = 20.0
 
 
 class PlantSimNode(Node):
@@ -115,6 +121,8 @@ class PlantSimNode(Node):
             self.pub_timing = self.create_publisher(DiagnosticArray, T['timing'], qos.LATCHED)
             self._rt_timer = None
             self._rt_cmd = None
+            self._rt_warm = 0
+            self._rt_slow = self._rt_report = False
         self._timer_gap = CheckGap(TIMER_STARVED_S)
         self.timer = self.create_timer(TIMER_PERIOD_S, self._on_timer)
         self.get_logger().info(self.core.trim_summary() + f' ({self.clock_mode} clock)')
@@ -158,9 +166,10 @@ class PlantSimNode(Node):
                     'act': self.pub_act}
             sent = [self._pub(pubs[k], msg, t) for k, msg in self.core.output_msgs()]
             if self.core.slow_due():                   # viewers' topics at 10 Hz
-                state, _, wind_ned, _ = self.core.outputs()
-                self._pub(self.pub_wind, codec.vector3_to_cdr(ns, NED_FRAME, wind_ned), t)
-                self._publish_fix(st, state)
+                if self.clock_mode == 'realtime' and self._rt_timer is not None:
+                    self._rt_slow = True               # in the slack after the answer
+                else:
+                    self._publish_slow()
             self.last_pub_wall = t_pub
             if self._stamp_pub[0] != ns:
                 self._stamp_pub = (ns, t_pub)
@@ -168,6 +177,13 @@ class PlantSimNode(Node):
             if not self._dropped or self.finished or self.clock_mode == 'realtime':
                 return
             self.core.step(None)
+
+    def _publish_slow(self):
+        """The viewers' topics (wind, fix) of the current state."""
+        ns = self.stamp_ns
+        state, _, wind_ned, _ = self.core.outputs()
+        self._pub(self.pub_wind, codec.vector3_to_cdr(ns, NED_FRAME, wind_ned), ns * 1e-9)
+        self._publish_fix(ns_to_stamp(ns), state)
 
     def _publish_fix(self, st, state):
         fix = NavSatFix()
@@ -182,13 +198,14 @@ class PlantSimNode(Node):
         if self.finished:
             return
         if not self.started:
-            if (self.pub_odom.get_subscription_count() >= self.min_state_subscribers
+            n_subs = self.pub_odom.get_subscription_count()
+            if ((n_subs >= self.min_state_subscribers or self._rt_start_anyway(n_subs))
                     and self.count_publishers(T['actuator_cmd']) >= 1
                     and all(self.count_publishers(w) >= 1 for w in self.ack_topics)):
                 self.started = True
                 self._publish_state()
-                if self.clock_mode == 'realtime':
-                    self._rt_timer = self.create_timer(self.core.dt, self._on_realtime_tick)
+                # real time: the wall clock starts when the loop is closed and warm (_on_cmd):
+                # until then the state is re-sent as in lockstep
             elif not self._start_logged and self.wait_log_s > 0 \
                     and time.monotonic() - self._t_created >= self.wait_log_s:
                 self._start_logged = True
@@ -196,7 +213,7 @@ class PlantSimNode(Node):
                     f'not started after {time.monotonic() - self._t_created:.0f} s: waiting for '
                     + '; '.join(self.start_missing()))
             return
-        if self.clock_mode == 'realtime':
+        if self.clock_mode == 'realtime' and self._rt_timer is not None:
             return
         now = time.monotonic()
         if self._timer_gap.late(now):
@@ -226,6 +243,19 @@ class PlantSimNode(Node):
                     f'waiting {now - self._stamp_pub[1]:.0f} s at t={self.stamp_ns * 1e-9:.2f} s '
                     f'(the state is re-sent every {self.resend_timeout_s:g} s) for '
                     + '; '.join(missing))
+
+    def _rt_start_anyway(self, n_subs):
+        """Real time: the plant waits for every subscriber of its state it was told of
+        (``min_state_subscribers``: a reader matched in flight stalls the state's publication
+        ~0.33 s, measured); after RT_START_WAIT_S with fewer it starts, saying so."""
+        if self.clock_mode != 'realtime' or n_subs < 1 \
+                or time.monotonic() - self._t_created < RT_START_WAIT_S:
+            return False
+        self.get_logger().warning(
+            f'starting with {n_subs} of min_state_subscribers {self.min_state_subscribers} '
+            f'subscribers of /plant/odom after {RT_START_WAIT_S:g} s: a node that joins later '
+            'stalls the real-time loop when it is matched')
+        return True
 
     def _publisher_text(self, topic):
         n = self.count_publishers(topic)
@@ -260,8 +290,22 @@ class PlantSimNode(Node):
     def _on_cmd(self, msg):
         if self.clock_mode == 'realtime':
             if self.started and codec.decode_stamp(msg) == self.stamp_ns and self._rt_cmd is None:
-                self._rt_cmd = msg
-                self.timing.answered(time.monotonic() - self.last_pub_wall)
+                latency = time.monotonic() - self.last_pub_wall
+                if self._rt_timer is not None:
+                    self._rt_cmd = msg
+                    self.timing.answered(latency)
+                    self._rt_slack()
+                    return
+                # the warm-up: stepped on each answer until RT_WARMUP_STEPS answers in a row came
+                # within the period (the graph is discovered, every input flows), then the wall
+                # clock starts; what a graph still being discovered does is not a deadline miss
+                self._rt_warm = self._rt_warm + 1 if latency < self.core.dt else 0
+                if self._rt_warm >= RT_WARMUP_STEPS:
+                    self._rt_cmd = msg
+                    self._rt_timer = self.create_timer(self.core.dt, self._on_realtime_tick)
+                else:
+                    self.core.step_msg(msg)
+                    self._publish_state()
             return
         st = codec.decode_stamp(msg)
         if not self.started or self.finished or st != self.stamp_ns:
@@ -307,10 +351,21 @@ class PlantSimNode(Node):
             return
         msg, self._rt_cmd = self._rt_cmd, None
         if msg is None:
-            self.timing.missed()              # the answer to the last state did not come in time
+            self.timing.missed(self.stamp_ns * 1e-9)   # the answer to that state came too late
+            self._rt_slack()                           # what the slack did not do
         self.core.step_msg(msg)
         self._publish_state()
         if self.core.k % int(round(self.core.rate_hz)) == 0 or self.finished:
+            self._rt_report = True
+
+    def _rt_slack(self):
+        """Real time: what is not on the deadline's path (the viewers' topics, the timing
+        report) runs in the slack after the answer, not between the state and its answer."""
+        if self._rt_slow:
+            self._rt_slow = False
+            self._publish_slow()
+        if self._rt_report:
+            self._rt_report = False
             self._publish_timing()
 
     def _publish_timing(self):
@@ -325,24 +380,38 @@ class PlantSimNode(Node):
 
 
 class RealtimeStats:
-    """Latency from the state's publication to the arrival of the command that answers it."""
+    """Latency from the state's publication to the arrival of the command that answers it;
+    a miss: no answer to the state published one step before (``deadline_miss_t_s``: the
+    stamps of the first MAX_MISS_STAMPS misses, to tell a burst from scattered ones).  The
+    summary is published every second of a long run: the latencies are kept in an array and
+    their percentiles taken by partition (O(n), ~1 ms at 60 000), not by sorting a list."""
+
+    MAX_MISS_STAMPS = 20
 
     def __init__(self):
-        self.latencies_s = []
+        self.latencies_s = array('d')
         self.misses = 0
+        self.miss_t_s = []
 
     def answered(self, latency_s):
         self.latencies_s.append(latency_s)
 
-    def missed(self):
+    def missed(self, t_s=None):
         self.misses += 1
+        if t_s is not None and len(self.miss_t_s) < self.MAX_MISS_STAMPS:
+            self.miss_t_s.append(round(t_s, 3))
 
     def summary(self):
-        lat = sorted(self.latencies_s)
-        def pct(q):
-            return 1e3 * lat[min(len(lat) - 1, int(q * len(lat)))] if lat else float('nan')
-        return {'latency_ms': {'p50': pct(0.5), 'p99': pct(0.99), 'max': 1e3 * lat[-1] if lat else float('nan')},
-                'deadline_misses': self.misses, 'steps': len(lat) + self.misses}
+        n = len(self.latencies_s)
+        pct = {'p50': float('nan'), 'p99': float('nan'), 'max': float('nan')}
+        if n:
+            idx = {q: min(n - 1, int(q * n)) for q in (0.5, 0.99)}
+            lat = np.partition(np.frombuffer(self.latencies_s, dtype=np.float64),
+                               sorted(set(idx.values()) | {n - 1}))
+            pct = {'p50': 1e3 * float(lat[idx[0.5]]), 'p99': 1e3 * float(lat[idx[0.99]]),
+                   'max': 1e3 * float(lat[n - 1])}
+        return {'latency_ms': pct, 'deadline_misses': self.misses, 'steps': n + self.misses,
+                'deadline_miss_t_s': list(self.miss_t_s)}
 
 
 def main(args=None):

@@ -4,6 +4,7 @@ A node module subclasses :class:`LockstepNode`, names its trigger inputs, and
 implements ``configure(params)`` (validate a nested parameter dict through its
 ROS-free core) and ``on_step(stamp_ns, msgs)`` (convert, call the core, emit).
 """
+import gc
 import os
 import signal
 import sys
@@ -211,6 +212,11 @@ class LockstepNode(Node):
         self._sync = StampSync(names, optional=self._sync.optional & set(names),
                                periods={k: p for k, p in self._sync.periods.items() if k in names})
         self._sync.last_done_ns = last
+        if self.realtime:
+            # its messages are ignored (_take), the subscription stays: a reader destroyed in
+            # flight stalls its writer's next publish while the middleware unmatches it (the
+            # plant's state: 30 ms, a deadline miss, measured at the inner loop's bumpless start)
+            return
         for i, k in enumerate(self._trigger_keys):
             if k == key:
                 self.destroy_subscription(self._subs[i])
@@ -665,6 +671,12 @@ def run_node(node_factory, args=None, name='node'):
     stop.install()
     try:
         node = node_factory()
+        # what start-up made (modules, the parameters, the middleware's objects) lives as long
+        # as the node: out of the cyclic garbage collector's way.  Its first full collection
+        # otherwise came ~3 s into a flight and took 20-280 ms in each node process (measured
+        # with gc.callbacks), a burst of deadline misses in real time
+        gc.collect()
+        gc.freeze()
         _stop_watchdog(node.context, name, stop=stop)
         executor = make_executor()
         executor.add_node(node)
