@@ -28,7 +28,10 @@ def finalize(out_dir, log, res, latest, error=None, plots=True):
     if timing:                                  # --clock realtime: the plant's own measurement
         res.update(latency_ms=timing.get('latency_ms'), deadline_misses=timing.get('deadline_misses'),
                    plant_steps=timing.get('steps'),
-                   deadline_miss_t_s=timing.get('deadline_miss_t_s', []))
+                   deadline_miss_t_s=timing.get('deadline_miss_t_s', []),
+                   deadline_miss_tick_late_ms=timing.get('deadline_miss_tick_late_ms', []),
+                   deadline_miss_answer_ms=timing.get('deadline_miss_answer_ms', []),
+                   tick_late_max_ms=timing.get('tick_late_max_ms'))
     res['completed'] = bool(log.complete) and error is None and log.failure is None
     res['failure'] = error or log.failure
     full = log.full

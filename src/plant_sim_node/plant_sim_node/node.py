@@ -29,7 +29,7 @@ from autoflight_common.registry import TOPICS
 from autoflight_common.ros import qos
 from autoflight_common import codec
 from autoflight_common.codec import NED_FRAME
-from autoflight_common.ros.node_base import declare_schema, run_node, stopping
+from autoflight_common.ros.node_base import collect_in_slack, declare_schema, run_node, stopping
 from autoflight_common.ros.time import ns_to_stamp, stamp_to_ns
 
 from autoflight_common.faults import FaultSchedule
@@ -111,6 +111,7 @@ class PlantSimNode(Node):
                                                    raw=True)
                           for w in self.ack_topics]
         self.clock_mode = str(get(p, 'clock', D('clock')))
+        self.realtime = self.clock_mode == 'realtime'     # (run_node: the GC in the slack)
         if self.clock_mode not in ('lockstep', 'realtime'):
             raise ConfigError(f"parameter clock must be lockstep or realtime, got {self.clock_mode!r}")
         if self.clock_mode == 'realtime':
@@ -123,6 +124,7 @@ class PlantSimNode(Node):
             self._rt_cmd = None
             self._rt_warm = 0
             self._rt_slow = self._rt_report = False
+            self._rt_epoch = self._rt_missed = None
         self._timer_gap = CheckGap(TIMER_STARVED_S)
         self.timer = self.create_timer(TIMER_PERIOD_S, self._on_timer)
         self.get_logger().info(self.core.trim_summary() + f' ({self.clock_mode} clock)')
@@ -289,7 +291,14 @@ class PlantSimNode(Node):
 
     def _on_cmd(self, msg):
         if self.clock_mode == 'realtime':
-            if self.started and codec.decode_stamp(msg) == self.stamp_ns and self._rt_cmd is None:
+            st = codec.decode_stamp(msg)
+            if self._rt_timer is not None and self._rt_missed is not None \
+                    and st == self._rt_missed[0]:
+                # the answer to a missed state, late: how late (the miss's diagnosis)
+                self.timing.late(self._rt_missed[1], time.monotonic() - self._rt_missed[2])
+                self._rt_missed = None
+                return
+            if self.started and st == self.stamp_ns and self._rt_cmd is None:
                 latency = time.monotonic() - self.last_pub_wall
                 if self._rt_timer is not None:
                     self._rt_cmd = msg
@@ -349,10 +358,18 @@ class PlantSimNode(Node):
             self._publish_timing()
             self._rt_timer.cancel()
             return
+        now = time.monotonic()
+        if self._rt_epoch is None:
+            self._rt_epoch = (now, self.core.k)
+        # how late this tick is on the wall clock's schedule (the plant's own jitter)
+        tick_late = now - self._rt_epoch[0] - (self.core.k - self._rt_epoch[1]) * self.core.dt
         msg, self._rt_cmd = self._rt_cmd, None
         if msg is None:
-            self.timing.missed(self.stamp_ns * 1e-9)   # the answer to that state came too late
+            # the answer to that state came too late
+            i = self.timing.missed(self.stamp_ns * 1e-9, tick_late)
+            self._rt_missed = (self.stamp_ns, i, self.last_pub_wall)
             self._rt_slack()                           # what the slack did not do
+        self.timing.tick(tick_late)
         self.core.step_msg(msg)
         self._publish_state()
         if self.core.k % int(round(self.core.rate_hz)) == 0 or self.finished:
@@ -367,6 +384,7 @@ class PlantSimNode(Node):
         if self._rt_report:
             self._rt_report = False
             self._publish_timing()
+        collect_in_slack()
 
     def _publish_timing(self):
         st = DiagnosticStatus(name='plant_sim_node timing', hardware_id='realtime clock')
@@ -382,7 +400,9 @@ class PlantSimNode(Node):
 class RealtimeStats:
     """Latency from the state's publication to the arrival of the command that answers it;
     a miss: no answer to the state published one step before (``deadline_miss_t_s``: the
-    stamps of the first MAX_MISS_STAMPS misses, to tell a burst from scattered ones).  The
+    stamps of the first MAX_MISS_STAMPS misses, to tell a burst from scattered ones; with how
+    late the tick that found it was on the schedule and how long after its state the answer did
+    come, to tell the plant's own jitter from a late inner loop).  The
     summary is published every second of a long run: the latencies are kept in an array and
     their percentiles taken by partition (O(n), ~1 ms at 60 000), not by sorting a list."""
 
@@ -392,14 +412,31 @@ class RealtimeStats:
         self.latencies_s = array('d')
         self.misses = 0
         self.miss_t_s = []
+        self.miss_tick_late_ms = []
+        self.miss_answer_ms = []
+        self.tick_late_max_s = 0.0
 
     def answered(self, latency_s):
         self.latencies_s.append(latency_s)
 
-    def missed(self, t_s=None):
+    def missed(self, t_s=None, tick_late_s=None):
+        """A miss at stamp ``t_s``, ``tick_late_s`` [s] after the tick's time on the schedule;
+        returns its index in the recorded misses (-1: not recorded)."""
         self.misses += 1
-        if t_s is not None and len(self.miss_t_s) < self.MAX_MISS_STAMPS:
-            self.miss_t_s.append(round(t_s, 3))
+        if t_s is None or len(self.miss_t_s) >= self.MAX_MISS_STAMPS:
+            return -1
+        self.miss_t_s.append(round(t_s, 3))
+        self.miss_tick_late_ms.append(None if tick_late_s is None else round(1e3 * tick_late_s, 2))
+        self.miss_answer_ms.append(None)
+        return len(self.miss_t_s) - 1
+
+    def late(self, i, latency_s):
+        """The answer to the ``i``-th recorded miss's state came ``latency_s`` after it."""
+        if 0 <= i < len(self.miss_answer_ms):
+            self.miss_answer_ms[i] = round(1e3 * latency_s, 2)
+
+    def tick(self, late_s):
+        self.tick_late_max_s = max(self.tick_late_max_s, late_s)
 
     def summary(self):
         n = len(self.latencies_s)
@@ -411,7 +448,11 @@ class RealtimeStats:
             pct = {'p50': 1e3 * float(lat[idx[0.5]]), 'p99': 1e3 * float(lat[idx[0.99]]),
                    'max': 1e3 * float(lat[n - 1])}
         return {'latency_ms': pct, 'deadline_misses': self.misses, 'steps': n + self.misses,
-                'deadline_miss_t_s': list(self.miss_t_s)}
+                'deadline_miss_t_s': list(self.miss_t_s),
+                # each recorded miss: how late its tick was, when its answer came (None: never)
+                'deadline_miss_tick_late_ms': list(self.miss_tick_late_ms),
+                'deadline_miss_answer_ms': list(self.miss_answer_ms),
+                'tick_late_max_ms': round(1e3 * self.tick_late_max_s, 3)}
 
 
 def main(args=None):

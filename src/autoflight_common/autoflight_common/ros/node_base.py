@@ -285,6 +285,8 @@ class LockstepNode(Node):
                 self._floor_outputs = [(pub, msg, decode_stamp(msg) - st)
                                        for pub, msg in self._floor_emitted]
         self._sync.note_wait(time.monotonic())
+        if self.realtime:
+            collect_in_slack()              # the outputs are out: the node waits for the next
 
     def _on_timeout_check(self):
         res = self._sync.expire_due(time.monotonic(), self.input_timeout_s, self._max_check_gap_s)
@@ -472,6 +474,21 @@ class ObserverNode(Node):
         if close is not None:
             close()
         return super().destroy_node()
+
+
+def collect_in_slack():
+    """Real time: the cyclic garbage collector of a node process whose automatic collection is
+    off (:func:`run_node`) runs here, where the node has just published its outputs and waits
+    for the next stamp, by the collector's own thresholds (a generation when as many
+    allocations, or collections of the one below, have gathered), never in the middle of a
+    step."""
+    if gc.isenabled():
+        return
+    c0, c1, c2 = gc.get_count()
+    t0, t1, t2 = gc.get_threshold()
+    if c0 < t0:
+        return
+    gc.collect(2 if c1 >= t1 and c2 >= t2 else 1 if c1 >= t1 else 0)
 
 
 def stopping(node, exc):
@@ -677,6 +694,9 @@ def run_node(node_factory, args=None, name='node'):
         # with gc.callbacks), a burst of deadline misses in real time
         gc.collect()
         gc.freeze()
+        if getattr(node, 'realtime', False):
+            # and in real time at the node's own time only (collect_in_slack after its outputs)
+            gc.disable()
         _stop_watchdog(node.context, name, stop=stop)
         executor = make_executor()
         executor.add_node(node)
