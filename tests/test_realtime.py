@@ -19,8 +19,9 @@ def test_timing_summary_is_the_sorted_definition():
     lat = [rng.uniform(0.5e-3, 9e-3) for _ in range(2345)]
     for x in lat:
         st.answered(x)
-    for k in range(30):
-        st.missed(0.01 * k)
+    idx = [st.missed(0.01 * k, 1e-4 * k) for k in range(30)]
+    st.late(3, 0.0123)
+    st.late(25, 0.5)                                # not recorded: ignored
     s = st.summary()
     srt = sorted(lat)
     assert s['latency_ms']['p50'] == pytest.approx(1e3 * srt[int(0.5 * len(srt))], abs=0)
@@ -28,7 +29,11 @@ def test_timing_summary_is_the_sorted_definition():
     assert s['latency_ms']['max'] == pytest.approx(1e3 * srt[-1], abs=0)
     assert s['deadline_misses'] == 30 and s['steps'] == 2345 + 30
     # the first MAX_MISS_STAMPS stamps of the misses, to tell a burst from scattered ones
-    assert s['deadline_miss_t_s'] == [round(0.01 * k, 3) for k in range(RealtimeStats.MAX_MISS_STAMPS)]
+    n = RealtimeStats.MAX_MISS_STAMPS
+    assert s['deadline_miss_t_s'] == [round(0.01 * k, 3) for k in range(n)]
+    assert idx == list(range(n)) + [-1] * (30 - n)
+    assert s['deadline_miss_tick_late_ms'] == [round(0.1 * k, 2) for k in range(n)]
+    assert s['deadline_miss_answer_ms'] == [None] * 3 + [12.3] + [None] * (n - 4)
     one = RealtimeStats()
     one.answered(2e-3)
     assert one.summary()['latency_ms'] == {'p50': 2.0, 'p99': 2.0, 'max': 2.0}
@@ -71,6 +76,9 @@ def test_realtime_graph_in_node_processes(tmp_path, capfd):
     assert res['wall_time_s'] < 60.0
     assert res['plant_steps'] >= 300 and 0 <= res['deadline_misses'] <= res['plant_steps']
     assert len(res['deadline_miss_t_s']) == min(res['deadline_misses'], 20)
+    assert len(res['deadline_miss_tick_late_ms']) == len(res['deadline_miss_answer_ms']) \
+        == len(res['deadline_miss_t_s'])
+    assert 0.0 <= res['tick_late_max_ms'] < 1e3 * res['wall_time_s']
     assert [h['mode'] for h in res['mode_history']] == ['waypoint_nav'], res['mode_history']
     # the warm-up's steps are not counted: the wall clock starts when the loop is closed
     assert res['plant_steps'] <= 400 - 9

@@ -146,6 +146,10 @@ def nav_columns(d, td, s, wind_ned):
     }
 
 
+#: real time: how long the flight log waits for the first mode command before it judges rows
+REALTIME_MODE_WAIT_S = 2.0
+
+
 @dataclasses.dataclass(frozen=True)
 class FailureLimits:
     """Where a flight counts as failed (and ends): a state that is not finite, or any of these
@@ -205,8 +209,13 @@ class FlightLog:
             'strut_nose_m', 'strut_left_m', 'strut_right_m')
 
     def __init__(self, log_rate_hz=20.0, on_row=None, t_max=math.inf, outer_period_ns=0,
-                 rate_hz=None, limits=FailureLimits()):
+                 rate_hz=None, limits=FailureLimits(), mode_wait_s=0.0):
         self.on_row = on_row                   # called with every full-rate row (e.g. Monte Carlo)
+        #: real time: the rows before the first mode command are not judged for up to this long
+        #: (the mode comes with the newest outputs, a few stamps in: an aircraft on the runway
+        #: is not a stall); lockstep has it from the first stamp (0)
+        self.mode_wait_s = float(mode_wait_s)
+        self._mode_seen = False
         self.outer_period_ns = int(outer_period_ns)   # the outer loops' grid (0: every stamp)
         self.full = {k: [] for k in self.FULL}
         self.rows = []
@@ -252,6 +261,7 @@ class FlightLog:
         if k % self.every == 0 or self.complete or r['mode'] != self._mode:
             self.rows.append(r)                # (every mode change is in the timeseries)
         self._mode = r['mode']
-        if self.failure is None:
+        self._mode_seen = self._mode_seen or d.get('mode') is not None
+        if self.failure is None and (self._mode_seen or r['t_s'] >= self.mode_wait_s):
             self.failure = self.limits.failure(r)
         self.ended = self.complete or self.failure is not None or self.t >= self.t_max - 1e-6

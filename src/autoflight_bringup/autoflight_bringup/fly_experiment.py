@@ -23,7 +23,7 @@ from autoflight_common import registry
 from autoflight_common.lockstep import period_ns
 
 from . import config, graph
-from .flight_log import FailureLimits, FlightLog
+from .flight_log import REALTIME_MODE_WAIT_S, FailureLimits, FlightLog
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS,  # noqa: F401
                           OUTER_TOPICS, RUN_INFO_TOPIC, log_keys, log_topics,
@@ -135,7 +135,8 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
     log = FlightLog(log_rate_hz, on_row=on_row, t_max=t_max, outer_period_ns=outer_ns,
                     rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]),
                     limits=FailureLimits(ground_alt_m=ground_alt_m,
-                                         min_height_agl_m=limits.min_height_agl_m))
+                                         min_height_agl_m=limits.min_height_agl_m),
+                    mode_wait_s=REALTIME_MODE_WAIT_S if clock == 'realtime' else 0.0)
     latest = {}
     error = None
     headless = nodes == 'none'

@@ -96,3 +96,20 @@ def test_the_ack_gates():
     assert g.ready(3_000_000_000, [])
     assert g.bind(lambda: None) is None
     assert not isinstance(lambda st, topics: True, AckGate)
+
+
+def test_real_time_rows_before_the_first_mode_are_not_judged():
+    """--clock realtime: the mode comes with the newest outputs a few stamps in; the rows before
+    it (an aircraft on the runway) are not judged, for up to mode_wait_s."""
+    from autoflight_bringup.flight_log import REALTIME_MODE_WAIT_S
+    from autoflight_common.modes import ModeCommand
+    log = _fly(FlightLog(20.0, mode_wait_s=REALTIME_MODE_WAIT_S), 50, 10_000_000, cas_mps=0.0)
+    assert log.failure is None and not log.ended
+    # the mode known: judged (here a stall: not a ground mode)
+    s = _sample(cas_mps=0.0)
+    s['mode'] = ModeCommand('waypoint_nav')
+    log.on_data(50 * 10_000_000, s)
+    assert log.failure == 't=0.50 s: airspeed 0.0 kt below 45 kt (stall)'
+    # no mode ever: judged after mode_wait_s
+    log = _fly(FlightLog(20.0, mode_wait_s=0.3), 50, 10_000_000, cas_mps=0.0)
+    assert log.failure == 't=0.30 s: airspeed 0.0 kt below 45 kt (stall)'
