@@ -13,7 +13,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, 'benchmarks'))
 import compare  # noqa: E402
 
-PLAN = os.path.join(ROOT, 'tests', 'plans', 'short_turn_climb.yaml')
+PLAN = os.path.join(ROOT, 'tests', 'plans', 'compare_short.yaml')
 NAMES = ['ndi', 'ndi_i', 'pd', 'l1', 'npfg', 'l1_tuned', 'npfg_tuned']
 
 
