@@ -111,10 +111,10 @@ class PlantSimNode(Node):
                                                    raw=True)
                           for w in self.ack_topics]
         self.clock_mode = str(get(p, 'clock', D('clock')))
-        self.realtime = self.clock_mode == 'realtime'     # (run_node: the GC in the slack)
         if self.clock_mode not in ('lockstep', 'realtime'):
             raise ConfigError(f"parameter clock must be lockstep or realtime, got {self.clock_mode!r}")
-        if self.clock_mode == 'realtime':
+        self.realtime = self.clock_mode == 'realtime'     # (also run_node's: the GC in the slack)
+        if self.realtime:
             # the plant steps on the wall clock at its rate and never waits: the latest command
             # answering the last published state is applied, otherwise it is a deadline miss
             self.ack_topics = []
@@ -168,7 +168,7 @@ class PlantSimNode(Node):
                     'act': self.pub_act}
             sent = [self._pub(pubs[k], msg, t) for k, msg in self.core.output_msgs()]
             if self.core.slow_due():                   # viewers' topics at 10 Hz
-                if self.clock_mode == 'realtime' and self._rt_timer is not None:
+                if self.realtime and self._rt_timer is not None:
                     self._rt_slow = True               # in the slack after the answer
                 else:
                     self._publish_slow()
@@ -176,7 +176,7 @@ class PlantSimNode(Node):
             if self._stamp_pub[0] != ns:
                 self._stamp_pub = (ns, t_pub)
             self._dropped = not any(sent)
-            if not self._dropped or self.finished or self.clock_mode == 'realtime':
+            if not self._dropped or self.finished or self.realtime:
                 return
             self.core.step(None)
 
@@ -215,7 +215,7 @@ class PlantSimNode(Node):
                     f'not started after {time.monotonic() - self._t_created:.0f} s: waiting for '
                     + '; '.join(self.start_missing()))
             return
-        if self.clock_mode == 'realtime' and self._rt_timer is not None:
+        if self.realtime and self._rt_timer is not None:
             return
         now = time.monotonic()
         if self._timer_gap.late(now):
@@ -250,7 +250,7 @@ class PlantSimNode(Node):
         """Real time: the plant waits for every subscriber of its state it was told of
         (``min_state_subscribers``: a reader matched in flight stalls the state's publication
         ~0.33 s, measured); after RT_START_WAIT_S with fewer it starts, saying so."""
-        if self.clock_mode != 'realtime' or n_subs < 1 \
+        if not self.realtime or n_subs < 1 \
                 or time.monotonic() - self._t_created < RT_START_WAIT_S:
             return False
         self.get_logger().warning(
@@ -290,7 +290,7 @@ class PlantSimNode(Node):
         return out
 
     def _on_cmd(self, msg):
-        if self.clock_mode == 'realtime':
+        if self.realtime:
             st = codec.decode_stamp(msg)
             if self._rt_timer is not None and self._rt_missed is not None \
                     and st == self._rt_missed[0]:
