@@ -14,6 +14,7 @@ import random
 import pytest
 
 from autoflight_bringup import domain
+from autoflight_common import dds
 
 #: the tests' domains (below domain.DOMAINS, where runs without ROS_DOMAIN_ID go)
 TEST_DOMAINS = range(40, 100)
@@ -66,6 +67,7 @@ def _session_domain():
 # Isolate this process from any other ROS 2 graph on the machine (before rclpy is imported).
 os.environ[domain.ENV] = str(_session_domain())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+dds.configure()                 # autoflight's Fast DDS profile, as its processes have it
 
 
 @pytest.fixture

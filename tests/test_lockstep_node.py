@@ -147,3 +147,52 @@ def test_the_plant_says_which_part_of_its_start_and_step_is_missing(rclpy_contex
             '(/actuator_cmd: 1 publisher); the ack (/t/ack: no publisher)']
     finally:
         node.destroy_node()
+
+
+class _Emitter(LockstepNode):
+    """Steps on odom + act and emits one output per step (cached for repeats)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('lockstep_repeat_node', {'odom': (Odometry, '/t/odom'),
+                                                  'act': (JointState, '/t/act')}, **kwargs)
+        self.out = self.create_publisher(JointState, '/t/out', 10)
+
+    def on_step(self, stamp_ns, msgs):
+        self.emit(self.out, msgs['odom'])
+
+
+class _CountingPub:
+    def __init__(self):
+        self.sent = []
+
+    def publish(self, m):
+        self.sent.append(m)
+
+
+def test_inputs_re_sent_together_are_answered_once(rclpy_context, monkeypatch):
+    """A re-sent state reaches a node as several repeated inputs of its last stamp: the node
+    re-sends its outputs for the first of them, not for each (each node doing so multiplied
+    along the chain into a flood that kept a graph waiting at its first stamp), and again for
+    the next re-send, REPEAT_HOLDOFF_S later."""
+    from autoflight_common.ros import node_base
+    clock = [100.0]
+    monkeypatch.setattr(node_base.time, 'monotonic', lambda: clock[0])
+    node = _Emitter(context=rclpy_context)
+    try:
+        node.out = pub = _CountingPub()
+        node._on_msg('odom', _msg(Odometry, 0))
+        node._on_msg('act', _msg(JointState, 0))
+        assert len(pub.sent) == 1                               # the step's output
+        node._on_msg('odom', _msg(Odometry, 0))                 # the re-sent state ...
+        node._on_msg('act', _msg(JointState, 0))                # ... and what follows it
+        node._on_msg('odom', _msg(Odometry, 0))
+        assert len(pub.sent) == 2 and pub.sent[1] == pub.sent[0]
+        clock[0] += 1.5 * node_base.REPEAT_HOLDOFF_S            # the next re-send
+        node._on_msg('act', _msg(JointState, 0))
+        assert len(pub.sent) == 3
+        node._on_msg('odom', _msg(Odometry, 10_000_000))        # the next stamp steps at once
+        node._on_msg('act', _msg(JointState, 10_000_000))
+        node._on_msg('odom', _msg(Odometry, 10_000_000))        # and its first repeat is answered
+        assert len(pub.sent) == 5
+    finally:
+        node.destroy_node()

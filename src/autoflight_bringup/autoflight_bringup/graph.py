@@ -112,6 +112,17 @@ class Supervisor(Node):
             self.collected[key] = []
             self.create_subscription(t, topic, self.collected[key].append, qos_)
 
+    def waiting_for(self):
+        """What the oldest incomplete sample lacks, for an error ('' when nothing is pending):
+        e.g. ``; t=0.00 s lacks odom (/plant/odom), imu (/plant/imu)``."""
+        pend = self.sync.oldest_pending()
+        if pend is None:
+            return '; no message of any logged topic arrived' if self.sync.last_done_ns is None else ''
+        st, have = pend
+        lack = [f'{k} ({self._topic_of.get(k, k)})' for k in self.sync.expected(st)
+                if k not in have and k not in self.sync.absent]
+        return f'; t={st * 1e-9:.2f} s lacks {", ".join(lack)}' if lack else ''
+
     def _on_msg(self, key, msg):
         st = decode_stamp(msg)
         last = self.sync.last_done_ns
@@ -511,11 +522,13 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
         started = False
         next_check = 0.0
         loop_gap = CheckGap(1.0)
-        loop_gap.late(time.monotonic())
+        loop_gap.late(time.monotonic(), cpu_s=time.process_time())
         while True:
             spinner.spin()                    # ~20 ms of callbacks (in C++), then the checks
             now = time.monotonic()
-            gap = loop_gap.late(now)
+            # (a loop late because this process was busy, e.g. flooded with messages, is no
+            # excuse: the time-outs below go on)
+            gap = loop_gap.late(now, cpu_s=time.process_time())
             if gap:     # this process was not running (suspended, starved of CPU): not a stall
                 sup.last_sample_wall += gap
                 t0 += gap
@@ -555,11 +568,13 @@ def _run_graph(domain_id, lock_fds, node_names, params_files, topics, on_sample,
             if sup.samples == 0:
                 if now - t0 > start_timeout_s:
                     raise GraphError(f'the graph did not start within {start_timeout_s:.0f} s '
-                                     '(no complete sample reached the supervisor)')
+                                     '(no complete sample reached the supervisor'
+                                     f'{sup.waiting_for()})')
             else:
                 started = True
             if started and now - sup.last_sample_wall > stall_timeout_s:
-                raise GraphError(f'the lockstep stalled: no sample for {stall_timeout_s:.0f} s')
+                raise GraphError(f'the lockstep stalled: no sample for {stall_timeout_s:.0f} s'
+                                 + sup.waiting_for())
         return sup.samples, time.monotonic() - t0
     finally:
         if reniced is not None:

@@ -18,15 +18,27 @@ class CheckGap:
     CPU or suspended, so what it waits for may be in its queue), else 0.0.  A wall-clock
     time-out restarts its wait then, instead of declaring a fault."""
 
+    #: ``cpu_s`` given: a late call after which the process had used at least this share of the
+    #: gap in CPU time was busy (e.g. flooded with messages), not kept from running: not late
+    BUSY_SHARE = 0.5
+
     def __init__(self, max_gap_s):
         self.max_gap_s = max_gap_s
         self.last = None
+        self.last_cpu = None
         self.count = 0                   # late calls so far
+        self.busy = 0                    # late calls of a busy process (cpu_s), not counted
 
-    def late(self, now, max_gap_s=None):
+    def late(self, now, max_gap_s=None, cpu_s=None):
+        """``cpu_s``: the process's CPU time now (time.process_time), to tell a process that
+        was busy through the gap (its wait is real) from one that did not run."""
         gap = 0.0 if self.last is None else now - self.last
-        self.last = now
+        used = None if cpu_s is None or self.last_cpu is None else cpu_s - self.last_cpu
+        self.last, self.last_cpu = now, cpu_s
         if gap > (self.max_gap_s if max_gap_s is None else max_gap_s):
+            if used is not None and used >= self.BUSY_SHARE * gap:
+                self.busy += 1
+                return 0.0
             self.count += 1
             return gap
         return 0.0

@@ -215,3 +215,16 @@ def test_a_starved_caller_restarts_the_wait_instead_of_expiring():
         assert s.expire_due(t, 0.5) is None
     assert s.expire_due(11.8, 0.5) == ({'a': 2}, ['b'])             # 0.5 s of checks on time
     assert s.put('b', 2, 2) is None                                  # (stale: already done)
+
+
+def test_a_late_check_of_a_busy_process_is_not_excused():
+    """CheckGap: a check late because the process did not run (starved, suspended) restarts
+    the caller's time-outs; one late because the process was busy the whole gap (e.g. flooded
+    with messages: its CPU time went on) does not, or a flood would hold a stall off for ever."""
+    from autoflight_common.lockstep import CheckGap
+    g = CheckGap(1.0)
+    assert g.late(0.0, cpu_s=0.0) == 0.0
+    assert g.late(0.5, cpu_s=0.4) == 0.0                    # on time
+    assert g.late(3.0, cpu_s=0.5) == 2.5 and g.count == 1   # did not run: excused
+    assert g.late(6.0, cpu_s=3.2) == 0.0 and g.busy == 1    # busy for 3 s: not excused
+    assert g.late(9.0) == 3.0 and g.count == 2              # no CPU time given: as before

@@ -15,7 +15,7 @@ Operator requests: std_msgs/String on /autoflight/mode_request, a JSON (or YAML)
 ``Request`` of the node: ``SystemAutomationStep.mode_request``).
 """
 from autoflight_common.codec import decode_stamp
-from autoflight_common.registry import NODES, TOPICS
+from autoflight_common.registry import NODES, START_SUBSCRIPTIONS, TOPICS
 from autoflight_common.ros import messages, qos
 from autoflight_common.ros.node_base import StepNode, main_of
 
@@ -32,7 +32,9 @@ class SystemAutomationNode(StepNode):
         self._initial = None                # the first stamp's mode command
         super().__init__(**kwargs)     # (the operator requests: the registry's Request)
         # the first stamp's mode command goes out as soon as the plant's first state does
-        self._first_sub = self.create_subscription(messages.topic_type('odom'), TOPICS['odom'].name,
+        # (the registry's START_SUBSCRIPTIONS of this node: the real-time plant counts it)
+        key, = START_SUBSCRIPTIONS[self.SPEC.name]
+        self._first_sub = self.create_subscription(messages.topic_type(key), TOPICS[key].name,
                                                    self._on_first_odom, qos.STREAM, raw=True)
 
     def _on_first_odom(self, msg):

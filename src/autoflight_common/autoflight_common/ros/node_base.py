@@ -111,6 +111,12 @@ INPUT_TIMEOUT_S = 0.5
 #: a node that has waited this long (wall time) for the inputs of one stamp says, once, which
 #: inputs it waits for and whether they have a publisher at all (parameter ``wait_log_s``, 0: never)
 WAIT_LOG_S = 5.0
+#: a node answers re-sent inputs of its last stamp (the plant re-sends a state that was not
+#: acknowledged) at most once in this long (wall time): one re-sent state reaches a node as
+#: several repeated inputs, and every node re-sending its outputs for each of them multiplied
+#: along the chain into a storm of thousands of messages per re-send that, once the graph
+#: waited at its first stamp, flooded the runner for good (measured: 6 900 msgs/s for 10 min)
+REPEAT_HOLDOFF_S = 0.1
 
 
 class LockstepNode(Node):
@@ -176,6 +182,7 @@ class LockstepNode(Node):
             self._timeout_timer = self.create_timer(
                 period, self._on_timeout_check, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._cache = []
+        self._repeated_at = -1e9                # wall time of the last answer to a repeat
         self._subs = []
         self._trigger_keys = []
         for key, (msg_type, topic, *_) in triggers.items():
@@ -260,14 +267,18 @@ class LockstepNode(Node):
                 warn_stale(self, self._sync, self._subs[self._trigger_keys.index(key)])
             self._sync.note_wait(time.monotonic())
             return
-        if done == 'repeat':                 # a re-sent input: answer with the same outputs
-            for pub, m in self._cache:
-                pub.publish(m)
+        if done == 'repeat':                 # a re-sent input: answer with the same outputs,
+            now = time.monotonic()           # once for the inputs re-sent together
+            if now - self._repeated_at >= REPEAT_HOLDOFF_S:
+                self._repeated_at = now
+                for pub, m in self._cache:
+                    pub.publish(m)
             return
         self._run_step(done)
 
     def _run_step(self, done):
         self._cache = []
+        self._repeated_at = -1e9
         st = self._sync.last_done_ns
         if self._floor_outputs is not None:
             for pub, msg, offset in self._floor_outputs:
