@@ -86,6 +86,7 @@ class StampSync:
         self.seen = set()
         self._pending = {}
         self.last_done_ns = None
+        self.first_done_ns = None         # the first stamp this join completed
         self.max_pending = int(max_pending)
         self.wait_since = None           # wall time since the oldest stamp waits on optionals
         self._checks = CheckGap(None)    # the expire_due calls
@@ -125,10 +126,13 @@ class StampSync:
         else:
             back = False
         if self.last_done_ns is not None and stamp_ns <= self.last_done_ns:
-            if stamp_ns < self.last_done_ns and name not in self.lapsed:
+            if (stamp_ns < self.last_done_ns and name not in self.lapsed
+                    and stamp_ns != self.first_done_ns):
                 # older than a re-send can be (in one run each publisher's re-sends of the
                 # last stamp come before its next stamp): not this run's, e.g. another graph
-                # (an optional input once declared absent may just be late)
+                # (an optional input once declared absent may just be late; the run's first
+                # stamp is re-sent with the first step's outputs, system automation's first
+                # mode command, and may come after a consumer's next stamp: not stale)
                 self.stale += 1
                 if self.first_stale is None:
                     self.first_stale = self.unreported_stale = (name, stamp_ns, self.last_done_ns)
@@ -147,6 +151,8 @@ class StampSync:
         for old in [s for s in self._pending if s < stamp_ns]:
             del self._pending[old]
         self.last_done_ns = stamp_ns
+        if self.first_done_ns is None:
+            self.first_done_ns = stamp_ns
         self.wait_since = None
         return slot
 
@@ -229,6 +235,7 @@ class StampSync:
     def reset(self):
         self._pending.clear()
         self.last_done_ns = None
+        self.first_done_ns = None         # the first stamp this join completed
         self.absent.clear()
         self.wait_since = None
 

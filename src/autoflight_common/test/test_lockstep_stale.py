@@ -28,3 +28,18 @@ def test_a_late_optional_input_once_absent_is_not_stale():
     assert missing == ['opt'] and s.last_done_ns == 10 * MS
     assert s.put('opt', 5 * MS, 4) is None                         # just late (it was absent)
     assert s.stale == 0
+
+
+def test_the_first_stamp_re_sent_after_the_next_is_not_stale():
+    """System automation re-sends the run's first mode command (stamp 0) with its first step's
+    outputs; in one process it can reach a consumer that has completed the next stamp: a late
+    re-send of this run, not another graph's message (no warning). Any other older stamp is."""
+    s = StampSync(['odom', 'mode'])
+    s.put('mode', 0, 'm0')
+    assert s.put('odom', 0, 'o0') == {'mode': 'm0', 'odom': 'o0'}
+    s.put('mode', 10 * MS, 'm1')
+    assert s.put('odom', 10 * MS, 'o1') == {'mode': 'm1', 'odom': 'o1'}
+    assert s.put('mode', 0, 'm0') is None and s.stale == 0         # the late re-send
+    s.put('mode', 20 * MS, 'm2')
+    assert s.put('odom', 20 * MS, 'o2') == {'mode': 'm2', 'odom': 'o2'}
+    assert s.put('mode', 10 * MS, 'x') is None and s.stale == 1    # older than a re-send
