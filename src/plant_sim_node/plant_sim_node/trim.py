@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from autoflight_common import frames, isa
 from autoflight_common.state import ActuatorCommand
@@ -98,6 +97,7 @@ def trim_level(params, tas_mps, alt_m, mass_kg=None, gamma_rad=0.0):
     lo = [math.radians(-15.0), math.radians(-45.0), -2.0]
     hi = [a_clmax, math.radians(45.0), 5.0]
     z0 = [min(max(v, l + 1e-6), u - 1e-6) for v, l, u in zip((a0, de0, th0), lo, hi)]
+    from scipy.optimize import least_squares    # (here: ~0.5 s of import a runner needs not)
     sol = least_squares(resid, z0, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15,
                         max_nfev=500)
     a, de, th = (float(v) for v in sol.x)
@@ -163,6 +163,7 @@ def trim_on_ground(params, ground_alt_m, mass_kg=None):
         return [xd[5], xd[11]]
 
     h0 = params.gear_z_m - G / (2.0 * math.pi * params.gear_freq_hz) ** 2
+    from scipy.optimize import least_squares
     sol = least_squares(resid, [h0, 0.0], xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=500)
     x = state(sol.x)
     xd, info = model.deriv(x, u0, aux=True)
