@@ -22,7 +22,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import chi2
 
 from autoflight_common import isa
 
@@ -65,6 +64,7 @@ class EkfConfig:
 
 
 def _chi2_gates(prob):
+    from scipy.stats import chi2        # (here: 0.6 s of import a runner, which reads the schema only, needs not)
     return {m: float(chi2.ppf(prob, m)) for m in (1, 2, 3)}
 
 

@@ -26,7 +26,6 @@ sequence has the statistics of the continuous process for any ``dt``.
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 from autoflight_common.frames import wind_ned_from
 from autoflight_common.units import FT_TO_M, KT_TO_MPS
@@ -143,6 +142,7 @@ def discretize(A, B, dt):
     M[:n, :n] = -A
     M[:n, n:] = B @ B.T
     M[n:, n:] = A.T
+    from scipy.linalg import expm       # (here: an import a runner, which reads the schema only, needs not)
     F = expm(M * dt)
     Phi = F[n:, n:].T
     Qd = Phi @ F[:n, n:]
@@ -232,6 +232,7 @@ def _gradient_block(tau, tau_g, c1, c2, dt):
     ea, eg = math.exp(-a * dt), math.exp(-g * dt)
     if abs(d) * dt < 1e-3:           # nearly repeated eigenvalue: use the matrix exponential
         A = np.array([[-a, 0.0, 0.0], [a, -a, 0.0], [g * c1, g * c2, -g]])
+        from scipy.linalg import expm
         Phi = expm(A * dt)
     else:
         i0 = (ea - eg) / d                                   # int e^{-g(t-s)} e^{-as} ds
