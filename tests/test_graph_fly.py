@@ -222,7 +222,7 @@ def test_report_rebuilds_the_live_metrics_from_the_bag(flown, tmp_path):
 def test_realtime_clock_reports_latency(tmp_path):
     """--clock realtime: the plant steps on the wall clock and never waits; metrics report latency."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', nodes='single', max_sim_s=6.0,
-                  record=False, clock='realtime')
+                  record=False, clock='realtime', plots=False)
     assert res['clock'] == 'realtime'
     lat = res['latency_ms']
     assert 0.0 < lat['p50'] <= lat['p99'] <= lat['max']

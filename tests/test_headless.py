@@ -23,7 +23,7 @@ def _fly(out, nodes):
     rows = []
     res = run_fly(PLAN, str(out), controller='ndi', wind_kt=15.0, wind_from_deg=270.0,
                   nodes=nodes, max_sim_s=SIM_S, log_rate_hz=100.0, record=False,
-                  on_row=rows.append)
+                  on_row=rows.append, plots=nodes == 'none')     # (the headless run's are checked)
     return res, rows
 
 
@@ -71,7 +71,8 @@ def test_headless_flies_the_graphs_trajectory_with_decimated_outer_loops(tmp_pat
         rows = []
         res = run_fly(PLAN, str(tmp_path / nodes), controller='ndi', wind_kt=15.0,
                       wind_from_deg=270.0, turbulence='light', nodes=nodes, max_sim_s=30.0,
-                      log_rate_hz=100.0, record=False, on_row=rows.append, outer_rate_hz=25.0)
+                      log_rate_hz=100.0, record=False, on_row=rows.append, outer_rate_hz=25.0,
+                      plots=False)
         runs[nodes] = (res, rows)
     (rg, gr), (rh, hr) = runs['processes'], runs['none']
     assert len(gr) == len(hr) == 3001
@@ -177,7 +178,7 @@ def test_the_flight_log_ends_at_completion(tmp_path, monkeypatch):
         orig(self, stamp_ns, d)
     monkeypatch.setattr(fe.FlightLog, 'on_data', rec)
     res = run_fly(PLAN, str(tmp_path / 'h'), controller='ndi', wind_kt=10.0, wind_from_deg=270.0,
-                  nodes='none', record=False)
+                  nodes='none', record=False, plots=False)
     monkeypatch.setattr(fe.FlightLog, 'on_data', orig)
     assert res['completed'] and seen
     log = fe.FlightLog(20.0)

@@ -15,7 +15,7 @@ from autoflight_bringup.fly_experiment import NODES as FLY_NODES
 pytestmark = pytest.mark.graph
 HERE = os.path.dirname(os.path.abspath(__file__))
 PLAN = os.path.join(HERE, 'plans', 'short_turn_climb.yaml')
-FLY = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', PLAN]
+FLY = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', PLAN, '--no-plots']
 
 
 def _env(**extra):

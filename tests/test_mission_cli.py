@@ -130,7 +130,7 @@ def test_bad_files_exit_2_with_every_problem_and_nothing_touched(tmp_path, capsy
         assert sorted(os.listdir(res)) == ['keep.txt']
     wpl = tmp_path / 'bad.waypoints'
     wpl.write_text('QGC WPL 110\n0 1 0 16 0 0 0 0 48.25 11.65 500\n1 0 3 16 a 0 0 0 48.3 11.6 5 1\n')
-    rc, _, err = _run(capsys, 'fly', str(wpl), '--nodes', 'none', '--out', str(res))
+    rc, _, err = _run(capsys, 'fly', str(wpl), '--nodes', 'none', '--no-plots', '--out', str(res))
     assert rc == 2 and 'line 2: 11 fields, expected 12' in err and "line 3: param1 'a'" in err
     assert sorted(os.listdir(res)) == ['keep.txt']
     rc, _, err = _run(capsys, 'export', str(wpl), '--format', 'plan')
@@ -140,12 +140,12 @@ def test_bad_files_exit_2_with_every_problem_and_nothing_touched(tmp_path, capsy
 def test_fly_a_mission_file_headless_with_its_warnings(tmp_path, capsys):
     src = tmp_path / 'mission.plan'
     src.write_text(QGC_MISSION)
-    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
+    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--no-plots', '--max-sim-s', '20',
                       '--out', str(tmp_path / 'r0'), '--quiet')
     assert rc == 0, err                       # a takeoff from home's runway, 20 s of it
     m0 = json.loads((tmp_path / 'r0' / 'metrics.json').read_text())
     assert m0['mode_history'][0]['mode'] == 'takeoff_roll' and m0['takeoffs'][0]['lifted_off']
-    rc, so, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--max-sim-s', '20',
+    rc, so, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--no-plots', '--max-sim-s', '20',
                        '--airborne', '--out', str(tmp_path / 'r'), '--quiet')
     assert rc == 0, err
     warned = [ln[len('autoflight: warning: '):] for ln in err.splitlines()
@@ -164,7 +164,7 @@ def test_a_waypoint_airspeed_is_flown_from_its_leg_on(tmp_path, capsys):
             {'north_m': 1000, 'east_m': 0, 'alt_m': 1000},
             {'north_m': 6000, 'east_m': 0, 'alt_m': 1000, 'airspeed_kt': 105},
             {'north_m': 9000, 'east_m': 0, 'alt_m': 1000}]}))
-    rc, _, err = _run(capsys, 'fly', str(plan), '--nodes', 'none', '--max-sim-s', '40',
+    rc, _, err = _run(capsys, 'fly', str(plan), '--nodes', 'none', '--no-plots', '--max-sim-s', '40',
                       '--log-rate-hz', '2', '--out', str(tmp_path / 'r'), '--quiet')
     assert rc == 0, err
     with open(tmp_path / 'r' / 'timeseries.csv') as f:
@@ -206,7 +206,7 @@ def test_a_mission_with_a_land_item_lands_to_a_full_stop(tmp_path, capsys):
     LAND position; flown (headless) to a stop on the runway within the calm-air bounds."""
     src = tmp_path / 'land.plan'
     src.write_text(LAND_MISSION)
-    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--out', str(tmp_path / 'r'),
+    rc, _, err = _run(capsys, 'fly', str(src), '--nodes', 'none', '--no-plots', '--out', str(tmp_path / 'r'),
                       '--quiet')
     assert rc == 0, err
     assert 'item 4 (NAV_LAND): landed to a full stop' in err

@@ -34,7 +34,8 @@ def _wrap(a):
 def events_flight(tmp_path_factory):
     """The plan's events flown headless (bit-identical to the graph: tests/test_headless.py)."""
     out = tmp_path_factory.mktemp('events')
-    res = run_fly(EVENTS_PLAN, str(out), wind_kt=10.0, wind_from_deg=200.0, nodes='none')
+    res = run_fly(EVENTS_PLAN, str(out), wind_kt=10.0, wind_from_deg=200.0, nodes='none',
+                  plots=False)
     return out, res, _rows(out / 'timeseries.csv')
 
 
@@ -80,7 +81,7 @@ FAULTS = ['kill:traj_ctrl_node@20+5', 'drop:plant_sim_node@50+1', 'nan:traj_gen_
 @pytest.fixture(scope='module')
 def faulted(tmp_path_factory):
     out = tmp_path_factory.mktemp('faults')
-    cmd = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', FAULT_PLAN, '--out', str(out),
+    cmd = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', FAULT_PLAN, '--out', str(out), '--no-plots',
            '--wind-kt', '15', '--wind-from-deg', '250', '--nodes', 'processes']
     for f in FAULTS:
         cmd += ['--inject', f]
@@ -92,6 +93,7 @@ def faulted(tmp_path_factory):
 def test_the_flight_completes_through_the_faults(faulted):
     out, p = faulted
     assert p.returncode == 0, p.stderr[-2000:]
+    assert not (out / 'plots').exists()                   # --no-plots
     m = json.loads((out / 'metrics.json').read_text())
     assert m['completed']
     assert [f['spec'] for f in m['faults']] == FAULTS
@@ -207,7 +209,7 @@ def test_a_killed_inner_loop_holds_the_actuators_and_the_flight_goes_on(tmp_path
     and steps on (re-sending its state does not restart that wait); the restarted inner loop
     takes over again and the aircraft returns to the path."""
     out = tmp_path / 'kill_il'
-    res = run_fly(FAULT_PLAN, str(out), wind_kt=15.0, wind_from_deg=250.0, nodes='single',
+    res = run_fly(FAULT_PLAN, str(out), wind_kt=15.0, wind_from_deg=250.0, nodes='single', plots=False,
                   max_sim_s=75.0, inject=['kill:inner_loop_node@52+3'])
     m = json.loads((out / 'metrics.json').read_text())
     assert m.get('failure') is None and res.get('failure') is None, m.get('failure')

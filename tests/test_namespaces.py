@@ -14,7 +14,8 @@ from autoflight_bringup import domain
 pytestmark = pytest.mark.graph
 HERE = os.path.dirname(os.path.abspath(__file__))
 PLAN = os.path.join(HERE, 'plans', 'short_turn_climb.yaml')
-FLY = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', PLAN, '--quiet', '--max-sim-s', '25']
+FLY = [sys.executable, '-m', 'autoflight_bringup.cli', 'fly', PLAN, '--quiet', '--max-sim-s', '25',
+       '--no-plots']
 WIND = {'uav1': ['--wind-kt', '15', '--wind-from-deg', '270'],
         'uav2': ['--wind-kt', '5', '--wind-from-deg', '90']}
 

@@ -34,7 +34,7 @@ def _bad(tmp_path, plan, *args):
     out = tmp_path / 'results'
     out.mkdir(exist_ok=True)
     (out / 'keep.txt').write_text('earlier results')
-    r = _autoflight('fly', plan, '--out', str(out), '--nodes', 'none', '--quiet', *args)
+    r = _autoflight('fly', plan, '--out', str(out), '--nodes', 'none', '--quiet', '--no-plots', *args)
     assert r.returncode == 2 and 'Traceback' not in r.stderr, r.stderr
     assert sorted(os.listdir(out)) == ['keep.txt']
     return r.stderr.strip().splitlines()
@@ -95,7 +95,8 @@ def test_adapt_flies_the_plan_with_the_radii_raised(tmp_path):
     plan = _plan(tmp_path, SMALL, 'small.yaml')
     assert 'radius 250 m is below 344 m' in _bad(tmp_path, plan)[1]
     out = tmp_path / 'adapted'
-    r = _autoflight('fly', plan, '--out', str(out), '--nodes', 'none', '--quiet', '--adapt')
+    r = _autoflight('fly', plan, '--out', str(out), '--nodes', 'none', '--quiet', '--adapt',
+                    '--no-plots')
     assert r.returncode == 0, r.stderr
     warned = [w for w in r.stderr.splitlines() if w.startswith('autoflight: warning: ')]
     assert len(warned) == 2 and 'turn radius 250 m raised to 344 m' in warned[0]

@@ -32,7 +32,8 @@ def test_c172p_flies_the_plan_through_the_graph(tmp_path):
     takeoff, circuit and landing: headless, tests/test_takeoff_landing_c172p.py; headless = the
     graph: tests/test_headless.py)."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', wind_kt=15.0, wind_from_deg=250.0,
-                  nodes='single', aircraft='c172p', record=False, max_sim_s=90.0)
+                  nodes='single', aircraft='c172p', record=False, max_sim_s=90.0,
+                  plots=False)
     assert res['plant'] == 'jsbsim:c172p'
     assert res['failure'] is None and res['sim_time_s'] >= 89.9, res.get('failure')
     assert res['lateral_deviation_m']['max_abs'] <= 15.0
@@ -46,7 +47,7 @@ def test_c310_flies_a_plan_at_its_own_speed(tmp_path):
     """The c310 (JSBSim) at 120 kt, inside its speed range: the plan's 90 kt replaced by
     --airspeed-kt; headless (the graph's per-step code, bit-identical to it)."""
     res = run_fly(PLAN, str(tmp_path), controller='ndi', wind_kt=10.0, wind_from_deg=200.0,
-                  nodes='none', aircraft='c310', airspeed_kt=120.0)
+                  nodes='none', aircraft='c310', airspeed_kt=120.0, plots=False)
     assert res['plant'] == 'jsbsim:c310' and res['airspeed_cmd_kt'] == 120.0
     assert res['completed'], res.get('failure')
     assert res['lateral_deviation_m']['max_abs'] <= 15.0

@@ -21,7 +21,7 @@ TRIANGLE = os.path.join(PLANS, 'triangle.yaml')
 def _fly(out, nodes, **kw):
     rows = []
     res = run_fly(kw.pop('plan', SHORT), str(out), controller='ndi', nodes=nodes,
-                  log_rate_hz=100.0, on_row=rows.append, **kw)
+                  log_rate_hz=100.0, on_row=rows.append, plots=False, **kw)
     return res, rows
 
 

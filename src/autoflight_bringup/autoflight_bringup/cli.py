@@ -65,6 +65,8 @@ def build_parser():
                                                  '(selects the configuration of that plant)')
     f.add_argument('--log-rate-hz', type=float, default=20.0, help='timeseries.csv rate (metrics use every step)')
     f.add_argument('--no-record', action='store_true', help='do not record the graph into OUT/bag')
+    f.add_argument('--no-plots', action='store_true',
+                   help='write no OUT/plots/ (scripted runs; `autoflight report` draws them from the bag)')
     f.add_argument('--airspeed-kt', type=float, default=None,
                    help="commanded CAS instead of the plan's airspeed_kt (within the aircraft's limits)")
     f.add_argument('--adapt', action='store_true',
@@ -303,7 +305,7 @@ def main(argv=None):
                           max_gradient=args.max_gradient,
                           on_warning=lambda w: print(f'autoflight: warning: {w}', file=sys.stderr),
                           mavlink=_mavlink_args(args), sensors=args.sensors,
-                          rt_priority=args.rt_priority,
+                          rt_priority=args.rt_priority, plots=not args.no_plots,
                           sensor_seed=args.sensor_seed)
             lat, ver = res.get('lateral_deviation_m', {}), res.get('vertical_deviation_m', {})
             print(f"{res['plan']} with {res['controller']}: "
