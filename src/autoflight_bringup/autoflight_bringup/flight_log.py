@@ -150,6 +150,11 @@ def nav_columns(d, td, s, wind_ned):
 REALTIME_MODE_WAIT_S = 2.0
 
 
+def mode_wait_s(clock):
+    """FlightLog's ``mode_wait_s`` of a run on ``clock`` (lockstep has the mode at stamp 0)."""
+    return REALTIME_MODE_WAIT_S if clock == 'realtime' else 0.0
+
+
 @dataclasses.dataclass(frozen=True)
 class FailureLimits:
     """Where a flight counts as failed (and ends): a state that is not finite, or any of these

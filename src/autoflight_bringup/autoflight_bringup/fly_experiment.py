@@ -23,7 +23,7 @@ from autoflight_common import registry
 from autoflight_common.lockstep import period_ns
 
 from . import config, graph
-from .flight_log import REALTIME_MODE_WAIT_S, FailureLimits, FlightLog
+from .flight_log import FailureLimits, FlightLog, mode_wait_s
 from .fly_report import finalize
 from .fly_samples import (LATCHED, LOG_KEYS, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS,  # noqa: F401
                           OUTER_TOPICS, RUN_INFO_TOPIC, log_keys, log_topics,
@@ -136,7 +136,7 @@ def run_fly(plan_path, out_dir, controller='ndi', wind_kt=0.0, wind_from_deg=0.0
                     rate_hz=config.plant_rate_hz([str(f) for f in files] + [params]),
                     limits=FailureLimits(ground_alt_m=ground_alt_m,
                                          min_height_agl_m=limits.min_height_agl_m),
-                    mode_wait_s=REALTIME_MODE_WAIT_S if clock == 'realtime' else 0.0)
+                    mode_wait_s=mode_wait_s(clock))
     latest = {}
     error = None
     headless = nodes == 'none'

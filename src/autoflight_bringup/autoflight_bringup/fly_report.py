@@ -11,7 +11,7 @@ from autoflight_common import codec
 from autoflight_common.lockstep import period_ns
 
 from . import landing_metrics, metrics, outputs
-from .flight_log import FLY_COLUMNS, REALTIME_MODE_WAIT_S, FailureLimits, FlightLog
+from .flight_log import FLY_COLUMNS, FailureLimits, FlightLog, mode_wait_s
 from .fly_plots import plot_fly
 from .fly_samples import (LATCHED, LOG_TOPICS, MODE_TOPIC, OPTIONAL_TOPICS, RUN_INFO_TOPIC,
                           diag_values, log_topics, mode_history_from_msgs, path_points,
@@ -143,7 +143,7 @@ def report(bag_dir, out_dir):
     log = FlightLog(info.get('log_rate_hz', 20.0), t_max=float(info.get('max_sim_s') or math.inf),
                     outer_period_ns=outer_ns, rate_hz=grid_rate_hz(stamps),  # None: the default
                     limits=limits,
-                    mode_wait_s=REALTIME_MODE_WAIT_S if info.get('clock') == 'realtime' else 0.0)
+                    mode_wait_s=mode_wait_s(info.get('clock')))
     latest['mode_history'] = mode_history_from_msgs(mode_msgs)
     latest['rejected_requests'] = mode_history_from_msgs(mode_msgs, rejected=True)
     for st in stamps:

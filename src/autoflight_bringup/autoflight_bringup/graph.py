@@ -119,8 +119,7 @@ class Supervisor(Node):
         if pend is None:
             return '; no message of any logged topic arrived' if self.sync.last_done_ns is None else ''
         st, have = pend
-        lack = [f'{k} ({self._topic_of.get(k, k)})' for k in self.sync.expected(st)
-                if k not in have and k not in self.sync.absent]
+        lack = [f'{k} ({self._topic_of.get(k, k)})' for k in self.sync.lacking(st, have)]
         return f'; t={st * 1e-9:.2f} s lacks {", ".join(lack)}' if lack else ''
 
     def _on_msg(self, key, msg):

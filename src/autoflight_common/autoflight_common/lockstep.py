@@ -227,6 +227,12 @@ class StampSync:
         st = min(self._pending)
         return st, [n for n in self.names if n in self._pending[st]]
 
+    def lacking(self, stamp_ns, have):
+        """The inputs a wait on ``stamp_ns`` (None: the first stamp, any input) still lacks,
+        given the names ``have`` that arrived for it (absent inputs are not waited for)."""
+        names = self.names if stamp_ns is None else self.expected(stamp_ns)
+        return [n for n in names if n not in have and n not in self.absent]
+
     @property
     def starved(self):
         """Checks that came too late (each restarted a wait, if one was running)."""

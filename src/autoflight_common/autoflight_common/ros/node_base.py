@@ -330,9 +330,7 @@ class LockstepNode(Node):
         self._wait = (stamp, since, True)
         topics = {k: sub for k, sub in zip(self._trigger_keys, self._subs)}
         missing = []
-        for k in (self._sync.names if stamp is None else self._sync.expected(stamp)):
-            if k in have or k in self._sync.absent:
-                continue
+        for k in self._sync.lacking(stamp, have):
             sub = topics.get(k)
             if sub is None:
                 missing.append(k)
