@@ -19,9 +19,12 @@ TRIANGLE = os.path.join(PLANS, 'triangle.yaml')
 
 
 def _fly(out, nodes, **kw):
+    """A flight and its rows at every stamp; its timeseries.csv at 100 Hz unless ``log_rate_hz``
+    (a long flight whose checks read the metrics only: the CSV's writing is seconds)."""
     rows = []
+    kw.setdefault('log_rate_hz', 100.0)
     res = run_fly(kw.pop('plan', SHORT), str(out), controller='ndi', nodes=nodes,
-                  log_rate_hz=100.0, on_row=rows.append, plots=False, **kw)
+                  on_row=rows.append, plots=False, **kw)
     return res, rows
 
 
@@ -68,7 +71,7 @@ def test_triangle_bounds_on_the_true_position_with_nominal_sensors(tmp_path):
     RMS <= 2 m, max |dz| <= 5 m; the wind estimate within 1.5 m/s RMS of the true wind after
     60 s of flight with turns (10 kt from 270 deg)."""
     res, rows = _fly(tmp_path / 't', 'none', plan=TRIANGLE, sensors='nominal', wind_kt=10.0,
-                     wind_from_deg=270.0)
+                     wind_from_deg=270.0, log_rate_hz=20.0)
     assert res['completed'], res.get('failure')
     nav = res['navigation']
     lat, ver = nav['truth']['lateral_deviation_m'], nav['truth']['vertical_deviation_m']
@@ -84,11 +87,11 @@ def test_gnss_outage_in_a_turn_dead_reckons_and_recovers(tmp_path):
     at the end of the outage is reported and bounded by the dead reckoning.  (The turn's start
     from a probe on the ideal sensors; the flight stops 30 s after the outage's end.)"""
     probe, _ = _fly(tmp_path / 'probe', 'none', plan=TRIANGLE, sensors='ideal',
-                    wind_kt=15.0, wind_from_deg=250.0, max_sim_s=200.0)
+                    wind_kt=15.0, wind_from_deg=250.0, max_sim_s=200.0, log_rate_hz=20.0)
     t_arc = next(s['t_start_s'] for s in probe['segments'] if s['kind'] == 'arc')
     res, rows = _fly(tmp_path / 'o', 'none', plan=TRIANGLE, sensors='nominal', wind_kt=15.0,
                      wind_from_deg=250.0, inject=[f'gnss_loss@{t_arc:g}+60'],
-                     max_sim_s=t_arc + 90.0)
+                     max_sim_s=t_arc + 90.0, log_rate_hz=20.0)
     assert res['failure'] is None, res.get('failure')
     modes = [(m['mode'], m['t_s']) for m in res['mode_history']]
     dr = [t for m, t in modes if m == 'dead_reckoning']

@@ -18,17 +18,25 @@ TRAJECTORY_FRAME = 'trajectory'
 decode_stamp = cdr.decode_stamp
 
 
+#: the decodes each decoder keeps (the newest first): a sample of the headless loop reads, e.g.,
+#: the plant's true state and the navigation's estimate through the same decoder
+SAME_BYTES_KEPT = 4
+
+
 def _same_bytes(fn):
-    """Decode once per message: the last result is returned again for the same bytes objects
-    (identity), e.g. the plant's state that several steps of the headless loop read.  Decoded
-    values are never changed by their consumers."""
-    memo = [None, None, None]
+    """Decode once per message: the result is returned again for the same bytes objects
+    (identity) among the last SAME_BYTES_KEPT decoded, e.g. the plant's state that several
+    steps of the headless loop read.  Decoded values are never changed by their consumers."""
+    memo = []                       # [(data, data2, result)], the newest first
 
     def decode(data, data2=None):
-        if data is memo[0] and data2 is memo[1]:
-            return memo[2]
+        for e in memo:
+            if e[0] is data and e[1] is data2:
+                return e[2]
         r = fn(data) if data2 is None else fn(data, data2)
-        memo[0], memo[1], memo[2] = data, data2, r
+        memo.insert(0, (data, data2, r))
+        if len(memo) > SAME_BYTES_KEPT:
+            memo.pop()
         return r
     decode.__doc__, decode.__name__, decode.__wrapped__ = fn.__doc__, fn.__name__, fn
     return decode

@@ -303,3 +303,29 @@ def test_codec_sensor_wrappers_round_trip():
     b = codec.twist_cov_to_cdr(ns, 'x', (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), cov)
     assert codec.cdr_to_twist_cov(b) == (T, 'x', (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), cov)
     assert codec.cdr_to_twist_cov(b) is codec.cdr_to_twist_cov(b)     # the _same_bytes memo
+
+
+def test_the_decode_memo_keeps_the_last_few_messages_by_identity():
+    """The truth and the estimate read alternately through one decoder (the headless loop with
+    the navigation) are each decoded once; an equal but other bytes object is decoded again."""
+    from autoflight_common import codec
+    calls = []
+
+    @codec._same_bytes
+    def dec(data):
+        calls.append(data)
+        return [data]
+
+    a, b = b'\x00\x01\x00\x00truth', b'\x00\x01\x00\x00estimate'
+    ra, rb = dec(a), dec(b)
+    for _ in range(3):
+        assert dec(a) is ra and dec(b) is rb
+    assert len(calls) == 2
+    others = [bytes(bytearray(b'\x00\x01\x00\x00x%d' % i)) for i in range(codec.SAME_BYTES_KEPT)]
+    for o in others:                     # as many newer messages as the memo keeps: a is gone
+        dec(o)
+    assert dec(a) is not ra and len(calls) == 3 + codec.SAME_BYTES_KEPT
+    c = bytes(bytearray(a))              # equal bytes, another object (another message)
+    assert c == a and c is not a
+    dec(c)
+    assert len(calls) == 4 + codec.SAME_BYTES_KEPT
