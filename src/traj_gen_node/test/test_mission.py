@@ -479,3 +479,91 @@ def test_takeoff_and_land_problems_every_one_at_once():
     plan, w = items_to_plan(_land_mission(), HOME, airborne=True)
     assert 'takeoff' not in plan and 'landing' not in plan and 'start' in plan
     assert any('item 5 (NAV_LAND): dropped (--airborne' in x for x in w)
+
+
+# ----------------------------------------------------------------------------- NaN: current
+
+def test_nan_position_or_altitude_is_the_current_one():
+    """MAVLink: NaN in a position item's latitude/longitude or altitude is the current value;
+    the aircraft is then where the item before it left it."""
+    nan = math.nan
+    items = [MissionItem(1, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.27, y=11.65, z=300),
+             MissionItem(2, MSL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.29, y=11.70, z=900),
+             MissionItem(3, REL, mavlink.MAV_CMD_NAV_LOITER_TURNS, param1=2, x=48.27, y=11.72,
+                         z=nan),
+             MissionItem(4, REL, mavlink.MAV_CMD_NAV_LOITER_TIME, param1=60, x=nan, y=nan,
+                         z=200)]
+    plan, warnings = items_to_plan(items, HOME)
+    wps = plan['waypoints']
+    assert wps[2]['alt_m'] == 900.0 and (wps[2]['lat_deg'], wps[2]['lon_deg']) == (48.27, 11.72)
+    assert (wps[3]['lat_deg'], wps[3]['lon_deg'], wps[3]['alt_m']) == (48.27, 11.72, 700.0)
+    assert 'item 3 (NAV_LOITER_TURNS): altitude not given (NaN: the current altitude): that of ' \
+           'item 2, 900 m MSL' in warnings
+    assert 'item 4 (NAV_LOITER_TIME): position not given (NaN: the current position): that of ' \
+           'item 3' in warnings
+    # after a takeoff: its climb-out altitude
+    to = MissionItem(1, REL, mavlink.MAV_CMD_NAV_TAKEOFF, x=48.26, y=11.65, z=150)
+    plan, warnings = items_to_plan(
+        [to, MissionItem(2, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.65, z=nan),
+         MissionItem(3, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.30, y=11.75, z=300)], HOME)
+    assert plan['waypoints'][0]['alt_m'] == 650.0
+    # nothing before it to hold, half a position, an infinite altitude: every problem at once
+    with pytest.raises(MissionError) as e:
+        items_to_plan([MissionItem(1, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.27, y=11.65, z=nan),
+                       MissionItem(2, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=nan, y=11.7, z=300),
+                       MissionItem(3, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.3, y=11.7,
+                                   z=math.inf)], HOME)
+    assert e.value.problems == [
+        'item 2 (NAV_WAYPOINT): latitude nan, longitude 11.7: one of them not given (NaN: the '
+        'current position needs both)',
+        'item 3 (NAV_WAYPOINT): altitude inf is not a number']
+    with pytest.raises(MissionError) as e:
+        items_to_plan([MissionItem(1, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.27, y=11.65, z=nan),
+                       MissionItem(2, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.3, y=11.7, z=300)],
+                      HOME)
+    assert e.value.problems == [
+        'item 1 (NAV_WAYPOINT): altitude not given (NaN: the current altitude) and no altitude '
+        'before it to hold: give its altitude']
+
+
+def _qgc_item(seq, cmd, params, frame=3, **extra):
+    return dict({'type': 'SimpleItem', 'command': cmd, 'frame': frame, 'doJumpId': seq,
+                 'autoContinue': True, 'params': params}, **extra)
+
+
+def test_qgc_altitude_above_terrain_not_computed_is_taken_above_the_flat_terrain():
+    """QGC's "calculated above terrain" altitude (AltitudeMode 3) is written as an MSL altitude
+    from its terrain data, null where it had none (as in QGC's own test plans): the item's
+    ``Altitude`` above the terrain then, or AMSLAltAboveTerrain where QGC has it."""
+    doc = {'fileType': 'Plan', 'version': 1, 'mission': {
+        'plannedHomePosition': [48.25, 11.65, 500], 'items': [
+            _qgc_item(1, 16, [0, 0, 0, None, 48.27, 11.65, 300]),
+            _qgc_item(2, 18, [2, 0, 400, 1, 48.29, 11.70, None], frame=0, AltitudeMode=3,
+                      Altitude=150, AMSLAltAboveTerrain=None),
+            _qgc_item(3, 16, [0, 0, 0, None, 48.27, 11.72, None], frame=0, AltitudeMode=3,
+                      Altitude=150, AMSLAltAboveTerrain=812.5),
+            _qgc_item(4, 16, [0, 0, 0, None, 48.25, 11.72, None], frame=0)]}}
+    m = parse_qgc_plan(json.dumps(doc), 'terrain.plan')
+    assert [(it.frame, it.z) for it in m.items[1:3]] == [
+        (mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, 150.0), (MSL, 812.5)]
+    assert any('seq 2' in w and '150 m above the terrain taken' in w for w in m.warnings)
+    plan, warnings = mission_to_plan(m, terrain_alt_m=450.0)
+    assert [w['alt_m'] for w in plan['waypoints']] == [800.0, 600.0, 812.5, 812.5]
+    assert 'item 4 (NAV_WAYPOINT): altitude not given (NaN: the current altitude): that of ' \
+           'item 3, 812.5 m MSL' in warnings
+
+
+def test_the_aircraft_checks_of_a_mission_name_its_items(tmp_path):
+    """A loiter too tight for the aircraft (feasibility, after the translation): its problem,
+    or with --adapt its warning, names the mission item, not the plan's waypoint index."""
+    from traj_gen_node.feasibility import load_feasible
+    f = tmp_path / 'tight.waypoints'
+    f.write_text(_wpl([[0, 1, 0, 16, 0, 0, 0, 0, 48.25, 11.65, 500, 1],
+                       [1, 0, 3, 16, 0, 0, 0, 0, 48.27, 11.65, 500, 1],
+                       [2, 0, 3, 206, 10, 0, 0, 0, 0, 0, 0, 1],
+                       [3, 0, 3, 18, 2, 0, 150, 0, 48.29, 11.70, 500, 1]]))
+    with pytest.raises(MissionError) as e:
+        load_feasible(f)
+    assert len(e.value.problems) == 1 and e.value.problems[0].startswith('item 3 radius_m: ')
+    _, warnings = load_feasible(f, adapt=True)
+    assert any(w.startswith('item 3 radius_m: loiter radius 150 m raised to') for w in warnings)

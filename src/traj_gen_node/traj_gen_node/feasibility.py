@@ -221,17 +221,23 @@ def load_feasible(path, airspeed_limits_kt=DEFAULT_AIRSPEED_LIMITS_KT, limits=Fe
     ``min_leg_fn``: the leg check (``planner.min_leg_fn``) run on the plan as flown (radii
     adapted); ``aircraft``: the takeoff and landing blocks' numbers (plan.load_plan).  The
     warnings: the mission translation's, then the adaptations'."""
-    from .mission_files import load_flight_plan
+    from .mission_files import load_flight_plan, mission_problems, name_items
     from .planner import with_airspeed
     warnings = [] if adapt else None
     lim = (1.0, 1000.0) if airspeed_kt is not None else airspeed_limits_kt
+    seqs = []
     plan, translated = load_flight_plan(path, airspeed_limits_kt=lim,
                                         max_climb_gradient=limits.max_climb_gradient,
                                         max_descent_gradient=limits.max_descent_gradient,
                                         warnings=warnings, airborne=airborne,
-                                        aircraft=aircraft)
+                                        aircraft=aircraft, seqs=seqs)
     if airspeed_kt is not None:
         plan = with_airspeed(plan, float(airspeed_kt))
     warnings = list(translated) + (warnings or [])
-    plan, more = require_feasible(plan, wind_mps, limits, adapt, generator, min_leg_fn)
-    return plan, warnings + more
+    try:
+        plan, more = require_feasible(plan, wind_mps, limits, adapt, generator, min_leg_fn)
+    except PlanError as e:
+        if seqs:                    # a mission file: its items, not the plan's waypoints
+            raise mission_problems(e, seqs, str(path)) from None
+        raise
+    return plan, warnings + [name_items(w, seqs) for w in more]

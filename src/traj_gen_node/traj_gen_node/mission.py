@@ -261,6 +261,8 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
             ended_by = it
         elif cmd in _NAV_POSITION:
             wp = _waypoint(it, h_alt, terrain)
+            _fill_current(wp, it, waypoints, wp_items, takeoff_it, (h_lat, h_lon, h_alt),
+                          terrain, warnings, problems)
             if cmd == LOITER_UNLIM:
                 if _remaining_nav(items, order, pos):
                     warnings.append('%s: endless loiter before the end of the mission: flown as '
@@ -491,14 +493,20 @@ def _check_item(it, by_seq, airborne):
             out.append('%s: frame %s is not supported (GLOBAL, GLOBAL_RELATIVE_ALT, '
                        'GLOBAL_TERRAIN_ALT and their _INT variants)' % (lab, frame_name(it.frame)))
         lat, lon, z = _num(it.x), _num(it.y), _num(it.z)
-        if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
+        # NaN (QGC: null) in a position item's latitude, longitude or altitude is MAVLink's
+        # "current value": the translation takes the position or altitude before the item
+        current = cmd in _NAV_POSITION
+        if not (math.isfinite(lat) and -90.0 <= lat <= 90.0) and not (current and math.isnan(lat)):
             out.append('%s: latitude %s outside -90..90 deg' % (lab, it.x))
-        if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
+        if not (math.isfinite(lon) and -180.0 <= lon <= 180.0) and not (current and math.isnan(lon)):
             out.append('%s: longitude %s outside -180..180 deg' % (lab, it.y))
+        if current and math.isnan(lat) != math.isnan(lon):
+            out.append('%s: latitude %s, longitude %s: one of them not given (NaN: the current '
+                       'position needs both)' % (lab, _fmt(lat), _fmt(lon)))
         if lat == 0.0 and lon == 0.0 and cmd in _NAV_POSITION:
             out.append('%s: position lat 0, lon 0 (the current position: not a plan waypoint)'
                        % lab)
-        if not math.isfinite(z):
+        if not math.isfinite(z) and not (current and math.isnan(z)):
             out.append('%s: altitude %s is not a number' % (lab, it.z))
     if cmd == LOITER_TURNS and not _num(it.param1) > 0.0:
         out.append('%s: turns (param1) must be positive, got %s' % (lab, _fmt(_num(it.param1))))
@@ -582,6 +590,39 @@ def _speed(it, warnings):
         warnings.append('%s: speed type %s (climb/descent speed) dropped' % (lab, _fmt(kind)))
         return None
     return round(v * KT_PER_MPS, 6)
+
+
+def _fill_current(wp, it, waypoints, wp_items, takeoff_it, home, terrain, warnings, problems):
+    """A position item's latitude/longitude or altitude not given (NaN; QGC: null) is MAVLink's
+    "current value": where the aircraft is when the item begins, i.e. the waypoint before it,
+    after a takeoff its climb-out (the takeoff item's position, or home, at its altitude),
+    before anything home's position; an altitude there is none of is a problem."""
+    lab = _label(it)
+    if waypoints:
+        lat, lon, alt = (waypoints[-1][k] for k in ('lat_deg', 'lon_deg', 'alt_m'))
+        where = 'item %d' % wp_items[-1]
+    elif takeoff_it is not None:
+        to = _waypoint(takeoff_it, home[2], terrain)
+        lat, lon, alt = to['lat_deg'], to['lon_deg'], to['alt_m']
+        if math.isnan(lat) or not _has_position(takeoff_it):
+            lat, lon = home[0], home[1]
+        where = 'the takeoff (item %d)' % takeoff_it.seq
+    else:
+        lat, lon, alt = home[0], home[1], math.nan
+        where = 'home'
+    if math.isnan(wp['lat_deg']):
+        wp['lat_deg'], wp['lon_deg'] = lat, lon
+        warnings.append('%s: position not given (NaN: the current position): that of %s'
+                        % (lab, where))
+    if math.isnan(wp['alt_m']):
+        if math.isnan(alt):
+            problems.append('%s: altitude not given (NaN: the current altitude) and no altitude '
+                            'before it to hold: give its altitude' % lab)
+            wp['alt_m'] = 0.0
+        else:
+            wp['alt_m'] = alt
+            warnings.append('%s: altitude not given (NaN: the current altitude): that of %s, '
+                            '%s m MSL' % (lab, where, _fmt(alt)))
 
 
 def _waypoint(it, h_alt, terrain):

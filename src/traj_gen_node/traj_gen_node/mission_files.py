@@ -21,11 +21,13 @@ from pathlib import Path
 
 import yaml
 
-from .mission import DO_CHANGE_SPEED, Home, MissionError, MissionItem, plan_to_items, translate
+from .mission import (DO_CHANGE_SPEED, Home, MissionError, MissionItem, mavlink, plan_to_items,
+                      translate)
 
 __all__ = ['detect', 'read_mission', 'parse_mission', 'parse_qgc_plan', 'parse_wpl', 'Mission',
            'strip_json_comments', 'write_qgc_plan', 'write_wpl', 'load_flight_plan',
-           'mission_to_plan', 'plan_yaml', 'export_plan', 'WPL_HEADER']
+           'mission_to_plan', 'plan_yaml', 'export_plan', 'WPL_HEADER', 'mission_problems',
+           'name_items']
 
 WPL_HEADER = 'QGC WPL 110'
 _WPL_FIELDS = ('seq', 'current', 'frame', 'command', 'param1', 'param2', 'param3', 'param4',
@@ -143,6 +145,32 @@ def _number(v, what, problems, required=True):
     return float(v)
 
 
+#: QGC's item field ``AltitudeMode``: "calculated above terrain" (QGC computes the MSL altitude
+#: from its terrain data into params[6], frame GLOBAL, and keeps ``Altitude`` above the terrain
+#: and the terrain's MSL altitude + it in ``AMSLAltAboveTerrain``; null where it had no data)
+QGC_ALT_CALC_ABOVE_TERRAIN = 3
+
+
+def _calc_above_terrain(it, where, seq, frame, warnings):
+    """(frame, altitude) of a QGC item above terrain whose MSL altitude QGC did not compute
+    (params[6] null): AMSLAltAboveTerrain where QGC has it, else its ``Altitude`` above the
+    terrain (frame GLOBAL_TERRAIN_ALT: the translation's flat terrain); as it is if neither."""
+    amsl, above = it.get('AMSLAltAboveTerrain'), it.get('Altitude')
+
+    def num(v):
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if num(amsl):
+        warnings.append('%s (seq %d): altitude from AMSLAltAboveTerrain, %s m MSL (params[6] '
+                        'null)' % (where, seq, amsl))
+        return float(mavlink.MAV_FRAME_GLOBAL), float(amsl)
+    if num(above):
+        warnings.append('%s (seq %d): its altitude above terrain (QGC AltitudeMode 3) was not '
+                        'computed in the file (params[6] and AMSLAltAboveTerrain null): %s m above '
+                        'the terrain taken' % (where, seq, above))
+        return float(mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT), float(above)
+    return frame, math.nan
+
+
 def parse_qgc_plan(text, source='<mission>'):
     """A QGroundControl ``.plan`` (JSON; ``//`` comments allowed). Raises MissionError."""
     try:
@@ -214,6 +242,8 @@ def parse_qgc_plan(text, source='<mission>'):
         if ac is False:
             warnings.append('%s (seq %d): autoContinue false ignored (the plan flies on)'
                             % (where, seq))
+        if math.isnan(p[6]) and it.get('AltitudeMode') == QGC_ALT_CALC_ABOVE_TERRAIN:
+            frame, p[6] = _calc_above_terrain(it, where, seq, frame, warnings)
         items.append(MissionItem(seq=int(seq), frame=int(frame), command=int(cmd),
                                  param1=p[0], param2=p[1], param3=p[2], param4=p[3],
                                  x=p[4], y=p[5], z=p[6], autocontinue=0 if ac is False else 1))
@@ -352,14 +382,15 @@ def _translate(mission, airborne, terrain_alt_m, airspeed_kt=None):
 
 def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, airborne=False,
                      terrain_alt_m=None, max_descent_gradient=None, warnings=None,
-                     aircraft=None):
+                     aircraft=None, seqs=None):
     """(FlightPlan, warnings) of a flight-plan YAML or a mission file (by content).
 
     A mission file is translated (``mission.items_to_plan``) and validated as a plan; its
     warnings list everything dropped or adapted (a YAML plan has none).  The gradients and
     ``warnings`` (a list: gradient problems become warnings in it, ``--adapt``) are
     ``plan.parse_plan``'s.  Raises PlanError or MissionError (both ValueError) naming every
-    problem of a mission file."""
+    problem of a mission file.  ``seqs`` (a list): filled, for a mission file, with the item
+    each plan waypoint comes from (:func:`mission_problems` names them in later checks)."""
     from .plan import (DEFAULT_AIRSPEED_LIMITS_KT, DEFAULT_MAX_CLIMB_GRADIENT, PlanError,
                        load_plan, parse_plan)
     lim = DEFAULT_AIRSPEED_LIMITS_KT if airspeed_limits_kt is None else airspeed_limits_kt
@@ -373,19 +404,32 @@ def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, air
     if detect(text) is None:
         return load_plan(path, lim, grad, **kw), []
     mission = parse_mission(text, source)
-    obj, found, seqs = _translate(mission, airborne, terrain_alt_m)
+    obj, found, item_seqs = _translate(mission, airborne, terrain_alt_m)
+    if seqs is not None:
+        seqs[:] = item_seqs
     try:
         plan = parse_plan(obj, source=source, airspeed_limits_kt=lim, max_climb_gradient=grad, **kw)
     except PlanError as e:
-        raise MissionError([_item_problem(PlanError(f, p, source), seqs)
-                            for f, p in (e.problems or [(e.field, e.problem)])], source) from None
+        raise mission_problems(e, item_seqs, source) from None
     return plan, found
+
+
+def mission_problems(e, seqs, source):
+    """The MissionError of a PlanError of a translated mission: each problem named by the
+    mission items its waypoints come from (``seqs``, :func:`load_flight_plan`)."""
+    from .plan import PlanError
+    return MissionError([_item_problem(PlanError(f, p, source), seqs)
+                         for f, p in (e.problems or [(e.field, e.problem)])], source)
 
 
 def _item_problem(e, seqs):
     """A PlanError of the translated plan named by the mission items it comes from."""
-    text = '%s: %s' % (e.field, e.problem) if e.field else e.problem
+    return name_items('%s: %s' % (e.field, e.problem) if e.field else e.problem, seqs)
 
+
+def name_items(text, seqs):
+    """``text`` (a problem or warning of a translated mission's plan) with each
+    ``waypoints[k]`` named by the mission item it comes from (``seqs``: load_flight_plan)."""
     def item(m):
         k = int(m.group(1))
         if not 0 <= k < len(seqs):
