@@ -491,16 +491,27 @@ def test_nan_position_or_altitude_is_the_current_one():
              MissionItem(2, MSL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.29, y=11.70, z=900),
              MissionItem(3, REL, mavlink.MAV_CMD_NAV_LOITER_TURNS, param1=2, x=48.27, y=11.72,
                          z=nan),
-             MissionItem(4, REL, mavlink.MAV_CMD_NAV_LOITER_TIME, param1=60, x=nan, y=nan,
+             MissionItem(4, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.25, y=11.72, z=300),
+             MissionItem(5, REL, mavlink.MAV_CMD_NAV_LOITER_TIME, param1=60, x=nan, y=nan,
                          z=200)]
     plan, warnings = items_to_plan(items, HOME)
     wps = plan['waypoints']
     assert wps[2]['alt_m'] == 900.0 and (wps[2]['lat_deg'], wps[2]['lon_deg']) == (48.27, 11.72)
-    assert (wps[3]['lat_deg'], wps[3]['lon_deg'], wps[3]['alt_m']) == (48.27, 11.72, 700.0)
-    assert 'item 3 (NAV_LOITER_TURNS): altitude not given (NaN: the current altitude): that of ' \
-           'item 2, 900 m MSL' in warnings
-    assert 'item 4 (NAV_LOITER_TIME): position not given (NaN: the current position): that of ' \
-           'item 3' in warnings
+    assert (wps[3]['lat_deg'], wps[3]['lon_deg'], wps[3]['alt_m'], wps[3]['duration_s']) == \
+        (48.25, 11.72, 700.0, 60.0)
+    assert 'item 3 (NAV_LOITER_TURNS): altitude not given: the current one, that of item 2, ' \
+           '900 m MSL' in warnings
+    assert 'item 5 (NAV_LOITER_TIME): position not given: the current one, that of item 4' \
+        in warnings
+    # ArduPilot: a loiter at lat = lon = 0 loiters where the aircraft is (altitude 0: at its
+    # altitude); a waypoint there is still refused (below)
+    plan, warnings = items_to_plan(items[:2] + [
+        MissionItem(3, REL, mavlink.MAV_CMD_NAV_LOITER_TURNS, param1=1, x=0, y=0, z=0),
+        MissionItem(4, REL, mavlink.MAV_CMD_NAV_LOITER_TURNS, param1=1, x=0, y=0, z=100),
+        MissionItem(5, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.25, y=11.75, z=300)], HOME)
+    # (both about item 2's position, which they make one loiter of two turns: the test below)
+    w = plan['waypoints'][1]
+    assert (w['lat_deg'], w['lon_deg'], w['alt_m'], w['turns']) == (48.29, 11.70, 600.0, 2.0)
     # after a takeoff: its climb-out altitude
     to = MissionItem(1, REL, mavlink.MAV_CMD_NAV_TAKEOFF, x=48.26, y=11.65, z=150)
     plan, warnings = items_to_plan(
@@ -522,8 +533,8 @@ def test_nan_position_or_altitude_is_the_current_one():
                        MissionItem(2, REL, mavlink.MAV_CMD_NAV_WAYPOINT, x=48.3, y=11.7, z=300)],
                       HOME)
     assert e.value.problems == [
-        'item 1 (NAV_WAYPOINT): altitude not given (NaN: the current altitude) and no altitude '
-        'before it to hold: give its altitude']
+        'item 1 (NAV_WAYPOINT): altitude not given (the current one) and no altitude before it '
+        'to hold: give its altitude']
 
 
 def _qgc_item(seq, cmd, params, frame=3, **extra):
@@ -549,8 +560,8 @@ def test_qgc_altitude_above_terrain_not_computed_is_taken_above_the_flat_terrain
     assert any('seq 2' in w and '150 m above the terrain taken' in w for w in m.warnings)
     plan, warnings = mission_to_plan(m, terrain_alt_m=450.0)
     assert [w['alt_m'] for w in plan['waypoints']] == [800.0, 600.0, 812.5, 812.5]
-    assert 'item 4 (NAV_WAYPOINT): altitude not given (NaN: the current altitude): that of ' \
-           'item 3, 812.5 m MSL' in warnings
+    assert 'item 4 (NAV_WAYPOINT): altitude not given: the current one, that of item 3, ' \
+           '812.5 m MSL' in warnings
 
 
 def test_the_aircraft_checks_of_a_mission_name_its_items(tmp_path):
@@ -567,3 +578,67 @@ def test_the_aircraft_checks_of_a_mission_name_its_items(tmp_path):
     assert len(e.value.problems) == 1 and e.value.problems[0].startswith('item 3 radius_m: ')
     _, warnings = load_feasible(f, adapt=True)
     assert any(w.startswith('item 3 radius_m: loiter radius 150 m raised to') for w in warnings)
+
+
+def test_wpl_comment_lines_are_skipped():
+    """'#' lines between the items, as pymavlink's mavwp, MAVProxy and ArduPilot's autotest
+    missions have them."""
+    rows = WPL.splitlines()
+    text = '\n'.join([rows[0], '# home'] + [r for x in rows[1:] for r in ('# the next item', x)])
+    plain, commented = parse_wpl(WPL, 'a.txt'), parse_wpl(text + '\n', 'b.txt')
+    assert commented.items == plain.items and commented.home == plain.home
+
+
+def test_a_loiter_about_the_waypoint_before_it_is_one_loiter():
+    """The plan holds one waypoint per position: a loiter where the aircraft is (ArduPilot's
+    lat = lon = 0) after a fly-by makes that waypoint the loiter; after a loiter it flies on
+    there (turns added, an endless one endlessly, at its altitude, on the first circle)."""
+    W, T, U = (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_TURNS,
+               mavlink.MAV_CMD_NAV_LOITER_UNLIM)
+    first = MissionItem(1, REL, W, x=48.27, y=11.65, z=300)
+    plan, warnings = items_to_plan([
+        first, MissionItem(2, REL, W, x=48.29, y=11.70, z=300),
+        MissionItem(3, REL, T, param1=2, param3=400, x=0, y=0, z=0),
+        MissionItem(4, REL, T, param1=1, param3=-300, x=0, y=0, z=400),
+        MissionItem(5, REL, W, x=48.25, y=11.75, z=300),
+        MissionItem(6, REL, T, param1=1, param3=400, x=48.27, y=11.75, z=300),
+        MissionItem(7, REL, U, param3=400, x=0, y=0, z=0)], HOME)
+    wps = plan['waypoints']
+    assert [w['type'] for w in wps] == ['fly_by', 'loiter', 'fly_by', 'loiter']
+    assert wps[1] == {'lat_deg': 48.29, 'lon_deg': 11.70, 'alt_m': 900.0, 'type': 'loiter',
+                      'radius_m': 400.0, 'direction': 'right', 'turns': 3.0}
+    assert 'turns' not in wps[3] and 'duration_s' not in wps[3]          # endless
+    assert 'item 3 (NAV_LOITER_TURNS): at the position of the waypoint before it (item 2): ' \
+           'that waypoint is flown as this loiter' in warnings
+    assert 'item 4 (NAV_LOITER_TURNS): about the centre of the loiter before it (item 3): ' \
+           'merged into it, 3 turns in all at its altitude 900 m MSL (that of item 3, 800 m, ' \
+           'dropped), its radius 300 m left dropped (the loiter before it: radius 400 m right)' \
+        in warnings
+    with pytest.raises(MissionError) as e:            # turns then a time: not one loiter
+        items_to_plan([first, MissionItem(2, REL, T, param1=1, x=48.29, y=11.70, z=300),
+                       MissionItem(3, REL, mavlink.MAV_CMD_NAV_LOITER_TIME, param1=60, x=0,
+                                   y=0, z=0)], HOME)
+    assert e.value.problems == [
+        'item 3 (NAV_LOITER_TIME): a loiter of time about the centre of the loiter of turns '
+        'before it (item 2): the plan cannot add them (give both in turns or both in time)']
+
+
+def test_do_jump_tag_is_unrolled_to_its_jump_tag():
+    """MAV_CMD_DO_JUMP_TAG (p1 the tag, p2 the repeat count) jumps to the first JUMP_TAG of
+    that tag, as DO_JUMP to an item; a tag no JUMP_TAG has is refused."""
+    W = mavlink.MAV_CMD_NAV_WAYPOINT
+    items = [MissionItem(1, REL, W, x=48.27, y=11.65, z=300),
+             MissionItem(2, MISSION, mavlink.MAV_CMD_JUMP_TAG, param1=7),
+             MissionItem(3, REL, W, x=48.29, y=11.70, z=300),
+             MissionItem(4, REL, W, x=48.25, y=11.75, z=300),
+             MissionItem(5, MISSION, mavlink.MAV_CMD_DO_JUMP_TAG, param1=7, param2=2),
+             MissionItem(6, REL, W, x=48.22, y=11.70, z=300)]
+    plan, warnings = items_to_plan(items, HOME)
+    assert [(w['lat_deg'], w['lon_deg']) for w in plan['waypoints']] == [
+        (48.27, 11.65)] + [(48.29, 11.70), (48.25, 11.75)] * 3 + [(48.22, 11.70)]
+    assert 'item 5 (DO_JUMP_TAG): unrolled 2 times (jump to tag 7, item 2)' in warnings
+    assert not any('JUMP_TAG)' in w and 'dropped' in w for w in warnings)
+    items[4] = MissionItem(5, MISSION, mavlink.MAV_CMD_DO_JUMP_TAG, param1=8, param2=1)
+    with pytest.raises(MissionError) as e:
+        items_to_plan(items, HOME)
+    assert e.value.problems == ['item 5 (DO_JUMP_TAG): no JUMP_TAG with the tag 8 (param1)']

@@ -71,6 +71,10 @@ RETURN_TO_LAUNCH = _C.MAV_CMD_NAV_RETURN_TO_LAUNCH
 TAKEOFF = _C.MAV_CMD_NAV_TAKEOFF
 LAND = _C.MAV_CMD_NAV_LAND
 DO_JUMP = _C.MAV_CMD_DO_JUMP
+JUMP_TAG = _C.MAV_CMD_JUMP_TAG          # a label (p1 the tag) DO_JUMP_TAG jumps to
+DO_JUMP_TAG = _C.MAV_CMD_DO_JUMP_TAG    # p1 the tag, p2 the repeat count
+#: the jumps and their labels: unrolled, nothing of their own to fly
+_JUMPS = (DO_JUMP, DO_JUMP_TAG, JUMP_TAG)
 DO_CHANGE_SPEED = _C.MAV_CMD_DO_CHANGE_SPEED
 _NAV_POSITION = (NAV_WAYPOINT, LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LOITER_TO_ALT)
 _LOITERS = (LOITER_UNLIM, LOITER_TURNS, LOITER_TIME, LOITER_TO_ALT)
@@ -91,13 +95,16 @@ _PARAM_NAMES = {
     LOITER_TO_ALT: {1: 'heading required', 4: 'exit xtrack'},
     DO_CHANGE_SPEED: {3: 'throttle', 4: 'relative'},
     DO_JUMP: {},
+    DO_JUMP_TAG: {},
+    JUMP_TAG: {},
     RETURN_TO_LAUNCH: {},
     TAKEOFF: {1: 'minimum pitch', 4: 'yaw'},
     LAND: {1: 'abort altitude', 2: 'precision land mode', 4: 'yaw'},
 }
 _USED = {
     NAV_WAYPOINT: (), LOITER_UNLIM: (3,), LOITER_TURNS: (1, 3), LOITER_TIME: (1, 3),
-    LOITER_TO_ALT: (2,), DO_CHANGE_SPEED: (1, 2), DO_JUMP: (1, 2), RETURN_TO_LAUNCH: (),
+    LOITER_TO_ALT: (2,), DO_CHANGE_SPEED: (1, 2), DO_JUMP: (1, 2), DO_JUMP_TAG: (1, 2),
+    JUMP_TAG: (1,), RETURN_TO_LAUNCH: (),
     TAKEOFF: (), LAND: (),
 }
 #: the runway a TAKEOFF or LAND item is flown on, which a mission does not describe: its length
@@ -192,14 +199,18 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         if it.seq in by_seq:
             problems.append('item %d: seq %d appears twice' % (it.seq, it.seq))
         by_seq.setdefault(it.seq, k)
+    tags = {}                     # JUMP_TAG tag -> seq of the first item with it
+    for it in items:
+        if it.command == JUMP_TAG and _is_int(_num(it.param1)):
+            tags.setdefault(int(_num(it.param1)), it.seq)
     terrain_items = []
     for it in items:
-        problems += _check_item(it, by_seq, airborne)
+        problems += _check_item(it, by_seq, airborne, tags)
         if it.command in _NAV_POSITION and it.frame in _FRAMES_TERRAIN:
             terrain_items.append(it.seq)
     if problems:
         raise MissionError(problems, source)
-    order, unroll_warnings, unroll_problems = _unroll(items, by_seq)
+    order, unroll_warnings, unroll_problems = _unroll(items, by_seq, tags)
     if unroll_problems:
         raise MissionError(unroll_problems, source)
     warnings += unroll_warnings
@@ -220,14 +231,14 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         it = items[pos]
         cmd = it.command
         if ended_by is not None:
-            if it.command != DO_JUMP:
+            if it.command not in _JUMPS:
                 warnings.append('%s: after the %s (item %d), never reached: dropped'
                                 % (_label(it), 'landing' if ended_by.command == LAND else
                                    'endless ' + command_name(ended_by.command), ended_by.seq))
             continue
         if not (cmd in _TAKEOFF_LAND and airborne):       # (a dropped item's are moot)
             warnings += _unused_params(it)
-        if cmd == DO_JUMP:
+        if cmd in _JUMPS:
             continue
         if cmd == DO_CHANGE_SPEED:
             spd = _speed(it, warnings)
@@ -287,6 +298,19 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
                             % (_label(it), wp_items[-1], '' if wp['alt_m'] == prev['alt_m']
                                else ' (its altitude %s m MSL dropped)' % _fmt(wp['alt_m'])))
             continue
+        if prev is not None and wp['type'] == 'loiter' and \
+                (wp['lat_deg'], wp['lon_deg']) == (prev['lat_deg'], prev['lon_deg']):
+            # a loiter where the aircraft is (e.g. ArduPilot's at lat = lon = 0): one centre
+            if _merge_loiter(prev, wp, it, wp_items, warnings, problems):
+                wp_items[-1] = it.seq if prev['type'] == 'fly_by' else wp_items[-1]
+                if prev['type'] == 'fly_by':
+                    wp.update({k: prev[k] for k in ('airspeed_kt',) if k in prev})
+                    waypoints[-1] = wp
+                if pending_speed is not None:
+                    warnings.append('%s: no waypoint follows before the loiter it is merged into: '
+                                    'dropped' % _label(pending_speed[1]))
+                    pending_speed = None
+                continue
         if pending_speed is not None:
             if not waypoints:
                 plan_speed = pending_speed[0]
@@ -483,8 +507,8 @@ def _remaining_nav(items, order, pos):
     return any(items[p].command in _NAV_POSITION + (RETURN_TO_LAUNCH,) for p in order[k + 1:])
 
 
-def _check_item(it, by_seq, airborne):
-    """The problems of one item (before unrolling)."""
+def _check_item(it, by_seq, airborne, tags=None):
+    """The problems of one item (before unrolling); ``tags``: {JUMP_TAG tag: seq}."""
     out = []
     lab = _label(it)
     cmd = it.command
@@ -503,7 +527,7 @@ def _check_item(it, by_seq, airborne):
         if current and math.isnan(lat) != math.isnan(lon):
             out.append('%s: latitude %s, longitude %s: one of them not given (NaN: the current '
                        'position needs both)' % (lab, _fmt(lat), _fmt(lon)))
-        if lat == 0.0 and lon == 0.0 and cmd in _NAV_POSITION:
+        if lat == 0.0 and lon == 0.0 and cmd == NAV_WAYPOINT:
             out.append('%s: position lat 0, lon 0 (the current position: not a plan waypoint)'
                        % lab)
         if not math.isfinite(z) and not (current and math.isnan(z)):
@@ -512,9 +536,14 @@ def _check_item(it, by_seq, airborne):
         out.append('%s: turns (param1) must be positive, got %s' % (lab, _fmt(_num(it.param1))))
     if cmd == LOITER_TIME and not _num(it.param1) > 0.0:
         out.append('%s: time (param1) must be positive, got %s s' % (lab, _fmt(_num(it.param1))))
-    if cmd == DO_JUMP:
+    if cmd == JUMP_TAG and not _is_int(_num(it.param1)):
+        out.append('%s: tag (param1) must be a whole number, got %s' % (lab, _fmt(_num(it.param1))))
+    if cmd in (DO_JUMP, DO_JUMP_TAG):
         tgt, rep = _num(it.param1), _num(it.param2)
-        if not _is_int(tgt) or int(tgt) not in by_seq:
+        if cmd == DO_JUMP_TAG:
+            if not _is_int(tgt) or int(tgt) not in (tags or {}):
+                out.append('%s: no JUMP_TAG with the tag %s (param1)' % (lab, _fmt(tgt)))
+        elif not _is_int(tgt) or int(tgt) not in by_seq:
             out.append('%s: target item %s (param1) does not exist' % (lab, _fmt(tgt)))
         elif int(tgt) == it.seq:
             out.append('%s: jumps to itself' % lab)
@@ -527,10 +556,15 @@ def _check_item(it, by_seq, airborne):
     return out
 
 
-def _unroll(items, by_seq):
-    """(positions in flown order, warnings, problems): the DO_JUMPs executed as an autopilot
-    does (each jump item's counter counts down once for the whole mission)."""
-    left = {k: int(_num(it.param2)) for k, it in enumerate(items) if it.command == DO_JUMP}
+def _unroll(items, by_seq, tags=None):
+    """(positions in flown order, warnings, problems): the DO_JUMPs (and DO_JUMP_TAGs, to the
+    first JUMP_TAG of their tag: ``tags``) executed as an autopilot does (each jump item's
+    counter counts down once for the whole mission)."""
+    def target(it):
+        t = int(_num(it.param1))
+        return tags[t] if it.command == DO_JUMP_TAG else t
+    left = {k: int(_num(it.param2)) for k, it in enumerate(items)
+            if it.command in (DO_JUMP, DO_JUMP_TAG)}
     done = dict.fromkeys(left, 0)
     order, pc = [], 0
     while pc < len(items):
@@ -538,19 +572,21 @@ def _unroll(items, by_seq):
             return order, [], ['the DO_JUMPs unroll to more than %d items' % MAX_UNROLLED_ITEMS]
         it = items[pc]
         order.append(pc)
-        if it.command == DO_JUMP and left[pc] > 0:
+        if pc in left and left[pc] > 0:
             left[pc] -= 1
             done[pc] += 1
-            pc = by_seq[int(_num(it.param1))]
+            pc = by_seq[target(it)]
             continue
         pc += 1
     warnings = []
     for k, n in done.items():
         it = items[k]
-        tgt = int(_num(it.param1))
+        tgt = target(it)
         if n:
-            warnings.append('%s: unrolled %d time%s (jump to item %d)'
-                            % (_label(it), n, '' if n == 1 else 's', tgt))
+            warnings.append('%s: unrolled %d time%s (jump to %sitem %d)'
+                            % (_label(it), n, '' if n == 1 else 's',
+                               'tag %d, ' % int(_num(it.param1)) if it.command == DO_JUMP_TAG
+                               else '', tgt))
         else:
             warnings.append('%s: repeat count 0, never jumps: dropped' % _label(it))
     flown = set(order)
@@ -596,8 +632,14 @@ def _fill_current(wp, it, waypoints, wp_items, takeoff_it, home, terrain, warnin
     """A position item's latitude/longitude or altitude not given (NaN; QGC: null) is MAVLink's
     "current value": where the aircraft is when the item begins, i.e. the waypoint before it,
     after a takeoff its climb-out (the takeoff item's position, or home, at its altitude),
-    before anything home's position; an altitude there is none of is a problem."""
+    before anything home's position; an altitude there is none of is a problem.  A loiter at
+    lat = lon = 0 is ArduPilot's loiter where the aircraft is (with altitude 0: at its
+    altitude too)."""
     lab = _label(it)
+    if it.command in _LOITERS and _num(it.x) == 0.0 and _num(it.y) == 0.0:
+        wp['lat_deg'] = wp['lon_deg'] = math.nan
+        if _num(it.z) == 0.0:
+            wp['alt_m'] = math.nan
     if waypoints:
         lat, lon, alt = (waypoints[-1][k] for k in ('lat_deg', 'lon_deg', 'alt_m'))
         where = 'item %d' % wp_items[-1]
@@ -612,17 +654,62 @@ def _fill_current(wp, it, waypoints, wp_items, takeoff_it, home, terrain, warnin
         where = 'home'
     if math.isnan(wp['lat_deg']):
         wp['lat_deg'], wp['lon_deg'] = lat, lon
-        warnings.append('%s: position not given (NaN: the current position): that of %s'
-                        % (lab, where))
+        warnings.append('%s: position not given: the current one, that of %s' % (lab, where))
     if math.isnan(wp['alt_m']):
         if math.isnan(alt):
-            problems.append('%s: altitude not given (NaN: the current altitude) and no altitude '
-                            'before it to hold: give its altitude' % lab)
+            problems.append('%s: altitude not given (the current one) and no altitude before it '
+                            'to hold: give its altitude' % lab)
             wp['alt_m'] = 0.0
         else:
             wp['alt_m'] = alt
-            warnings.append('%s: altitude not given (NaN: the current altitude): that of %s, '
-                            '%s m MSL' % (lab, where, _fmt(alt)))
+            warnings.append('%s: altitude not given: the current one, that of %s, %s m MSL'
+                            % (lab, where, _fmt(alt)))
+
+
+def _merge_loiter(prev, wp, it, wp_items, warnings, problems):
+    """A loiter ``wp`` (item ``it``) about the position of the waypoint before it, ``prev``
+    (the plan holds one waypoint per position): a fly-by there becomes the loiter; a loiter
+    there flies on, its turns or time added (an endless one: the loiter goes on endlessly), at
+    the later altitude, on the earlier circle (warned). Returns False where that cannot be (a
+    problem added: turns after a time or the reverse)."""
+    lab, seq = _label(it), wp_items[-1]
+    if prev['type'] == 'fly_by':
+        warnings.append('%s: at the position of the waypoint before it (item %d): that waypoint '
+                        'is flown as this loiter' % (lab, seq))
+        return True
+    geo = ''
+    if any(prev.get(k) != wp.get(k) for k in ('radius_m', 'direction')):
+        def circle(w):
+            return ('radius %s m %s' % (_fmt(w['radius_m']), w.get('direction', 'right'))
+                    if 'radius_m' in w else 'the automatic radius')
+        geo = ', its %s dropped (the loiter before it: %s)' % (circle(wp), circle(prev))
+    endless = not any(k in wp for k in ('turns', 'duration_s'))
+    if endless:
+        prev.pop('turns', None)
+        prev.pop('duration_s', None)
+        how = 'flown on endlessly'
+    elif 'turns' in wp and 'turns' in prev:
+        prev['turns'] = prev['turns'] + wp['turns']
+        how = '%g turns in all' % prev['turns']
+    elif 'duration_s' in wp and 'duration_s' in prev:
+        prev['duration_s'] = prev['duration_s'] + wp['duration_s']
+        how = '%g s in all' % prev['duration_s']
+    elif not any(k in prev for k in ('turns', 'duration_s')):
+        how = 'the loiter before it is endless'
+    else:
+        problems.append('%s: a loiter of %s about the centre of the loiter of %s before it (item '
+                        '%d): the plan cannot add them (give both in turns or both in time)'
+                        % (lab, 'turns' if 'turns' in wp else 'time',
+                           'turns' if 'turns' in prev else 'time', seq))
+        return False
+    alt = ''
+    if wp['alt_m'] != prev['alt_m']:
+        alt = ' at its altitude %s m MSL (that of item %d, %s m, dropped)' % (
+            _fmt(wp['alt_m']), seq, _fmt(prev['alt_m']))
+        prev['alt_m'] = wp['alt_m']
+    warnings.append('%s: about the centre of the loiter before it (item %d): merged into it, '
+                    '%s%s%s' % (lab, seq, how, alt, geo))
+    return True
 
 
 def _waypoint(it, h_alt, terrain):

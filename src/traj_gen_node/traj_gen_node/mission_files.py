@@ -297,6 +297,8 @@ def parse_wpl(text, source='<mission>'):
                                    source)
             header_seen = True
             continue
+        if s.startswith('#'):
+            continue            # a comment line (pymavlink's mavwp, MAVProxy and ArduPilot's own)
         f = s.split()
         n_item += 1
         try:
