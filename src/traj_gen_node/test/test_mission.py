@@ -642,3 +642,20 @@ def test_do_jump_tag_is_unrolled_to_its_jump_tag():
     with pytest.raises(MissionError) as e:
         items_to_plan(items, HOME)
     assert e.value.problems == ['item 5 (DO_JUMP_TAG): no JUMP_TAG with the tag 8 (param1)']
+
+
+def test_a_problem_of_a_leg_the_jumps_fly_again_is_named_once(tmp_path):
+    from traj_gen_node.feasibility import load_feasible
+    from traj_gen_node.generator import min_leg_fn as leg_check
+    f = tmp_path / 'loop.waypoints'            # a 167 m leg with sharp turns, flown 3 times
+    f.write_text(_wpl([[0, 1, 0, 16, 0, 0, 0, 0, 48.25, 11.65, 500, 1],
+                       [1, 0, 3, 16, 0, 0, 0, 0, 48.27, 11.65, 500, 1],
+                       [2, 0, 3, 16, 0, 0, 0, 0, 48.2715, 11.65, 500, 1],
+                       [3, 0, 3, 16, 0, 0, 0, 0, 48.26, 11.66, 500, 1],
+                       [4, 0, 3, 177, 1, 2, 0, 0, 0, 0, 0, 1],
+                       [5, 0, 3, 16, 0, 0, 0, 0, 48.22, 11.70, 500, 1]]))
+    with pytest.raises(MissionError) as e:
+        load_feasible(f, min_leg_fn=leg_check())
+    p = e.value.problems
+    assert len(p) == len(set(p)) and any(x.endswith('(2 times: the jumps fly it again)') for x in p)
+    assert all(x.startswith('item ') for x in p)

@@ -420,8 +420,13 @@ def mission_problems(e, seqs, source):
     """The MissionError of a PlanError of a translated mission: each problem named by the
     mission items its waypoints come from (``seqs``, :func:`load_flight_plan`)."""
     from .plan import PlanError
-    return MissionError([_item_problem(PlanError(f, p, source), seqs)
-                         for f, p in (e.problems or [(e.field, e.problem)])], source)
+    named = [_item_problem(PlanError(f, p, source), seqs)
+             for f, p in (e.problems or [(e.field, e.problem)])]
+    counts = {}
+    for x in named:                 # a leg the DO_JUMPs fly again: its problem once
+        counts[x] = counts.get(x, 0) + 1
+    return MissionError([x if n == 1 else '%s (%d times: the jumps fly it again)' % (x, n)
+                         for x, n in counts.items()], source)
 
 
 def _item_problem(e, seqs):
