@@ -659,3 +659,11 @@ def test_a_problem_of_a_leg_the_jumps_fly_again_is_named_once(tmp_path):
     p = e.value.problems
     assert len(p) == len(set(p)) and any(x.endswith('(2 times: the jumps fly it again)') for x in p)
     assert all(x.startswith('item ') for x in p)
+
+
+def test_an_xml_mission_is_named_as_a_format_not_read(tmp_path):
+    f = tmp_path / 'inav.mission'
+    f.write_text('<?xml version="1.0" encoding="UTF-8"?>\n<mission>\n  <missionitem no="1" '
+                 'action="WAYPOINT" lat="52.12" lon="4.12" alt="5000"/>\n</mission>\n')
+    with pytest.raises(MissionError, match='XML .* is not a format autoflight reads'):
+        load_flight_plan(f)

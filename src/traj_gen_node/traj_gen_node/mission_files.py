@@ -404,6 +404,10 @@ def load_flight_plan(path, airspeed_limits_kt=None, max_climb_gradient=None, air
     except MissionError:
         return load_plan(path, lim, grad, **kw), []     # its own message for a missing file
     if detect(text) is None:
+        if text.lstrip().startswith('<'):          # YAML would say 'not a mapping'
+            raise MissionError(['XML (e.g. an INAV .mission, a KML file) is not a format '
+                                'autoflight reads: a QGC .plan, a QGC WPL 110 mission or a '
+                                'flight-plan YAML (docs/flight_plans.md)'], source)
         return load_plan(path, lim, grad, **kw), []
     mission = parse_mission(text, source)
     obj, found, item_seqs = _translate(mission, airborne, terrain_alt_m)
