@@ -16,6 +16,7 @@ from traj_gen_node.plan import load_plan
 HERE = os.path.dirname(os.path.abspath(__file__))
 LANDING = os.path.join(HERE, 'plans', 'landing_08.yaml')
 TAKEOFF = os.path.join(HERE, 'plans', 'takeoff_08.yaml')
+CIRCUIT = os.path.join(os.path.dirname(HERE), 'src', 'autoflight_bringup', 'plans', 'circuit.yaml')
 CROSSWIND = dict(wind_kt=15.0, wind_from_deg=350.0, turbulence='light', seed=7)   # from the left
 
 
@@ -77,6 +78,20 @@ def test_takeoff_within_the_bounds(tmp_path, wind):
     assert abs(to['liftoff_cas_kt'] - 70.0) <= 3.0                 # Vr of takeoff_08
     assert to['max_abs_centreline_dev_ground_m'] <= (3.0 if wind else 2.0)
     assert 200.0 < to['ground_roll_m'] < 500.0
+
+
+def test_the_stamp_that_leaves_the_climb_out_flies_the_climb_out(tmp_path):
+    """The hand-over stamp (the module in the route, system automation one stamp behind, still
+    in climb_out) is flown on the climb-out's trajectory: a plan with a landing gave there the
+    landing runway's profile for one stamp, 120 m below (the circuit's max |dz| was 120 m)."""
+    rows = []
+    res = run_fly(CIRCUIT, str(tmp_path / 'c'), nodes='none', plots=False, max_sim_s=50.0,
+                  on_row=rows.append)
+    modes = [h['mode'] for h in res['mode_history']]
+    assert modes == ['takeoff_roll', 'rotate', 'climb_out', 'waypoint_nav'], modes
+    last = [r for r in rows if r['mode'] == 'climb_out'][-1]
+    assert last['segment_kind'] == 'climb' and abs(last['dev_vert_m']) < 1.0, last
+    assert res['vertical_deviation_m']['max_abs'] < 10.0
 
 
 def test_an_unstable_approach_goes_around(tmp_path):

@@ -323,8 +323,11 @@ class TakeoffLandingStep:
                         gs, td.dy, td.dz, struts, tailwind_mps=wn * ch + we * sh,
                         crosswind_mps=-wn * sh + we * ch)
         p1 = self.machine.update(u)
-        if p1 != p0:
+        if p1 != p0 and p1 != ROUTE:
             td, fs, rwy = self._trajectory(t, p1, state, acc)
+        # (the stamp the phase leaves for the route is still flown here, with the modes: its
+        # trajectory is the phase's own to its end, not the route's, which this module does not
+        # fly; it was once the landing runway's profile, 120 m below the climb-out)
         # along-track acceleration for the brakes (first-order filtered)
         a_f = 0.0
         if self._last is not None and dt > 0.0:
