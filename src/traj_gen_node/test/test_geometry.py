@@ -287,3 +287,24 @@ def test_vertical_profile_too_short_is_extended():
     info = prof.add_climb(0.0, 100.0, 200.0, a, math.tan(math.radians(10.0)))
     assert info['extended'] and info['S_end'] > 100.0
     assert prof.eval(info['S_end'])[0] == pytest.approx(200.0)
+
+
+@pytest.mark.parametrize('m0', [0.12, -0.08])
+def test_level_off_starts_on_the_slope_and_ends_level(m0):
+    """A re-plan's profile: on the present slope at its start (and before it), h'' = -+a to
+    level at m0^2 / (2 a) above (below) the start, then the climbs from there."""
+    a = 0.002
+    p = geo.VerticalProfile(1000.0)
+    L = p.level_off(0.0, m0, a)
+    assert L == pytest.approx(abs(m0) / a)
+    h, h1, h2, _, _ = p.eval(0.0)
+    assert (h, h1) == (1000.0, m0) and h2 == pytest.approx(-math.copysign(a, m0))
+    assert p.eval(-1.0)[:2] == pytest.approx((1000.0 - m0, m0))
+    gain = math.copysign(0.5 * m0 * m0 / a, m0)
+    assert p.eval(L)[:2] == pytest.approx((1000.0 + gain, 0.0))
+    assert p.end_altitude() == pytest.approx(1000.0 + gain)
+    p.add_climb(2 * L, 2 * L + 3000.0, 1100.0, a)
+    assert p.eval(1.5 * L)[:2] == pytest.approx((1000.0 + gain, 0.0))
+    assert p.eval(2 * L + 5000.0)[0] == pytest.approx(1100.0)
+    with pytest.raises(ValueError):
+        p.level_off(0.0, 0.1, a)

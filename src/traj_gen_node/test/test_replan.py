@@ -117,10 +117,12 @@ def poly_dist(pts, ref):
 
 
 def assert_starts_at_aircraft(new, d, ac):
-    """The new trajectory starts at the aircraft, on its course, level, with zero curvature."""
+    """The new trajectory starts at the aircraft, on its course and its flight-path angle
+    (the start's ``gamma_rad``; then levelled off), with zero curvature."""
     assert abs(d.dy) < 1e-6 and abs(d.dz) < 1e-6 and abs(d.dx) < 1e-6
     assert abs(wrap_pi(d.chi_T - ac.chi)) < 1e-9
-    assert d.gamma_T == 0.0 and abs(d.chi_T_dot) < 1e-9
+    assert d.gamma_T == pytest.approx(new.plan.start.get('gamma_rad', 0.0), abs=1e-12)
+    assert abs(d.chi_T_dot) < 1e-9
     assert np.allclose(new.path_points(20.0)[0], ac.p, atol=1e-6)
     n, e, chi, k = new.segments[0].start_state()
     assert (n, e) == pytest.approx(tuple(ac.p[:2]), abs=1e-6) and k == 0.0
@@ -147,7 +149,7 @@ def reference():
 
 @pytest.mark.parametrize('chi_hold_deg,vs_mps,hold_s,level_s,dz_max', [
     (90.0, -3.5, 40.0, 5.0, 1.0),       # levelled off before the rejoin
-    (-60.0, 4.0, 40.0, 0.0, 10.0)])     # still climbing: the level-off transient
+    (-60.0, 4.0, 40.0, 0.0, 1.0)])      # still climbing: the trajectory levels off from it
 def test_rejoin_after_heading_hold_flies_the_rest_of_the_plan(reference, chi_hold_deg, vs_mps,
                                                               hold_s, level_s, dz_max):
     ref, ref_rows = reference
@@ -159,11 +161,13 @@ def test_rejoin_after_heading_hold_flies_the_rest_of_the_plan(reference, chi_hol
     assert 500.0 < abs(d_old.dy) < 1500.0 and abs(d_old.dz) > 100.0
     assert abs(ac.p[2] - p_dep[2]) > 100.0
     assert gen.next_waypoint.index == 1
+    ac_gamma0 = ac.gamma
     new = gen.rejoin(t, ac.p, ac.vel)
     assert new is not gen and not new.complete
     assert [w.index for w in new.plan.waypoints] == [1, 2, 3, 4]
     assert new.plan.start == pytest.approx({'north_m': ac.p[0], 'east_m': ac.p[1],
-                                            'alt_m': -ac.p[2], 'heading_rad': ac.chi})
+                                            'alt_m': -ac.p[2], 'heading_rad': ac.chi,
+                                            'gamma_rad': ac.gamma})
     assert new.warnings == []
     # wind estimate kept: the capture radius uses V_a + |w| although no wind was passed yet
     assert new.planned['start_turn_radius_m'] == pytest.approx((V0 + 15.0 * KT) / RATE)
@@ -183,14 +187,18 @@ def test_rejoin_after_heading_hold_flies_the_rest_of_the_plan(reference, chi_hol
     assert set(seq) == {1, 2, 3, 4}
     assert [(tr['waypoint'], tr['type']) for tr in new.planned['turns']] == \
         [(1, 'fly_by'), (2, 'fly_by'), (3, 'fly_over')]
-    # altitude: from the present altitude (no jump), level in the capture turn, back to the
-    # plan's 1100 m from the capture leg on (done by the end of the turn at waypoint 1), the
-    # plan's 1000 m at the end
+    # altitude: from the present altitude and flight-path angle (no jump in either), levelled
+    # off at the vertical rate limit in the capture turn, back to the plan's 1100 m from the
+    # capture leg on (done by the end of the turn at waypoint 1), the plan's 1000 m at the end
     alt = np.array([-r[2].ref_pos_ned[2] for r in rows])
     assert alt[0] == pytest.approx(new.plan.start['alt_m'])
+    assert rows[0][2].gamma_T == pytest.approx(ac_gamma0, abs=1e-9)
+    m0 = math.tan(ac_gamma0)
+    gain = 0.5 * m0 * m0 / new._planner._vert_accel(V0 + 15.0 * KT)
     i_leg = next(i for i, s in enumerate(new.segments) if s.kind == 'leg')
-    cap = [a for a, r in zip(alt, rows) if r[2].segment < i_leg]
-    assert cap and np.allclose(cap, new.plan.start['alt_m'])
+    cap = np.array([a for a, r in zip(alt, rows) if r[2].segment < i_leg])
+    assert len(cap) and np.allclose(cap[-1], new.plan.start['alt_m'] + gain) and \
+        np.all(np.diff(cap) >= -1e-9)
     i2 = next(i for i, r in enumerate(rows) if r[3].index == 2)
     assert alt[i2] == pytest.approx(1100.0)
     assert alt[-1] == pytest.approx(1000.0)

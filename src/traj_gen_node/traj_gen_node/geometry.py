@@ -631,6 +631,21 @@ class VerticalProfile:
         x = S1 - S0
         return h0 + m0 * x + 0.5 * a * x * x
 
+    def level_off(self, S0, m0, a_max):
+        """Start at S0 with the slope ``m0`` (e.g. tan of the present flight-path angle at a
+        re-plan) and level off at h'' = -+a_max: one blend piece, ``m0^2 / (2 a_max)`` above
+        (or below) ``h_init`` after ``|m0| / a_max``; the climbs added afterwards start from
+        there, level. Only as the first piece. Returns its length."""
+        if self._pieces:
+            raise ValueError('level_off must be the first piece of a vertical profile')
+        m0, a = float(m0), float(a_max)
+        if m0 == 0.0 or not a > 0.0:
+            return 0.0
+        sg = 1.0 if m0 > 0.0 else -1.0
+        L = abs(m0) / a
+        self._pieces.append((float(S0), float(S0) + L, self.h_init, m0, -sg * a, sg))
+        return L
+
     def add_climb(self, S_a, S_b, h_b, a_max, max_slope=None):
         """Climb/descend from the current end altitude at S_a to h_b, ending at S_b or later.
 
@@ -676,6 +691,9 @@ class VerticalProfile:
         """(h, h', h'', h''', direction) at S (direction +1 climb, -1 descent, 0 level)."""
         P = self._pieces
         if not P or S < P[0][0]:
+            if P and P[0][3] != 0.0:       # before a level-off's start: on its slope
+                S0, _, h0, m0, _, dirn = P[0]
+                return h0 + m0 * (S - S0), m0, 0.0, 0.0, dirn
             return self.h_init, 0.0, 0.0, 0.0, 0
         i = self._cur
         if i >= len(P):

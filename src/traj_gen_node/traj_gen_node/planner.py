@@ -74,6 +74,7 @@ class PathPlanner:
             raise ValueError('a flight plan needs two waypoints (or a start and one waypoint)')
         self.airspeed_cmd = float(getattr(plan, 'airspeed_kt', 90.0)) * KT_TO_MPS
         speeds = leg_airspeeds_kt(plan) if hasattr(plan, 'airspeed_kt') else [90.0] * len(wps)
+        self._start_gamma = 0.0
         if plan.start is None:
             w0 = wps[0]
             self._start = (float(w0.north_m), float(w0.east_m))
@@ -86,6 +87,10 @@ class PathPlanner:
             self._start = (float(st['north_m']), float(st['east_m']))
             self._start_alt = float(st['alt_m'])
             self._start_heading = float(st['heading_rad'])
+            #: the flight-path angle at the start (a re-plan's, replan._present): the profile
+            #: begins on it and levels off (a level start would step the controller's gamma)
+            self._start_gamma = float(st.get('gamma_rad', 0.0) or 0.0) \
+                if hasattr(st, 'get') else 0.0
             w0 = wps[0]
             if math.hypot(w0.north_m - self._start[0], w0.east_m - self._start[1]) < 1.0:
                 targets = wps[1:]               # the start is the first waypoint
@@ -224,6 +229,10 @@ class PathPlanner:
     def initial_plan(self):
         t0 = self._resolve(0)
         S = self._start
+        if self._start_gamma and math.isfinite(self._start_gamma):
+            V = max(self.tas, self.airspeed_cmd_kt(0) * KT_TO_MPS) + math.hypot(*self.wind)
+            self.prof.level_off(0.0, math.tan(self._start_gamma), self._vert_accel(V))
+            self._alt_prev = self.prof.end_altitude()
         if self._start_heading is None:
             chi, _, _ = geo.tangent_line(S, 0.0, t0.c, t0.r_signed) or \
                 (math.atan2(t0.c[1] - S[1], t0.c[0] - S[0]), None, None)

@@ -71,7 +71,7 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
     state, never complete."""
     if direction not in ('left', 'right'):
         raise ValueError("direction must be 'left' or 'right', got %r" % (direction,))
-    start = _present(pos_ned, vel_ned)
+    start = _present(pos_ned, vel_ned, level=True)
     est = _estimates(gen._planner, wind_ned_est, tas_mps)
     c, R = _here_centre(gen._planner, start, direction, radius_m, est)
     base = gen.plan.waypoints[-1]
@@ -83,11 +83,16 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
                   est)
 
 
-def _present(pos_ned, vel_ned):
-    """Start dict of the present state (course from the horizontal velocity)."""
-    return {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
-            'alt_m': -float(pos_ned[2]),
-            'heading_rad': math.atan2(float(vel_ned[1]), float(vel_ned[0]))}
+def _present(pos_ned, vel_ned, level=False):
+    """Start dict of the present state (course from the horizontal velocity, the flight-path
+    angle ``gamma_rad`` the vertical profile begins on; ``level``: none, the profile starts
+    level, as a hold at the present altitude does: loiter_here, a completed plan's)."""
+    vn, ve, vd = float(vel_ned[0]), float(vel_ned[1]), float(vel_ned[2])
+    out = {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
+           'alt_m': -float(pos_ned[2]), 'heading_rad': math.atan2(ve, vn)}
+    if not level:
+        out['gamma_rad'] = math.atan2(-vd, math.hypot(vn, ve))
+    return out
 
 
 def _estimates(pl, wind_ned_est, tas_mps):
@@ -147,13 +152,15 @@ def _loiter_rest(pl, ft, t_s, tg):
 
 
 def _completed(gen, t_s, pos_ned, vel_ned, start, est):
-    """A complete generator: on the final loiter, or straight on from the present state."""
+    """A complete generator: on the final loiter, or straight on from the present state (that
+    one level from the start, a hold at the present altitude)."""
     targets = gen._planner.targets
     last = targets[-1].wp if targets else gen.plan.waypoints[-1]
     warnings = []
     if last.type == 'loiter':
         wp = _replace(_loiter_join(gen._planner, last, start, est, warnings), airspeed_kt=None)
     else:
+        start = {k: v for k, v in start.items() if k != 'gamma_rad'}
         chi = start['heading_rad']
         wp = _replace(last, north_m=start['north_m'] + 1000.0 * math.cos(chi),
                       east_m=start['east_m'] + 1000.0 * math.sin(chi),
