@@ -401,7 +401,11 @@ def test_loiter_here(direction, radius_m):
     assert new.planned['loiter_radius_m'] == pytest.approx(R)
     lw = new.plan.waypoints[0]
     assert lw.type == 'loiter' and lw.direction == direction
-    assert lw.alt_m == pytest.approx(-ac.p[2])
+    # held where the descent of 2 m/s levels off at the vertical rate limit, below the present
+    m0 = math.tan(new.plan.start['gamma_rad'])
+    assert m0 < 0.0
+    a = new._planner._vert_accel(V0 + 15.0 * KT)
+    assert lw.alt_m == pytest.approx(-ac.p[2] - 0.5 * m0 * m0 / a)
     c = np.array([lw.north_m, lw.east_m])
     # the centre is abeam on the turn side, about R + p away
     rel = c - ac.p[:2]
@@ -413,7 +417,7 @@ def test_loiter_here(direction, radius_m):
     assert not new.warnings and not any(r[2].complete for r in rows)
     dist = np.array([np.linalg.norm(r[2].ref_pos_ned[:2] - c) for r in rows])
     kinds = [r[2].segment_kind for r in rows]
-    assert set(kinds) <= {'leg', 'loiter_entry', 'loiter'}
+    assert set(kinds) <= {'leg', 'loiter_entry', 'loiter', 'descent'}    # (the level-off)
     on = np.array([k == 'loiter' for k in kinds])
     assert np.all(np.abs(dist[on] - R) < 1e-6)
     # entry clothoid: starts R + p abeam and m before the centre, ends on the circle
@@ -421,9 +425,11 @@ def test_loiter_here(direction, radius_m):
     p, m = geo.clothoid_shift(R, L)
     assert np.all(dist[~on] <= math.hypot(R + p, m + 0.01) + 1e-6)
     assert np.all(dist[~on] >= R - 1e-6)
-    assert np.allclose([-r[2].ref_pos_ned[2] for r in rows], lw.alt_m)
-    # (the path is level: the point mass, still descending at 2 m/s, levels off)
-    assert max(abs(r[2].dy) for r in rows) < 5.0 and max(abs(r[2].dz) for r in rows) < 5.0
+    alt = np.array([-r[2].ref_pos_ned[2] for r in rows])
+    level = np.array([r[2].gamma_T == 0.0 for r in rows])
+    assert level[-1] and np.all(np.diff(alt) <= 1e-9) and np.allclose(alt[level], lw.alt_m)
+    # (the path levels off from the point mass's 2 m/s descent: it follows within 1 m)
+    assert max(abs(r[2].dy) for r in rows) < 5.0 and max(abs(r[2].dz) for r in rows) < 1.0
     kappa = (1.0 if direction == 'right' else -1.0) / R
     assert new.segments[-1].kappa(0.0) == pytest.approx(kappa)
 

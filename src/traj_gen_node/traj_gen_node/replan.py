@@ -10,6 +10,8 @@ import copy
 import dataclasses
 import math
 
+from autoflight_common.units import KT_TO_MPS
+
 from . import geometry as geo
 from .geometry import TWO_PI
 
@@ -71,11 +73,16 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
     state, never complete."""
     if direction not in ('left', 'right'):
         raise ValueError("direction must be 'left' or 'right', got %r" % (direction,))
-    start = _present(pos_ned, vel_ned, level=True)
+    start = _present(pos_ned, vel_ned)
     est = _estimates(gen._planner, wind_ned_est, tas_mps)
     c, R = _here_centre(gen._planner, start, direction, radius_m, est)
     base = gen.plan.waypoints[-1]
-    wp = _replace(base, north_m=c[0], east_m=c[1], alt_m=start['alt_m'], type='loiter',
+    # held where the present climb or descent levels off (at the planner's vertical rate
+    # limit, as the new profile does: Planner.initial_plan), not back at the present altitude
+    m0 = math.tan(start['gamma_rad'])
+    V = max(est[1], gen.airspeed_cmd_kt * KT_TO_MPS) + math.hypot(*est[0])
+    alt = start['alt_m'] + math.copysign(0.5 * m0 * m0 / gen._planner._vert_accel(V), m0)
+    wp = _replace(base, north_m=c[0], east_m=c[1], alt_m=alt, type='loiter',
                   radius_m=R, direction=direction, turns=None, duration_s=math.inf,
                   index=None, airspeed_kt=None)
     return _spawn(gen, _replace(gen.plan, airspeed_kt=gen.airspeed_cmd_kt, start=start,
@@ -86,7 +93,7 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
 def _present(pos_ned, vel_ned, level=False):
     """Start dict of the present state (course from the horizontal velocity, the flight-path
     angle ``gamma_rad`` the vertical profile begins on; ``level``: none, the profile starts
-    level, as a hold at the present altitude does: loiter_here, a completed plan's)."""
+    level)."""
     vn, ve, vd = float(vel_ned[0]), float(vel_ned[1]), float(vel_ned[2])
     out = {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
            'alt_m': -float(pos_ned[2]), 'heading_rad': math.atan2(ve, vn)}
