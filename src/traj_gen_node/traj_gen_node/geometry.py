@@ -631,6 +631,11 @@ class VerticalProfile:
         x = S1 - S0
         return h0 + m0 * x + 0.5 * a * x * x
 
+    @staticmethod
+    def level_off_height(m0, a_max):
+        """What :meth:`level_off` climbs (> 0) or descends (< 0) from the slope ``m0``."""
+        return math.copysign(0.5 * m0 * m0 / a_max, m0)
+
     def level_off(self, S0, m0, a_max):
         """Start at S0 with the slope ``m0`` (e.g. tan of the present flight-path angle at a
         re-plan) and level off at h'' = -+a_max: one blend piece, ``m0^2 / (2 a_max)`` above

@@ -301,11 +301,7 @@ def translate(items, home, *, name='mission', source='<mission>', airborne=False
         if prev is not None and wp['type'] == 'loiter' and \
                 (wp['lat_deg'], wp['lon_deg']) == (prev['lat_deg'], prev['lon_deg']):
             # a loiter where the aircraft is (e.g. ArduPilot's at lat = lon = 0): one centre
-            if _merge_loiter(prev, wp, it, wp_items, warnings, problems):
-                wp_items[-1] = it.seq if prev['type'] == 'fly_by' else wp_items[-1]
-                if prev['type'] == 'fly_by':
-                    wp.update({k: prev[k] for k in ('airspeed_kt',) if k in prev})
-                    waypoints[-1] = wp
+            if _merge_loiter(waypoints, wp_items, wp, it, warnings, problems):
                 if pending_speed is not None:
                     warnings.append('%s: no waypoint follows before the loiter it is merged into: '
                                     'dropped' % _label(pending_speed[1]))
@@ -666,16 +662,20 @@ def _fill_current(wp, it, waypoints, wp_items, takeoff_it, home, terrain, warnin
                             % (lab, where, _fmt(alt)))
 
 
-def _merge_loiter(prev, wp, it, wp_items, warnings, problems):
-    """A loiter ``wp`` (item ``it``) about the position of the waypoint before it, ``prev``
-    (the plan holds one waypoint per position): a fly-by there becomes the loiter; a loiter
-    there flies on, its turns or time added (an endless one: the loiter goes on endlessly), at
-    the later altitude, on the earlier circle (warned). Returns False where that cannot be (a
-    problem added: turns after a time or the reverse)."""
+def _merge_loiter(waypoints, wp_items, wp, it, warnings, problems):
+    """A loiter ``wp`` (item ``it``) about the position of the waypoint before it, the last of
+    ``waypoints`` (the plan holds one waypoint per position): a fly-by there becomes the loiter
+    (its airspeed kept); a loiter there flies on, its turns or time added (an endless one: the
+    loiter goes on endlessly), at the later altitude, on the earlier circle (warned). Returns
+    False where that cannot be (a problem added: turns after a time or the reverse)."""
+    prev = waypoints[-1]
     lab, seq = _label(it), wp_items[-1]
     if prev['type'] == 'fly_by':
         warnings.append('%s: at the position of the waypoint before it (item %d): that waypoint '
                         'is flown as this loiter' % (lab, seq))
+        if 'airspeed_kt' in prev:
+            wp['airspeed_kt'] = prev['airspeed_kt']
+        waypoints[-1], wp_items[-1] = wp, it.seq
         return True
     geo = ''
     if any(prev.get(k) != wp.get(k) for k in ('radius_m', 'direction')):

@@ -16,6 +16,7 @@ is a flight-plan YAML (docs/flight_plans.md).  A bad mission file raises
 import json
 import math
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -424,11 +425,8 @@ def mission_problems(e, seqs, source):
     """The MissionError of a PlanError of a translated mission: each problem named by the
     mission items its waypoints come from (``seqs``, :func:`load_flight_plan`)."""
     from .plan import PlanError
-    named = [_item_problem(PlanError(f, p, source), seqs)
-             for f, p in (e.problems or [(e.field, e.problem)])]
-    counts = {}
-    for x in named:                 # a leg the DO_JUMPs fly again: its problem once
-        counts[x] = counts.get(x, 0) + 1
+    counts = Counter(_item_problem(PlanError(f, p, source), seqs)    # (in order: a leg the
+                     for f, p in (e.problems or [(e.field, e.problem)]))   # jumps fly again once)
     return MissionError([x if n == 1 else '%s (%d times: the jumps fly it again)' % (x, n)
                          for x, n in counts.items()], source)
 

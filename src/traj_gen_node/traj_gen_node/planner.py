@@ -27,6 +27,12 @@ from .config import GeneratorConfig
 from .geometry import TWO_PI, Arc, Clothoid, Line, VerticalProfile
 
 
+def start_speed_mps(tas_mps, airspeed_kt, wind_ne):
+    """The ground speed bound of a start (its capture turn's and its level-off's): the larger
+    of the TAS and the first leg's commanded airspeed, plus the wind's magnitude."""
+    return max(tas_mps, airspeed_kt * KT_TO_MPS) + math.hypot(*wind_ne)
+
+
 def leg_airspeeds_kt(plan):
     """The commanded airspeed [kt] of the leg to each waypoint (to waypoints[0]: from the
     start): the last ``airspeed_kt`` given on it or a waypoint before it, else the plan's."""
@@ -89,8 +95,7 @@ class PathPlanner:
             self._start_heading = float(st['heading_rad'])
             #: the flight-path angle at the start (a re-plan's, replan._present): the profile
             #: begins on it and levels off (a level start would step the controller's gamma)
-            self._start_gamma = float(st.get('gamma_rad', 0.0) or 0.0) \
-                if hasattr(st, 'get') else 0.0
+            self._start_gamma = float(st.get('gamma_rad') or 0.0)
             w0 = wps[0]
             if math.hypot(w0.north_m - self._start[0], w0.east_m - self._start[1]) < 1.0:
                 targets = wps[1:]               # the start is the first waypoint
@@ -226,11 +231,15 @@ class PathPlanner:
             self._warn('climb to %.0f m runs beyond its leg (leg too short)' % h_target)
         self._alt_prev = h_target
 
+    def start_speed(self):
+        """:func:`start_speed_mps` of this plan's start."""
+        return start_speed_mps(self.tas, self.airspeed_cmd_kt(0), self.wind)
+
     def initial_plan(self):
         t0 = self._resolve(0)
         S = self._start
+        V = self.start_speed()
         if self._start_gamma and math.isfinite(self._start_gamma):
-            V = max(self.tas, self.airspeed_cmd_kt(0) * KT_TO_MPS) + math.hypot(*self.wind)
             self.prof.level_off(0.0, math.tan(self._start_gamma), self._vert_accel(V))
             self._alt_prev = self.prof.end_altitude()
         if self._start_heading is None:
@@ -239,7 +248,6 @@ class PathPlanner:
             self._open_leg(S, chi)
             return
         psi = self._start_heading
-        V = max(self.tas, self.airspeed_cmd_kt(0) * KT_TO_MPS) + math.hypot(*self.wind)
         R, L = self.turn_params(V)
         cap = geo.capture_turn(S, psi, t0.c, t0.r_signed, R, L)
         if cap is None:

@@ -10,10 +10,9 @@ import copy
 import dataclasses
 import math
 
-from autoflight_common.units import KT_TO_MPS
-
 from . import geometry as geo
 from .geometry import TWO_PI
+from .planner import start_speed_mps
 
 
 def rejoin(gen, t_s, pos_ned, vel_ned, wind_ned_est=None, tas_mps=None):
@@ -77,11 +76,11 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
     est = _estimates(gen._planner, wind_ned_est, tas_mps)
     c, R = _here_centre(gen._planner, start, direction, radius_m, est)
     base = gen.plan.waypoints[-1]
-    # held where the present climb or descent levels off (at the planner's vertical rate
-    # limit, as the new profile does: Planner.initial_plan), not back at the present altitude
-    m0 = math.tan(start['gamma_rad'])
-    V = max(est[1], gen.airspeed_cmd_kt * KT_TO_MPS) + math.hypot(*est[0])
-    alt = start['alt_m'] + math.copysign(0.5 * m0 * m0 / gen._planner._vert_accel(V), m0)
+    # held where the present climb or descent levels off (the new planner's level-off at its
+    # start speed and vertical rate limit), not back at the present altitude
+    V = start_speed_mps(est[1], gen.airspeed_cmd_kt, est[0])
+    alt = start['alt_m'] + geo.VerticalProfile.level_off_height(
+        math.tan(start['gamma_rad']), gen._planner._vert_accel(V))
     wp = _replace(base, north_m=c[0], east_m=c[1], alt_m=alt, type='loiter',
                   radius_m=R, direction=direction, turns=None, duration_s=math.inf,
                   index=None, airspeed_kt=None)
@@ -90,16 +89,13 @@ def loiter_here(gen, t_s, pos_ned, vel_ned, radius_m=None, direction='right',
                   est)
 
 
-def _present(pos_ned, vel_ned, level=False):
+def _present(pos_ned, vel_ned):
     """Start dict of the present state (course from the horizontal velocity, the flight-path
-    angle ``gamma_rad`` the vertical profile begins on; ``level``: none, the profile starts
-    level)."""
+    angle ``gamma_rad`` the vertical profile begins on)."""
     vn, ve, vd = float(vel_ned[0]), float(vel_ned[1]), float(vel_ned[2])
-    out = {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
-           'alt_m': -float(pos_ned[2]), 'heading_rad': math.atan2(ve, vn)}
-    if not level:
-        out['gamma_rad'] = math.atan2(-vd, math.hypot(vn, ve))
-    return out
+    return {'north_m': float(pos_ned[0]), 'east_m': float(pos_ned[1]),
+            'alt_m': -float(pos_ned[2]), 'heading_rad': math.atan2(ve, vn),
+            'gamma_rad': math.atan2(-vd, math.hypot(vn, ve))}
 
 
 def _estimates(pl, wind_ned_est, tas_mps):
